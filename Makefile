@@ -1,0 +1,39 @@
+# One entry point per job. `make setup` is idempotent; every other target depends on it.
+PY      := .venv/bin/python
+VENV_OK := .venv/.installed
+
+.PHONY: setup fmus test lint format demo reproduce bench clean
+
+setup: $(VENV_OK)
+
+$(VENV_OK): pyproject.toml
+	test -x $(PY) || python3 -m venv .venv
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -e '.[dev,dask]'
+	touch $@
+
+fmus: setup
+	$(PY) -m pyorchestrate build
+
+test: fmus
+	$(PY) -m pytest -q
+
+lint: setup
+	.venv/bin/ruff check pyorchestrate tests bench
+	.venv/bin/ruff format --check pyorchestrate tests bench
+
+format: setup
+	.venv/bin/ruff format pyorchestrate tests bench
+	.venv/bin/ruff check --fix pyorchestrate tests bench
+
+demo: fmus
+	$(PY) -m pyorchestrate demo --out results/demo
+
+reproduce: fmus
+	$(PY) -m pyorchestrate reproduce --out results/study
+
+bench: fmus
+	$(PY) bench/run.py
+
+clean:
+	rm -rf fmus/*.fmu build-cache results
