@@ -1,0 +1,102 @@
+"""Compile the generated C with the generic wrapper and zip an FMU; the target file is replaced atomically,
+so a failed build leaves a previously built FMU untouched."""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import tempfile
+import uuid
+import zipfile
+from importlib import resources
+from pathlib import Path
+
+from pyorchestrate.build import causalize, emit, frontend
+from pyorchestrate.errors import BuildError
+
+CFLAGS = ["-O2", "-std=c99", "-fPIC", "-shared", "-fvisibility=hidden", "-Wall", "-Wextra", "-Werror"]
+# CasADi's generated code has unused-parameter patterns; everything else stays an error
+MODEL_CFLAGS = [
+    "-Wno-unused-parameter",
+    "-Wno-unused-function",
+    "-Wno-unused-variable",
+    "-Wno-unused-but-set-variable",
+]
+RESIDUAL_LIMIT = 1e-9
+
+
+def wrapper_source() -> Path:
+    return Path(str(resources.files("pyorchestrate.build") / "c" / "fmi2cs.c"))
+
+
+def fmi_headers() -> Path:
+    import fmpy
+
+    return Path(fmpy.__file__).parent / "c-code"
+
+
+def compile_shared(srcdir: Path, sources: list[str], out_so: Path, cc: str = "gcc") -> list[str]:
+    cmd = [cc, *CFLAGS, *MODEL_CFLAGS, "-I", str(fmi_headers()), "-I", str(srcdir)]
+    cmd += [str(srcdir / s) for s in sources] + ["-o", str(out_so), "-lm"]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        first = next((ln for ln in proc.stderr.splitlines() if "error" in ln), proc.stderr.strip()[:300])
+        raise BuildError(f"{out_so.name}: C compilation failed: {first}")
+    return cmd
+
+
+def build_fmu(
+    mo_files: list[Path | str] | list[frontend.SourceFile],
+    model_name: str,
+    fmu_path: Path | str,
+    ident: str | None = None,
+    step: float = 1e-4,
+    stop_time: float = 1.0,
+    verbose: bool = False,
+) -> causalize.Ode:
+    """Modelica model -> FMI 2.0 CS/ME FMU at fmu_path. Raises BuildError (file, line, construct)."""
+    ident = ident or model_name.split(".")[-1]
+    if not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", ident) or "__" in ident:
+        raise BuildError(f"model identifier must be a C identifier without '__': {ident!r}")
+    if not step > 0:
+        raise BuildError(f"{model_name}: internal step must be > 0, got {step}")
+    sources = [s if isinstance(s, frontend.SourceFile) else frontend.read_source(Path(s)) for s in mo_files]
+    flat = frontend.load_model(sources, model_name)
+    ode = causalize.to_ode(flat)
+    err = causalize.self_check(ode)
+    if verbose:
+        print(
+            f"  {model_name}: {ode.x.numel()} states, {ode.u.numel()} inputs, "
+            f"{ode.y.numel() + len(ode.state_outputs)} outputs, {ode.p.numel()} parameters, "
+            f"largest BTF block {max(ode.blocks, default=0)}, relative DAE residual {err:.2g}"
+        )
+    if err > RESIDUAL_LIMIT:
+        raise BuildError(
+            f"{model_name}: causalised ODE does not satisfy the DAE (relative residual {err:.3g})"
+        )
+    fmu_path = Path(fmu_path)
+    guid = "{" + str(uuid.uuid4()) + "}"
+    with tempfile.TemporaryDirectory(prefix="pyorch_build_") as tmp:
+        work = Path(tmp)
+        srcdir = work / "sources"
+        bindir = work / "binaries" / "linux64"
+        srcdir.mkdir(parents=True)
+        bindir.mkdir(parents=True)
+        shutil.copy(wrapper_source(), srcdir / "fmi2cs.c")
+        c_files = emit.write_c(ode, ident, srcdir, guid, step)
+        sources_listed = c_files
+        (work / "modelDescription.xml").write_text(
+            emit.model_description(ode, ident, guid, step, sources_listed, stop_time), encoding="utf-8"
+        )
+        compile_shared(srcdir, c_files, bindir / f"{ident}.so")
+        fmu_path.parent.mkdir(parents=True, exist_ok=True)
+        part = fmu_path.with_name(fmu_path.name + ".part")
+        with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as zf:
+            for root, _, files in os.walk(work):
+                for f in sorted(files):
+                    full = Path(root) / f
+                    zf.write(full, full.relative_to(work).as_posix())
+        os.replace(part, fmu_path)
+    return ode
