@@ -1,0 +1,3 @@
+within ;
+package BuildTests "Small models that exercise the Modelica -> FMU converter (tests only)"
+end BuildTests;
