@@ -202,12 +202,13 @@ def test_macro_step_not_a_multiple_of_internal_step(test_fmus):
 def _capturing_slave(fmu, name):
     """A slave whose FMI log messages are collected in a list (to check what the FMU says)."""
     from fmpy.fmi2 import (
+        calloc,
         fmi2CallbackAllocateMemoryTYPE,
         fmi2CallbackFreeMemoryTYPE,
         fmi2CallbackFunctions,
         fmi2CallbackLoggerTYPE,
+        free,
     )
-    from fmpy.fmi2 import calloc, free
 
     s, vr, md = _slave(fmu, name)
     messages: list[str] = []
