@@ -248,3 +248,78 @@ def test_non_finite_input_is_refused(test_fmus):
     with pytest.raises(Exception, match="fmi2SetReal"):
         s.setReal([vr["tau"]], [float("nan")])
     assert any("non-finite value for tau" in m for m in messages), messages
+
+
+def test_input_interpolation_follows_a_ramp(test_fmus):
+    """With fmi2SetRealInputDerivatives the FMU integrates u + du (t - tc) inside the step: a torque ramp
+    at 20 ms macro steps matches the continuous ramp to 1e-9 rad; held inputs are off by far more."""
+    fmu = test_fmus("BuildTests.Pendulum")
+    run = CSRun(fmu)
+    a, h, stop = 2.0, 0.02, 1.0
+    ref = solve_ivp(
+        lambda tt, s: pendulum_rhs(tt, s, tau=lambda t: a * t),
+        (0, stop),
+        [0.5, 0.0],
+        rtol=1e-12,
+        atol=1e-12,
+        max_step=1e-3,
+    )
+    errs = {}
+    for interpolate in (True, False):
+        run.start()
+        vr_tau = [run.vr["tau"]]
+        for i in range(int(round(stop / h))):
+            run.slave.setReal(vr_tau, [a * i * h])
+            if interpolate:
+                run.slave.setRealInputDerivatives(vr_tau, [1], [a])
+            run.slave.doStep(i * h, h)
+        errs[interpolate] = abs(run.get(["phi"])[0] - ref.y[0, -1])
+    assert errs[True] < 1e-9
+    assert errs[False] > 1e-4
+    run.close()
+
+
+def test_output_derivatives_match_finite_differences(test_fmus):
+    """maxOutputDerivativeOrder=1: d/dt of an algebraic output (tip[1]) and of a state output."""
+    run = CSRun(test_fmus("BuildTests.Chain"))
+    run.start()
+    t = 0.0
+    for _ in range(100):
+        run.slave.doStep(t, 1e-3)
+        t += 1e-3
+    vr = [run.vr["tip[1]"], run.vr["tip[2]"]]
+    d = np.array(run.slave.getRealOutputDerivatives(vr, [1, 1]))
+    y0 = run.get(["tip[1]", "tip[2]"])
+    eps = 1e-6
+    saved = run.slave.getFMUstate()
+    run.slave.doStep(t, eps)
+    y1 = run.get(["tip[1]", "tip[2]"])
+    run.slave.setFMUstate(saved)
+    run.slave.freeFMUstate(saved)
+    assert np.allclose(d, (y1 - y0) / eps, rtol=1e-4, atol=1e-8)
+    run.close()
+    pend = CSRun(test_fmus("BuildTests.Pendulum"))
+    pend.start()
+    pend.slave.doStep(0.0, 0.1)
+    dphi = pend.slave.getRealOutputDerivatives([pend.vr["phi"]], [1])[0]
+    assert dphi == pytest.approx(pend.get(["w"])[0], rel=1e-12)
+    pend.close()
+
+
+def test_model_exchange_interface(test_fmus):
+    """The same binary as Model Exchange, integrated by FMPy's own CVode, agrees with the CS result."""
+    from fmpy import simulate_fmu
+
+    fmu = test_fmus("BuildTests.Pendulum")
+    me = simulate_fmu(
+        str(fmu),
+        fmi_type="ModelExchange",
+        stop_time=1.0,
+        output_interval=0.01,
+        relative_tolerance=1e-10,
+        output=["phi"],
+    )
+    run = CSRun(fmu)
+    t, y = run.simulate(1.0, 0.01, ["phi"])
+    assert np.max(np.abs(np.interp(t, me["time"], me["phi"]) - y[:, 0])) < 1e-6
+    run.close()

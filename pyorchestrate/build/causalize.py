@@ -75,13 +75,18 @@ class Ode:
     state_outputs: list[int] = field(default_factory=list)  # indices of states declared `output`
     blocks: list[int] = field(default_factory=list)
 
-    def functions(self, ident: str) -> tuple[ca.Function, ca.Function, ca.Function]:
+    def functions(self, ident: str) -> tuple[ca.Function, ...]:
+        """ode(t,x,u,p), out(t,x,u,p), x0(p), and outd(t,x,u,p,du): the outputs' first time derivative."""
         args = [self.t, self.x, self.u, self.p]
         names = ["t", "x", "u", "p"]
         f_ode = ca.Function(ident + "_ode", args, [self.xdot], names, ["xdot"])
         f_out = ca.Function(ident + "_out", args, [self.y], names, ["y"])
         f_x0 = ca.Function(ident + "_x0", [self.p], [self.x0], ["p"], ["x0"])
-        return f_ode, f_out, f_x0
+        du = ca.SX.sym("du", self.u.shape)
+        z = ca.vertcat(self.t, self.x, self.u)
+        dy = ca.jtimes(self.y, z, ca.vertcat(1, self.xdot, du)) if self.y.numel() else ca.SX(0, 1)
+        f_outd = ca.Function(ident + "_outd", [*args, du], [dy], [*names, "du"], ["dy"])
+        return f_ode, f_out, f_x0, f_outd
 
     def output_dependencies(self) -> tuple[list[list[int]], list[list[int]]]:
         """For every output (algebraic, then state outputs): the states and inputs it depends on."""

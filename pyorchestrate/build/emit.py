@@ -73,6 +73,7 @@ def write_c(ode: Ode, ident: str, srcdir: Path, guid: str, step: float) -> list[
 #define F_ODE {ident}_ode
 #define F_OUT {ident}_out
 #define F_X0 {ident}_x0
+#define F_OUTD {ident}_outd
 static const double P_DEFAULT[NP > 0 ? NP : 1] = {_carr([v.start for v in ode.parameters])};
 static const double U_DEFAULT[NU > 0 ? NU : 1] = {_carr([v.start for v in ode.inputs])};
 static const char *const STATE_NAMES[NX > 0 ? NX : 1] = {_cstr([v.name for v in ode.states])};
@@ -172,7 +173,7 @@ def model_description(
 {files}
     </SourceFiles>
   </ModelExchange>
-  <CoSimulation modelIdentifier="{ident}" canHandleVariableCommunicationStepSize="true" {caps}>
+  <CoSimulation modelIdentifier="{ident}" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="1" {caps}>
     <SourceFiles>
 {files}
     </SourceFiles>
