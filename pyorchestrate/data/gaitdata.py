@@ -274,13 +274,14 @@ def _check_curve(path: Path, name: str, col: str, y: np.ndarray, lines: list[int
 
 def _check_consistency(path: Path, mean: dict[str, np.ndarray], lines: list[int]) -> None:
     """Knee and ankle given both ways must agree (the hip may not: file hip is often pelvis-relative)."""
-    if not (all(k in mean for k in SEGMENT_SET) and all(k in mean for k in JOINT_SET)):
-        return
     checks = [
-        ("knee_flex", mean["thigh_angle"] - mean["shank_angle"], "thigh_angle_deg - shank_angle_deg"),
-        ("ankle_dorsi", mean["foot_angle"] - mean["shank_angle"], "foot_angle_deg - shank_angle_deg"),
+        ("knee_flex", "thigh_angle", "shank_angle", "thigh_angle_deg - shank_angle_deg"),
+        ("ankle_dorsi", "foot_angle", "shank_angle", "foot_angle_deg - shank_angle_deg"),
     ]
-    for name, derived, how in checks:
+    for name, plus, minus, how in checks:
+        if not (name in mean and plus in mean and minus in mean):
+            continue
+        derived = mean[plus] - mean[minus]
         diff = np.abs(mean[name] - derived)
         i = int(np.argmax(diff))
         if diff[i] > CONSISTENCY_TOL_DEG:
