@@ -1,0 +1,579 @@
+"""Co-simulation master: the algorithm and the execution loop (libcosim's terms), and `Simulation`.
+
+`Execution` couples slaves (`pyorchestrate.fmi`) through connections, at a fixed macro step h, with master
+time an integer step count n (t = t0 + n·h, never accumulated). Per run the call order is:
+
+    for each slave: setup(t0, parameters)           # reset + parameters + initialisation
+    observers: start(context)
+    n = 0
+    loop:
+        manipulators write their inputs for t_n
+        exchange at t_n (algorithm below)
+        observers: observe(n, t_n, values) -> a stop reason ends the run cleanly here
+        if n == N: stop
+        every slave: do_step(t_n, h)
+        n += 1
+    observers: finish(...); slaves: terminate()
+
+Algorithms:
+- "gauss-seidel" (default): at each communication point the outputs are made consistent in dependency
+  order. Outputs that depend on no driven input (states: the body's q, θ) are read right after doStep;
+  then the units are visited in a topological order of the direct-feedthrough graph (edge A→B when B reads
+  an output of A that depends directly on A's inputs, from each FMU's ModelStructure): set inputs, read the
+  feedthrough outputs. So the controller's torque at t_n is computed from the body's angles at t_n, the
+  SACH torque reaches the body through the channel summer in the same step, and the body's q0 latch equals
+  q(t_n). For units without feedthrough state this equals classic sequential Gauss-Seidel in that order.
+  A cycle of feedthrough outputs (an algebraic loop) is refused with the loop named.
+- "jacobi": every unit steps with the inputs read after the previous step (what FMPy's SSP simulator
+  does): a feedthrough output arrives one macro step late per unit on the path.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time as _time
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from pyorchestrate.errors import UserError
+from pyorchestrate.fmi import FMIError, Slave
+from pyorchestrate.manipulators import Manipulator
+
+ALGORITHMS = ("gauss-seidel", "jacobi")
+ConnectionTuple = tuple[str, str, str, str]  # (start unit, start variable, end unit, end variable)
+
+
+def step_count(start_time: float, stop_time: float, step: float) -> int:
+    """Number of macro steps to reach stop_time (the last one may end up to one step past it)."""
+    if not (isinstance(step, int | float) and math.isfinite(step) and step > 0):
+        raise UserError(f"step size {step!r}: expected a finite number > 0 (seconds)")
+    if not math.isfinite(stop_time) or stop_time <= start_time:
+        raise UserError(f"stop time {stop_time!r}: expected a finite number > start time {start_time}")
+    return max(1, math.ceil((stop_time - start_time) / step - 1e-9))
+
+
+class ObserverContext:
+    """What an observer may ask the execution at start: slot indices of variables, slow reads, setup."""
+
+    def __init__(self, execution: Execution, slots: dict[str, int], t0: float, h: float, n_steps: int):
+        self._execution = execution
+        self._slots = slots
+        self.start_time, self.step, self.n_steps = t0, h, n_steps
+
+    def index(self, names: Sequence[str]) -> np.ndarray:
+        """Indices into the `values` vector passed to observe() for "unit.variable" names."""
+        missing = [n for n in names if n not in self._slots]
+        if missing:
+            raise UserError(
+                f"variables not available to observers: {', '.join(missing)} (declare them in variables())"
+            )
+        return np.array([self._slots[n] for n in names], dtype=np.intp)
+
+    def has(self, name: str) -> bool:
+        """True if "unit.variable" exists in the system (whether or not it was declared)."""
+        unit, _, var = name.partition(".")
+        s = self._execution.slaves.get(unit)
+        return s is not None and var in s.interface.variables
+
+    def get(self, name: str) -> float:
+        """Current value of any "unit.variable" (slow path: parameters at start)."""
+        unit, _, var = name.partition(".")
+        try:
+            slave = self._execution.slaves[unit]
+        except KeyError:
+            raise UserError(f"unknown unit '{unit}' in '{name}'") from None
+        return float(slave.get([var])[0])
+
+    @property
+    def connections(self) -> list[ConnectionTuple]:
+        return list(self._execution.connections)
+
+
+class Observer:
+    """Base class (libcosim's observer). Call order per run: variables(), start(ctx), observe(n, t, values)
+    at every communication point, finish(n, t, values) once (also after a stop or an FMI error)."""
+
+    name = "observer"
+
+    def variables(self, ctx_has) -> Sequence[str]:
+        """ "unit.variable" names this observer reads every step (`ctx_has(name)` tells what exists)."""
+        return ()
+
+    def start(self, ctx: ObserverContext) -> None:
+        """Look up slot indices and parameters; reset accumulators."""
+
+    def observe(self, n: int, t: float, values: np.ndarray) -> str | None:
+        """Inspect the consistent values at t_n; return a reason string to stop the run cleanly."""
+        return None
+
+    def finish(self, n: int, t: float, values: np.ndarray) -> None:
+        """Called once when the run ends (normally, stopped, or by an FMI error)."""
+
+    def summary(self) -> dict:
+        """JSON-serialisable results of this observer."""
+        return {}
+
+
+@dataclass
+class ExecutionReport:
+    """How a run ended: steps done, end time, who stopped it and why, or the FMI error."""
+
+    steps: int
+    end_time: float
+    stop_reason: str | None = None
+    stopped_by: str | None = None
+    error: FMIError | None = None
+    wall_time_s: float = 0.0
+
+
+@dataclass
+class _Unit:
+    name: str
+    slave: Slave
+    inputs: list[str] = field(default_factory=list)  # driven inputs (connected or manipulated)
+    input_src: list[int] = field(default_factory=list)  # their source slots
+    pre: list[str] = field(default_factory=list)  # outputs read after doStep (no feedthrough)
+    post: list[str] = field(default_factory=list)  # feedthrough outputs + extra variables, read after set
+    pre_slice: slice = field(default_factory=lambda: slice(0, 0))
+    post_slice: slice = field(default_factory=lambda: slice(0, 0))
+
+
+class Execution:
+    """Slaves + connections + algorithm (+ manipulators): runs the fixed-step co-simulation loop."""
+
+    def __init__(
+        self,
+        slaves: Mapping[str, Slave],
+        connections: Iterable[ConnectionTuple],
+        *,
+        algorithm: str = "gauss-seidel",
+        manipulators: Sequence[Manipulator] = (),
+    ):
+        if algorithm not in ALGORITHMS:
+            raise UserError(f"algorithm '{algorithm}': expected one of {', '.join(ALGORITHMS)}")
+        self.slaves = dict(slaves)
+        self.connections = [tuple(c) for c in connections]
+        self.algorithm = algorithm
+        self.manipulators = list(manipulators)
+        self._check_connections()
+
+    def _check_connections(self) -> None:
+        problems, seen = [], {}
+        for su, sv, du, dv in self.connections:
+            for unit, var, want in ((su, sv, "output"), (du, dv, "input")):
+                s = self.slaves.get(unit)
+                if s is None:
+                    problems.append(f"connection {su}.{sv} -> {du}.{dv}: unknown unit '{unit}'")
+                    continue
+                v = s.interface.variables.get(var)
+                if v is None:
+                    problems.append(
+                        f"connection {su}.{sv} -> {du}.{dv}: unit '{unit}' has no variable '{var}'"
+                    )
+                elif v.causality != want:
+                    problems.append(
+                        f"connection {su}.{sv} -> {du}.{dv}: '{unit}.{var}' is {v.causality}, expected {want}"
+                    )
+            key = (du, dv)
+            if key in seen:
+                problems.append(f"input {du}.{dv} is connected twice (from {seen[key]} and {su}.{sv})")
+            seen[key] = f"{su}.{sv}"
+        for m in self.manipulators:
+            for tgt in m.targets:
+                unit, _, var = tgt.partition(".")
+                s = self.slaves.get(unit)
+                if s is None or var not in s.interface.variables:
+                    problems.append(f"manipulator target '{tgt}': no such variable")
+                elif s.interface.variables[var].causality not in ("input", "parameter"):
+                    problems.append(
+                        f"manipulator target '{tgt}' is {s.interface.variables[var].causality}, expected input"
+                    )
+        if problems:
+            raise UserError("; ".join(problems))
+
+    # ------------------------------------------------------------------------------------ plan
+    def _plan(self, extra: Sequence[str]):
+        """Slots, per-unit read/write groups and the Gauss-Seidel order for this run."""
+        manip_cols: dict[tuple[str, str], tuple[int, int]] = {}
+        for mi, m in enumerate(self.manipulators):
+            for ci, tgt in enumerate(m.targets):
+                unit, _, var = tgt.partition(".")
+                if (unit, var) in manip_cols:
+                    raise UserError(f"input '{tgt}' is driven by two manipulators")
+                manip_cols[(unit, var)] = (mi, ci)
+        conns = [c for c in self.connections if (c[2], c[3]) not in manip_cols]
+        units = {name: _Unit(name, s) for name, s in self.slaves.items()}
+        driven: dict[str, set[str]] = {n: set() for n in units}
+        for _, _, du, dv in conns:
+            driven[du].add(dv)
+        for du, dv in manip_cols:
+            driven[du].add(dv)
+
+        needed: dict[str, list[str]] = {n: [] for n in units}
+        extra_vars: dict[str, list[str]] = {n: [] for n in units}
+
+        def need(unit: str, var: str) -> None:
+            if var not in needed[unit]:
+                needed[unit].append(var)
+
+        for su, sv, _, _ in conns:
+            need(su, sv)
+        for name in extra:
+            unit, _, var = name.partition(".")
+            s = self.slaves.get(unit)
+            if s is None or var not in s.interface.variables:
+                raise UserError(f"observed variable '{name}': no such unit or variable")
+            causality = s.interface.variables[var].causality
+            if causality == "output":
+                need(unit, var)
+            elif (
+                var not in extra_vars[unit]
+                and (unit, var) not in manip_cols
+                and not any(c[2] == unit and c[3] == var for c in conns)
+            ):
+                extra_vars[unit].append(var)
+
+        def is_ft(unit: str, var: str) -> bool:
+            deps = self.slaves[unit].interface.depends_on_inputs(var)
+            return any(d in driven[unit] for d in deps)
+
+        slots: dict[str, int] = {}
+        k = 0
+        for name, u in units.items():
+            u.pre = [v for v in needed[name] if not is_ft(name, v)]
+            u.post = [v for v in needed[name] if is_ft(name, v)] + extra_vars[name]
+            u.pre_slice = slice(k, k + len(u.pre))
+            k += len(u.pre)
+            u.post_slice = slice(k, k + len(u.post))
+            k += len(u.post)
+            for i, v in enumerate(u.pre + u.post):
+                slots[f"{name}.{v}"] = u.pre_slice.start + i
+        manip_slices = []
+        for m in self.manipulators:
+            manip_slices.append(slice(k, k + len(m.targets)))
+            for ci, tgt in enumerate(m.targets):
+                slots[tgt] = k + ci
+            k += len(m.targets)
+        # driven inputs and their source slots; connected inputs are observable under their own name too
+        for su, sv, du, dv in conns:
+            units[du].inputs.append(dv)
+            units[du].input_src.append(slots[f"{su}.{sv}"])
+            slots.setdefault(f"{du}.{dv}", slots[f"{su}.{sv}"])
+        for (du, dv), (mi, ci) in manip_cols.items():
+            units[du].inputs.append(dv)
+            units[du].input_src.append(manip_slices[mi].start + ci)
+        order = self._order(units, conns, is_ft) if self.algorithm == "gauss-seidel" else list(units)
+        return units, order, slots, k, manip_slices
+
+    def _order(self, units, conns, is_ft) -> list[str]:
+        """Topological order of the direct-feedthrough graph; an algebraic loop is a UserError."""
+        edges: dict[str, set[str]] = {n: set() for n in units}
+        via: dict[tuple[str, str], str] = {}
+        for su, sv, du, dv in conns:
+            if is_ft(su, sv):
+                if su == du:
+                    raise UserError(
+                        f"algebraic loop: {su}.{sv} depends directly on {du}'s inputs and feeds {du}.{dv}"
+                    )
+                edges[su].add(du)
+                via.setdefault((su, du), f"{su}.{sv} -> {du}.{dv}")
+        indeg = {n: 0 for n in units}
+        for a in edges:
+            for b in edges[a]:
+                indeg[b] += 1
+        names = list(units)
+        ready = [n for n in names if indeg[n] == 0]
+        order: list[str] = []
+        while ready:
+            n = ready.pop(0)
+            order.append(n)
+            for b in sorted(edges[n], key=names.index):
+                indeg[b] -= 1
+                if indeg[b] == 0:
+                    ready.append(b)
+            ready.sort(key=names.index)
+        if len(order) < len(names):
+            left = [n for n in names if n not in order]
+            loop = [via[(a, b)] for a in left for b in edges[a] if b in left]
+            raise UserError(
+                "algebraic loop between units "
+                + ", ".join(left)
+                + " through feedthrough outputs: "
+                + "; ".join(loop)
+            )
+        return order
+
+    # ------------------------------------------------------------------------------------- run
+    def run(
+        self,
+        stop_time: float,
+        step: float,
+        *,
+        start_time: float = 0.0,
+        parameters: Mapping[str, Mapping[str, float]] | None = None,
+        observers: Sequence[Observer] = (),
+        on_error: str = "raise",
+    ) -> ExecutionReport:
+        """Set up every slave, run to stop_time (or until an observer stops it) and terminate the slaves.
+
+        `parameters[unit]` maps variable names to values applied before initialisation. With
+        on_error="stop" an FMIError ends the run and is returned in the report instead of raised.
+        """
+        n_steps = step_count(start_time, stop_time, step)
+        h = float(step)
+        parameters = parameters or {}
+        unknown = [u for u in parameters if u not in self.slaves]
+        if unknown:
+            raise UserError(f"parameters for unknown unit(s): {', '.join(unknown)}")
+        extra: list[str] = []
+        for obs in observers:
+            for v in obs.variables(self._has):
+                if v not in extra:
+                    extra.append(v)
+        units, order, slots, nslots, manip_slices = self._plan(extra)
+        values = np.zeros(max(nslots, 1))
+        t0 = float(start_time)
+        wall0 = _time.perf_counter()
+        n = 0
+        report = ExecutionReport(steps=0, end_time=t0)
+        try:
+            for name, u in units.items():
+                u.slave.setup(t0, dict(parameters.get(name, {})))
+            # bound accessors into `values` (views: the FMU writes straight into the slot vector)
+            pre, post, put = {}, {}, {}
+            for name, u in units.items():
+                if u.pre:
+                    pre[name] = u.slave.reader(u.pre, values[u.pre_slice])
+                if u.post:
+                    post[name] = u.slave.reader(u.post, values[u.post_slice])
+                if u.inputs:
+                    buf = np.zeros(len(u.inputs))
+                    put[name] = (np.asarray(u.input_src, dtype=np.intp), buf, u.slave.writer(u.inputs, buf))
+            ctx = ObserverContext(self, slots, t0, h, n_steps)
+            for obs in observers:
+                obs.start(ctx)
+            manips = [(m, values[s]) for m, s in zip(self.manipulators, manip_slices, strict=True)]
+            for m, _ in manips:
+                m.start(t0, h)
+            stepping = [(u.slave, pre.get(name)) for name, u in units.items()]
+            if self.algorithm == "gauss-seidel":
+                exchange = [(put.get(name), post.get(name)) for name in order]
+                for _, rd in stepping:
+                    if rd is not None:
+                        rd()
+            else:
+                exchange = [(put.get(name), None) for name in order]
+                for name in units:
+                    for rd in (pre.get(name), post.get(name)):
+                        if rd is not None:
+                            rd()
+                stepping = [(units[nm].slave, _chain(pre.get(nm), post.get(nm))) for nm in units]
+            take = np.take
+            while True:
+                t = t0 + n * h
+                for m, out in manips:
+                    m.apply(n, t, out)
+                for pw, rd in exchange:
+                    if pw is not None:
+                        idx, buf, write = pw
+                        take(values, idx, out=buf)
+                        write()
+                    if rd is not None:
+                        rd()
+                reason = None
+                for obs in observers:
+                    r = obs.observe(n, t, values)
+                    if r and reason is None:
+                        reason, report.stopped_by = r, obs.name
+                if reason is not None or n >= n_steps:
+                    report.stop_reason = reason
+                    break
+                for slave, rd in stepping:
+                    slave.do_step(t, h)
+                    if rd is not None:
+                        rd()
+                n += 1
+        except FMIError as exc:
+            report.error = exc
+        finally:
+            report.steps = n
+            report.end_time = t0 + n * h
+            report.wall_time_s = _time.perf_counter() - wall0
+            for obs in observers:
+                try:
+                    obs.finish(n, t0 + n * h, values)
+                except Exception:
+                    if report.error is None:
+                        raise
+            for u in units.values():
+                try:
+                    u.slave.terminate()
+                except FMIError:
+                    pass
+        if report.error is not None and on_error == "raise":
+            raise report.error
+        return report
+
+    def _has(self, name: str) -> bool:
+        unit, _, var = name.partition(".")
+        s = self.slaves.get(unit)
+        return s is not None and var in s.interface.variables
+
+
+def _chain(a, b):
+    if a is None:
+        return b
+    if b is None:
+        return a
+
+    def both() -> None:
+        a()
+        b()
+
+    return both
+
+
+# ------------------------------------------------------------------------------------ Simulation
+@dataclass
+class RunResult:
+    """One run: `summary` (JSON-ready dict) and the recorded arrays (`time`, `columns`, `data`)."""
+
+    summary: dict
+    time: np.ndarray
+    columns: list[str]
+    data: np.ndarray
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name == "time":
+            return self.time
+        try:
+            return self.data[:, self.columns.index(name)]
+        except ValueError:
+            raise KeyError(name) from None
+
+    def to_csv(self, path: str | os.PathLike) -> None:
+        """Write time + recorded columns (full precision) to CSV."""
+        from pyorchestrate.observers import write_csv
+
+        write_csv(path, self.time, self.columns, self.data)
+
+
+class Simulation:
+    """A system loaded once and run many times: FMUs are extracted and instantiated on the first run and
+    reset between runs. Picklable before and after use (FMU handles are dropped and rebuilt in the
+    receiving process), so a GA can ship it to worker processes.
+
+        sim = Simulation("systems/normal.ssd", {"controller.K[1]": 300.0})
+        res = sim.run(stop=5.0, step=1e-3)               # RunResult
+        res2 = sim.run(5.0, 1e-3, overrides={"controller.K[1]": 350.0})
+        res.summary["tracking_rms_deg"]["overall"], res["body.q[2]"]
+    """
+
+    def __init__(
+        self,
+        system,
+        overrides: Mapping[str, float] | None = None,
+        *,
+        replace: Mapping[str, str | os.PathLike] | None = None,
+        algorithm: str = "gauss-seidel",
+        record: Sequence[str] | None = None,
+        record_interval: float | None = None,
+        metrics: Mapping | None = None,
+    ):
+        from pyorchestrate.system import System
+
+        self.system = system if isinstance(system, System) else System.load(system)
+        for unit, path in (replace or {}).items():
+            self.system.replace(unit, path)
+        for name, value in (overrides or {}).items():
+            self.system.set(name, value)
+        if algorithm not in ALGORITHMS:
+            raise UserError(f"algorithm '{algorithm}': expected one of {', '.join(ALGORITHMS)}")
+        self.algorithm = algorithm
+        self.record = list(record) if record is not None else None
+        self.record_interval = record_interval
+        self.metrics = dict(metrics or {})
+        self._slaves: dict[str, Slave] | None = None
+
+    def __getstate__(self):
+        state = dict(self.__dict__)
+        state["_slaves"] = None
+        return state
+
+    def slaves(self) -> dict[str, Slave]:
+        """The instantiated slaves (created on first use)."""
+        if self._slaves is None:
+            self._slaves = self.system.instantiate()
+        return self._slaves
+
+    def run(
+        self,
+        stop: float = 5.0,
+        step: float = 1e-3,
+        overrides: Mapping[str, float] | None = None,
+        *,
+        manipulators: Sequence[Manipulator] = (),
+        extra_observers: Sequence[Observer] = (),
+        on_error: str = "stop",
+    ) -> RunResult:
+        """Run once with the system's parameters plus `overrides` ("unit.var" -> value, this run only).
+
+        An FMI error (e.g. the body blew up) ends the run with summary["status"] == "failed" and the
+        message in summary["error"] (on_error="raise" raises FMIError instead); a fall ends it with
+        status "fell".
+        """
+        from pyorchestrate.observers import Recorder, default_observers, default_record
+
+        params = self.system.parameters_by_unit(overrides)
+        slaves = self.slaves()
+        ex = Execution(
+            slaves, self.system.connection_tuples(), algorithm=self.algorithm, manipulators=manipulators
+        )
+        record = self.record if self.record is not None else default_record(self.system)
+        interval = self.record_interval if self.record_interval is not None else step
+        recorder = Recorder(record, interval=interval)
+        observers = [recorder, *default_observers(self.system, **self.metrics), *extra_observers]
+        report = ex.run(stop, step, parameters=params, observers=observers, on_error=on_error)
+        summary: dict = {
+            "system": str(self.system.path) if self.system.path else self.system.name,
+            "algorithm": self.algorithm,
+            "step": step,
+            "stop_time": stop,
+            "end_time": report.end_time,
+            "steps": report.steps,
+        }
+        for obs in observers:
+            summary.update(obs.summary())
+        summary["status"] = "failed" if report.error else ("fell" if summary.get("fell") else "completed")
+        summary["error"] = str(report.error) if report.error else None
+        simulated = report.end_time
+        summary["wall_time_s"] = report.wall_time_s
+        summary["realtime_factor"] = simulated / report.wall_time_s if report.wall_time_s > 0 else None
+        summary["fmus"] = {
+            name: {"source": str(c.path), "sha256": slaves[name].sha256}
+            for name, c in self.system.components.items()
+        }
+        summary["parameters"] = {f"{u}.{k}": v for u, p in params.items() for k, v in p.items()}
+        summary["fmi_warnings"] = {n: list(s.warnings[-5:]) for n, s in slaves.items() if s.warnings}
+        return RunResult(summary, recorder.time, recorder.columns, recorder.data)
+
+    def close(self) -> None:
+        """Free every FMU instance (the object stays usable: the next run instantiates again)."""
+        for s in (self._slaves or {}).values():
+            s.close()
+        self._slaves = None
+
+    def __enter__(self) -> Simulation:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def default_system_path(name: str) -> Path:
+    """systems/<name>.ssd in the source tree."""
+    return Path(__file__).resolve().parent.parent / "systems" / f"{name}.ssd"

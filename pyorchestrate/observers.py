@@ -1,0 +1,475 @@
+"""Observers: the recorder, the online metrics of the study, and the fall detector (libcosim's term).
+
+Each observer declares the "unit.variable" names it reads (`variables`), gets their slot indices at
+`start`, and sees the consistent values at every communication point (`observe`), where returning a
+reason string stops the run cleanly (the fall detector does). Integrals use the trapezoidal rule over the
+communication points; an RMS is sqrt(integral / duration).
+
+Reference angles for the tracking metrics (Eq. 4 and Eq. 7) come from the units themselves: the joint
+controller's `thetaRef[1..6]` (the Fourier reference it tracks) and, for the HAT, the residual unit's
+`phiRef` when that output exists (otherwise the HAT is left out of Eq. 4 and the summary says so).
+Reference segment angles are built down the chain exactly as `pyorchestrate.data.conventions` does:
+φ_thigh = φ_HAT + θ_hip, φ_shank = φ_thigh + θ_knee, φ_foot = φ_shank + θ_ankle. A caller can pass any
+other reference as a function t → 7 segment angles (`TrackingMetric(reference=...)`).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from pyorchestrate.master import Observer, ObserverContext
+
+SEGMENTS = ("HAT", "thighR", "shankR", "footR", "thighL", "shankL", "footL")
+JOINTS = ("hipR", "kneeR", "ankleR", "hipL", "kneeL", "ankleL")
+BODY_MASSES = ("mHAT", "mThigh[1]", "mThigh[2]", "mShank[1]", "mShank[2]", "mFoot[1]", "mFoot[2]")
+
+
+def write_csv(path: str | os.PathLike, time: np.ndarray, columns: Sequence[str], data: np.ndarray) -> None:
+    """time + columns as CSV, full float precision (repr), one header row."""
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["time", *columns])
+        for t, row in zip(time, data, strict=True):
+            w.writerow([repr(float(t)), *(repr(float(x)) for x in row)])
+
+
+class _Integral:
+    """Trapezoidal ∫ f dt over equally spaced communication points, vectorised over components."""
+
+    def __init__(self, size: int, h: float):
+        self.h = h
+        self.acc = np.zeros(size)
+        self.first: np.ndarray | None = None
+        self.last = np.zeros(size)
+        self.count = 0
+
+    def add(self, f: np.ndarray) -> None:
+        if self.first is None:
+            self.first = f.copy()
+        self.acc += f
+        self.last = f
+        self.count += 1
+
+    def value(self) -> np.ndarray:
+        if self.count < 2 or self.first is None:
+            return np.zeros_like(self.acc)
+        return self.h * (self.acc - 0.5 * (self.first + self.last))
+
+    def duration(self) -> float:
+        return max(self.count - 1, 0) * self.h
+
+
+class Recorder(Observer):
+    """Records chosen variables every `interval` seconds (rounded to a whole number of macro steps)."""
+
+    name = "recorder"
+
+    def __init__(self, variables: Sequence[str], interval: float | None = None, *, strict: bool = True):
+        self.requested = list(variables)
+        self.interval = interval
+        self.strict = strict
+        self.columns: list[str] = []
+        self.time = np.zeros(0)
+        self.data = np.zeros((0, 0))
+
+    def variables(self, has) -> Sequence[str]:
+        self.columns = [v for v in self.requested if self.strict or has(v)]
+        return self.columns
+
+    def start(self, ctx: ObserverContext) -> None:
+        self.idx = ctx.index(self.columns)
+        h = ctx.step
+        self.every = max(1, round((self.interval or h) / h))
+        rows = ctx.n_steps // self.every + 2
+        self._t = np.zeros(rows)
+        self._d = np.zeros((rows, len(self.columns)))
+        self._k = 0
+        self._last_n = -1
+        self._last_recorded = -1
+
+    def observe(self, n: int, t: float, values: np.ndarray) -> None:
+        self._last_n = n
+        if n % self.every == 0:
+            self._store(n, t, values)
+        return None
+
+    def _store(self, n: int, t: float, values: np.ndarray) -> None:
+        if self._k >= self._t.size:  # only if the run is longer than planned
+            self._t = np.concatenate([self._t, np.zeros(self._t.size)])
+            self._d = np.concatenate([self._d, np.zeros_like(self._d)])
+        self._t[self._k] = t
+        self._d[self._k] = values[self.idx]
+        self._k += 1
+        self._last_recorded = n
+
+    def finish(self, n: int, t: float, values: np.ndarray) -> None:
+        # keep the last observed point (the stop or fall time) even off the recording grid
+        if self._last_n >= 0 and self._last_recorded != self._last_n and n == self._last_n:
+            self._store(n, t, values)
+        self.time = self._t[: self._k].copy()
+        self.data = self._d[: self._k].copy()
+
+    def summary(self) -> dict:
+        return {"recorded_samples": int(self.time.size), "record_interval_s": self.every * 0 + self.interval}
+
+
+class TrackingMetric(Observer):
+    """Eq. 4: ∫ Σ_i (φ_ref,i − φ_i)² dt over the 7 segment angles; RMS per segment and overall (degrees)."""
+
+    name = "tracking"
+
+    def __init__(
+        self,
+        body: str = "body",
+        controller: str = "controller",
+        hat_ref: str = "residual.phiRef",
+        reference: Callable[[float], np.ndarray] | None = None,
+    ):
+        self.body, self.controller, self.hat_ref_name, self.reference = body, controller, hat_ref, reference
+        self.available = False
+        self.note = ""
+
+    def variables(self, has) -> Sequence[str]:
+        seg = [f"{self.body}.q[{i}]" for i in range(3, 10)]
+        if not all(has(v) for v in seg):
+            self.note = f"{self.body}.q[3..9] not available"
+            return ()
+        if self.reference is not None:
+            self.available, self.use_hat = True, True
+            return seg
+        refs = [f"{self.controller}.thetaRef[{j}]" for j in range(1, 7)]
+        if not all(has(v) for v in refs):
+            self.note = f"{self.controller}.thetaRef[1..6] not available"
+            return ()
+        self.available = True
+        self.use_hat = has(self.hat_ref_name)
+        if not self.use_hat:
+            self.note = f"{self.hat_ref_name} not available: HAT left out of Eq. 4"
+        return seg + refs + ([self.hat_ref_name] if self.use_hat else [])
+
+    def start(self, ctx: ObserverContext) -> None:
+        if not self.available:
+            return
+        self.i_seg = ctx.index([f"{self.body}.q[{i}]" for i in range(3, 10)])
+        if self.reference is None:
+            self.i_ref = ctx.index([f"{self.controller}.thetaRef[{j}]" for j in range(1, 7)])
+            self.i_hat = ctx.index([self.hat_ref_name])[0] if self.use_hat else None
+        self.integral = _Integral(7, ctx.step)
+        self.ref = np.zeros(7)
+
+    def reference_segments(self, t: float, values: np.ndarray) -> np.ndarray:
+        """Reference segment angles at t (rad): chain sums of the controller's joint references."""
+        if self.reference is not None:
+            return np.asarray(self.reference(t), dtype=float)
+        th = values[self.i_ref]
+        hat = values[self.i_hat] if self.i_hat is not None else values[self.i_seg[0]]
+        r = self.ref
+        r[0] = hat
+        r[1] = hat + th[0]
+        r[2] = r[1] + th[1]
+        r[3] = r[2] + th[2]
+        r[4] = hat + th[3]
+        r[5] = r[4] + th[4]
+        r[6] = r[5] + th[5]
+        return r
+
+    def observe(self, n: int, t: float, values: np.ndarray) -> None:
+        if self.available:
+            e = self.reference_segments(t, values) - values[self.i_seg]
+            self.integral.add(e * e)
+        return None
+
+    def summary(self) -> dict:
+        if not self.available or self.integral.duration() == 0:
+            return {"tracking_rms_deg": None, "eq4_integral_rad2s": None, "tracking_note": self.note or None}
+        integ = self.integral.value()
+        if not self.use_hat:
+            integ[0] = 0.0
+        segs = [k for k, s in enumerate(SEGMENTS) if self.use_hat or s != "HAT"]
+        rms = np.degrees(np.sqrt(np.maximum(integ, 0.0) / self.integral.duration()))
+        per = {SEGMENTS[k]: float(rms[k]) for k in segs}
+        per["overall"] = float(math.sqrt(np.mean([rms[k] ** 2 for k in segs])))
+        return {
+            "tracking_rms_deg": per,
+            "eq4_integral_rad2s": float(integ[segs].sum()),
+            "tracking_note": self.note or None,
+        }
+
+
+class AnkleMetric(Observer):
+    """Eq. 7: ∫ (θ_ankle,normal − θ_ankle,prosthesis)² dt, the normal ankle being the controller's
+    reference for that joint (thetaRef[j]); RMS in degrees."""
+
+    name = "ankle"
+
+    def __init__(self, joint: int, body: str = "body", controller: str = "controller"):
+        self.joint, self.body, self.controller = joint, body, controller
+        self.available = False
+
+    def variables(self, has) -> Sequence[str]:
+        names = [f"{self.body}.theta[{self.joint}]", f"{self.controller}.thetaRef[{self.joint}]"]
+        self.available = all(has(v) for v in names)
+        return names if self.available else ()
+
+    def start(self, ctx: ObserverContext) -> None:
+        if self.available:
+            self.i_th, self.i_ref = ctx.index(
+                [f"{self.body}.theta[{self.joint}]", f"{self.controller}.thetaRef[{self.joint}]"]
+            )
+            self.integral = _Integral(1, ctx.step)
+            self._e = np.zeros(1)
+
+    def observe(self, n: int, t: float, values: np.ndarray) -> None:
+        if self.available:
+            e = values[self.i_ref] - values[self.i_th]
+            self._e[0] = e * e
+            self.integral.add(self._e)
+        return None
+
+    def summary(self) -> dict:
+        if not self.available or self.integral.duration() == 0:
+            return {"ankle_rms_deg": None, "eq7_integral_rad2s": None}
+        v = float(self.integral.value()[0])
+        return {
+            "ankle_rms_deg": math.degrees(math.sqrt(max(v, 0.0) / self.integral.duration())),
+            "eq7_integral_rad2s": v,
+            "prosthetic_joint": JOINTS[self.joint - 1],
+        }
+
+
+def _body_weight(ctx: ObserverContext, body: str) -> float | None:
+    names = [f"{body}.{m}" for m in BODY_MASSES]
+    if not all(ctx.has(n) for n in names):
+        return None
+    g = ctx.get(f"{body}.g") if ctx.has(f"{body}.g") else 9.81
+    return sum(ctx.get(n) for n in names) * abs(g)
+
+
+class ResidualMetric(Observer):
+    """Peak and RMS of the pelvis residual force magnitude |(Fx, Fy)| (N, and in body weights) and of the
+    residual HAT torque (N·m), from what the body actually applied (`resApplied`)."""
+
+    name = "residual"
+
+    def __init__(self, body: str = "body"):
+        self.body = body
+        self.available = False
+
+    def variables(self, has) -> Sequence[str]:
+        names = [f"{self.body}.resApplied[{i}]" for i in (1, 2, 3)]
+        self.available = all(has(v) for v in names)
+        return names if self.available else ()
+
+    def start(self, ctx: ObserverContext) -> None:
+        self.bw = _body_weight(ctx, self.body)
+        if self.available:
+            self.idx = ctx.index([f"{self.body}.resApplied[{i}]" for i in (1, 2, 3)])
+            self.integral = _Integral(2, ctx.step)
+            self.peak_f = self.peak_m = 0.0
+            self._sq = np.zeros(2)
+
+    def observe(self, n: int, t: float, values: np.ndarray) -> None:
+        if self.available:
+            fx, fy, m = values[self.idx]
+            f2 = fx * fx + fy * fy
+            self._sq[0] = f2
+            self._sq[1] = m * m
+            self.integral.add(self._sq)
+            if f2 > self.peak_f:
+                self.peak_f = f2
+            if abs(m) > self.peak_m:
+                self.peak_m = abs(m)
+        return None
+
+    def summary(self) -> dict:
+        out = {"body_weight_N": self.bw}
+        if not self.available or self.integral.duration() == 0:
+            out.update(residual_peak_N=None, residual_rms_N=None, residual_peak_bw=None)
+            return out
+        ms = self.integral.value() / self.integral.duration()
+        peak = math.sqrt(self.peak_f)
+        out.update(
+            residual_peak_N=peak,
+            residual_rms_N=math.sqrt(max(ms[0], 0.0)),
+            residual_peak_bw=peak / self.bw if self.bw else None,
+            residual_torque_peak_Nm=self.peak_m,
+            residual_torque_rms_Nm=math.sqrt(max(ms[1], 0.0)),
+        )
+        return out
+
+
+class GRFMetric(Observer):
+    """Peak vertical ground reaction force per foot (N and body weights)."""
+
+    name = "grf"
+
+    def __init__(self, body: str = "body"):
+        self.body = body
+
+    def variables(self, has) -> Sequence[str]:
+        names = [f"{self.body}.grfR[2]", f"{self.body}.grfL[2]"]
+        self.available = all(has(v) for v in names)
+        return names if self.available else ()
+
+    def start(self, ctx: ObserverContext) -> None:
+        self.bw = _body_weight(ctx, self.body)
+        if self.available:
+            self.idx = ctx.index([f"{self.body}.grfR[2]", f"{self.body}.grfL[2]"])
+            self.peak = [0.0, 0.0]
+
+    def observe(self, n: int, t: float, values: np.ndarray) -> None:
+        if self.available:
+            r, l_ = values[self.idx]
+            if r > self.peak[0]:
+                self.peak[0] = float(r)
+            if l_ > self.peak[1]:
+                self.peak[1] = float(l_)
+        return None
+
+    def summary(self) -> dict:
+        if not self.available:
+            return {"grf_peak_N": None, "grf_peak_bw": None}
+        p = max(self.peak)
+        return {
+            "grf_peak_N": p,
+            "grf_peak_bw": p / self.bw if self.bw else None,
+            "grf_peak_bw_right": self.peak[0] / self.bw if self.bw else None,
+            "grf_peak_bw_left": self.peak[1] / self.bw if self.bw else None,
+        }
+
+
+class StrideCounter(Observer):
+    """Counts right foot strikes (rising edges of body.contactR after at least `min_flight` s off the
+    ground, so contact chatter does not count); completed strides = strikes − 1."""
+
+    name = "strides"
+
+    def __init__(self, body: str = "body", signal: str = "contactR", min_flight: float = 0.05):
+        self.name_sig = f"{body}.{signal}"
+        self.min_flight = min_flight
+        self.strikes: list[float] = []
+
+    def variables(self, has) -> Sequence[str]:
+        self.available = has(self.name_sig)
+        return [self.name_sig] if self.available else ()
+
+    def start(self, ctx: ObserverContext) -> None:
+        self.strikes = []
+        if self.available:
+            self.i = int(ctx.index([self.name_sig])[0])
+            self.in_contact: bool | None = None
+            self.left_ground = -math.inf
+
+    def observe(self, n: int, t: float, values: np.ndarray) -> None:
+        if not self.available:
+            return None
+        c = values[self.i] > 0.5
+        if self.in_contact is None:
+            self.in_contact = c
+        elif c and not self.in_contact:
+            if t - self.left_ground >= self.min_flight:
+                self.strikes.append(t)
+            self.in_contact = True
+        elif not c and self.in_contact:
+            self.in_contact = False
+            self.left_ground = t
+        return None
+
+    def summary(self) -> dict:
+        if not self.available:
+            return {"strides": None, "right_foot_strikes_s": None}
+        return {"strides": max(len(self.strikes) - 1, 0), "right_foot_strikes_s": list(self.strikes)}
+
+
+class FallDetector(Observer):
+    """Stops the run when the hip drops below `min_hip_height` (default: `hip_fraction` of its initial
+    height), the HAT leans more than `max_hat_deg` from vertical, or a watched value is not finite."""
+
+    name = "fall"
+
+    def __init__(
+        self,
+        body: str = "body",
+        min_hip_height: float | None = None,
+        hip_fraction: float = 0.6,
+        max_hat_deg: float = 60.0,
+    ):
+        self.body = body
+        self.min_hip_height, self.hip_fraction, self.max_hat = (
+            min_hip_height,
+            hip_fraction,
+            math.radians(max_hat_deg),
+        )
+        self.fell, self.fall_time, self.fall_reason = False, None, None
+
+    def variables(self, has) -> Sequence[str]:
+        names = [f"{self.body}.q[{i}]" for i in range(1, 10)]
+        self.available = all(has(v) for v in names)
+        return names if self.available else ()
+
+    def start(self, ctx: ObserverContext) -> None:
+        self.fell, self.fall_time, self.fall_reason = False, None, None
+        if self.available:
+            self.idx = ctx.index([f"{self.body}.q[{i}]" for i in range(1, 10)])
+            self.threshold = self.min_hip_height
+
+    def observe(self, n: int, t: float, values: np.ndarray) -> str | None:
+        if not self.available:
+            return None
+        q = values[self.idx]
+        y, phi = q[1], q[2]
+        if self.threshold is None:
+            self.threshold = self.hip_fraction * y
+        reason = None
+        if not np.isfinite(q).all():
+            reason = "non-finite body state"
+        elif y < self.threshold:
+            reason = f"hip height {y:.3f} m below {self.threshold:.3f} m"
+        elif abs(phi) > self.max_hat:
+            reason = f"HAT angle {math.degrees(phi):.1f} deg beyond ±{math.degrees(self.max_hat):.0f} deg"
+        if reason:
+            self.fell, self.fall_time, self.fall_reason = True, t, reason
+        return reason
+
+    def summary(self) -> dict:
+        return {"fell": self.fell, "fall_time": self.fall_time, "fall_reason": self.fall_reason}
+
+
+def prosthetic_joints(system, body: str = "body", controller: str = "controller") -> list[int]:
+    """Joints (1-based) whose body.tau0[j] is driven by a unit other than the controller."""
+    out = []
+    for c in system.connections:
+        if c.end_element == body and c.end_connector.startswith("tau0[") and c.start_element != controller:
+            out.append(int(c.end_connector[5:-1]))
+    return sorted(set(out))
+
+
+def default_observers(system, **options) -> list[Observer]:
+    """The study's metrics for a system: Eq. 4 tracking, Eq. 7 per prosthetic ankle, residuals, GRF, strides,
+    fall detection. `options` go to FallDetector (min_hip_height, hip_fraction, max_hat_deg) and
+    TrackingMetric (hat_ref, reference)."""
+    fall_opts = {k: options.pop(k) for k in ("min_hip_height", "hip_fraction", "max_hat_deg") if k in options}
+    track_opts = {k: options.pop(k) for k in ("hat_ref", "reference") if k in options}
+    if options:
+        from pyorchestrate.errors import UserError
+
+        raise UserError(f"unknown metric option(s): {', '.join(options)}")
+    obs: list[Observer] = [TrackingMetric(**track_opts)]
+    obs += [AnkleMetric(j) for j in prosthetic_joints(system) if j in (3, 6)]
+    obs += [ResidualMetric(), GRFMetric(), StrideCounter(), FallDetector(**fall_opts)]
+    return obs
+
+
+def default_record(system) -> list[str]:
+    """Every output of every unit (what result.csv holds by default)."""
+    names = []
+    for unit in system.components:
+        for v in system.interface(unit).of_causality("output"):
+            if v.type == "Real":
+                names.append(f"{unit}.{v.name}")
+    return names
