@@ -90,3 +90,17 @@ def test_hip_reference_consistent_with_speed_and_grf(speed: float) -> None:
     # at measured speeds the data's stride impulse is within 1 % of body weight x stride time
     if speed in (3.0, 4.0):
         assert abs(ref.hip.vgrf_scale - 1.0) < 0.01
+
+
+def test_segment_references_follow_q_order_and_left_leg_lag() -> None:
+    ref = reference_for_speed(3.0)
+    seg = ref.segment_series()
+    assert list(seg) == ["HAT", "thighR", "shankR", "footR", "thighL", "shankL", "footL"]
+    t = np.linspace(0, ref.stride_time, 60)
+    half = ref.stride_time / 2
+    np.testing.assert_allclose(seg["shankL"].value(t), seg["shankR"].value(t - half), atol=1e-12)
+    # forward-leaning trunk through the whole cycle: φ_HAT < 0 (clockwise)
+    assert np.all(seg["HAT"].value(t) < 0)
+    # the order-6 knee reference is the shank minus thigh series
+    knee = ref.model_series("theta_knee")
+    np.testing.assert_allclose(knee.value(t), seg["shankR"].value(t) - seg["thighR"].value(t), atol=1e-12)

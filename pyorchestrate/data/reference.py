@@ -230,6 +230,12 @@ class Reference:
         """A model-convention series in radians (`phi_HAT`, `theta_knee`, ...; right leg, ψ = ω t)."""
         return self.model_fits[name].series.scaled(math.pi / 180.0)
 
+    def segment_series(self) -> dict[str, FourierSeries]:
+        """The 7 model segment-angle references (rad) in q order (conventions.SEGMENTS), left = right + T/2."""
+        right = [self.model_series(k) for k in ("phi_thigh", "phi_shank", "phi_foot")]
+        series = [self.model_series("phi_HAT"), *right, *(s.half_cycle() for s in right)]
+        return dict(zip(cv.SEGMENTS, series, strict=True))
+
     def controller_parameters(self, phase: float = 0.0) -> dict[str, float]:
         """JointController FMU parameters (a0[6], a[6,6], bcoef[6,6], omega, phase), radians."""
         return controller_parameters(
@@ -276,6 +282,7 @@ class Reference:
             "subject": {"mass": self.subject.mass, "height": self.subject.height, "sex": self.subject.sex},
             "curves": curves,
             "model_curves": model,
+            "segment_references": {k: v.to_dict() for k, v in self.segment_series().items()},
             "controller_parameters": self.controller_parameters(),
             "warnings": list(self.warnings),
             "notes": list(self.notes),
