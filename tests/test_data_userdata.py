@@ -161,3 +161,12 @@ def test_inconsistent_joint_and_segment_columns_rejected(tmp_path: Path) -> None
     p.write_text("# speed_ms: 3\n# stride_time_s: 0.7\n" + header + "\n" + "\n".join(rows) + "\n")
     with pytest.raises(UserError, match="ankle_dorsi_deg.*sign conventions"):
         load_cycle(p)
+
+
+def test_file_without_grf_uses_shipped_shape_for_hip(tmp_path: Path) -> None:
+    path = write_user_file(tmp_path / "nogrf.csv", mutate=_drop("vgrf_bw"))
+    cycle = load_cycle(path)
+    ref = reference_for_speed(data=cycle)
+    assert "vgrf" not in cycle.mean  # the caller's cycle is left as it was
+    assert ref.hip is not None and any("no vgrf_bw" in n for n in ref.notes)
+    assert ref.residual_parameters()["vRef"] == 3.0

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -357,6 +357,9 @@ def reference_for_speed(
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ExtrapolationWarning)
             shipped = interpolate_cycle(cycle.speed)
+        cycle = replace(
+            cycle, mean=dict(cycle.mean), notes=list(cycle.notes)
+        )  # never mutate the caller's cycle
         cycle.mean["vgrf"] = np.interp(cycle.pct, shipped.pct, shipped.mean["vgrf"])
         cycle.notes.append(
             f"{cycle.source} has no vgrf_bw: the shipped vertical GRF shape at {cycle.speed:g} m/s is used for the "
