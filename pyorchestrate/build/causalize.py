@@ -211,7 +211,7 @@ def to_ode(flat: FlatModel) -> Ode:
         blocks.append(len(cols))
     wexpr = ca.vertcat(*wsol) if wsol else ca.SX(0, 1)
     nx = xv.numel()
-    xdot = wexpr[:nx]
+    xdot = wexpr[:nx] if nx else ca.SX(0, 1)
 
     comments = flat.comments
     states = _vars(mx_x, model.states, comments, None)

@@ -17,7 +17,17 @@ from pyorchestrate.build import causalize, emit, frontend
 from pyorchestrate.errors import BuildError
 
 # -Wno-type-limits: with NX == 0 the generic value-reference range checks compare against 0
-CFLAGS = ["-O2", "-std=c99", "-fPIC", "-shared", "-fvisibility=hidden", "-Wall", "-Wextra", "-Werror", "-Wno-type-limits"]
+CFLAGS = [
+    "-O2",
+    "-std=c99",
+    "-fPIC",
+    "-shared",
+    "-fvisibility=hidden",
+    "-Wall",
+    "-Wextra",
+    "-Werror",
+    "-Wno-type-limits",
+]
 # CasADi's generated code has unused-parameter patterns; everything else stays an error
 MODEL_CFLAGS = [
     "-Wno-unused-parameter",
