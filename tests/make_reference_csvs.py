@@ -37,8 +37,12 @@ MODEL_NAMES = (
     "MonolithicAmputee",
 )
 
-# Standing pose of the default Body: all segment angles 0, heels and toes 1 mm above the ground.
-STAND_Y = 0.4244 + 0.4426 + 0.0683 + 0.001
+# Default Body geometry used to place it on the ground (thigh + shank length, ankle height above the sole).
+LEG_LENGTH_THIGH = 0.4244
+LEG_LENGTH_SHANK = 0.4426
+LEG_LENGTH = LEG_LENGTH_THIGH + LEG_LENGTH_SHANK
+ANKLE_HEIGHT = 0.0683
+STAND_LEAN = 0.07  # rad: whole body inclined forward about the ankles, COM over the middle of the feet
 
 
 def fmu_path(name: str) -> Path:
@@ -164,10 +168,12 @@ def run_cs(
         s.freeInstance()
 
 
-def stand_params(drop: float = 0.001) -> dict[str, float]:
-    """Start values of the standing pose of the default Body, heel/toe points `drop` above the ground."""
-    p = {f"q[{i}]": 0.0 for i in range(1, 10)}
-    p["q[2]"] = STAND_Y - 0.001 + drop
+def stand_params(drop: float = 0.001, lean: float = STAND_LEAN) -> dict[str, float]:
+    """Start values of a standing pose of the default Body: straight legs and trunk inclined forward by
+    `lean` about the ankles, feet flat, heel and toe points `drop` above the ground, at rest."""
+    q = [0.0, ANKLE_HEIGHT + LEG_LENGTH * np.cos(lean) + drop, -lean, -lean, -lean, 0.0, -lean, -lean, 0.0]
+    p = {f"q[{i + 1}]": v for i, v in enumerate(q)}
+    p.update({f"qd[{i}]": 0.0 for i in range(1, 10)})
     return p
 
 
@@ -304,8 +310,12 @@ def scenario_residual(fmu: Fmu) -> tuple[list[str], np.ndarray]:
 
 
 MONO_OUTPUTS = (
-    expand("q", 9) + expand("qd", 9) + expand("tauApplied", 6) + expand("resApplied", 3)
-    + expand("grfR", 2) + expand("grfL", 2)
+    expand("q", 9)
+    + expand("qd", 9)
+    + expand("tauApplied", 6)
+    + expand("resApplied", 3)
+    + expand("grfR", 2)
+    + expand("grfL", 2)
 )
 
 

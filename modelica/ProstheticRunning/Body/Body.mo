@@ -39,10 +39,10 @@ model Body "Planar 7-segment, 9-DOF running body with heel/toe ground contact an
   parameter Real toeY[2](each unit = "m") = {-0.0683, -0.0683} "Toe contact point y in the foot frame [R, L]";
   parameter Real g(unit = "m/s2") = 9.81 "Gravitational acceleration";
   // ---- contact and friction ----
-  parameter Real kContact(unit = "N/m1.5") = 5e6 "Hunt-Crossley stiffness per contact point, Fy = k*pen^1.5*(1 - d*vy)";
+  parameter Real kContact(unit = "N/m1.5") = 2e6 "Hunt-Crossley stiffness per contact point, Fy = k*pen^1.5*(1 - d*vy)";
   parameter Real dContact(unit = "s/m") = 1.0 "Hunt-Crossley damping factor (dissipation per unit penetration rate)";
   parameter Real muFriction(unit = "1") = 0.8 "Coulomb friction coefficient";
-  parameter Real vFriction(unit = "m/s") = 0.05 "Friction regularisation velocity (tanh)";
+  parameter Real vFriction(unit = "m/s") = 0.1 "Friction regularisation velocity (tanh)";
 
   // ---- inputs: actuator channels (impedance form) and the latch ----
   input Real tau0[6](each start = 0, each unit = "N.m") "Joint channel torque at the communication point (hipR, kneeR, ankleR, hipL, kneeL, ankleL)";

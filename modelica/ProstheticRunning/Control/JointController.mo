@@ -5,8 +5,8 @@ model JointController "PD tracking of order-6 Fourier joint references (Eq. 3), 
   // The left-leg coefficients are supplied already shifted by half a cycle. Defaults: Hamner & Delp (2013) 3.0 m/s
   // mean running kinematics (stride 0.716 s) fitted to order 6 (docs/models.md); joint 3 (right ankle) is enabled,
   // set enable[3] = 0 to leave it to a prosthesis.
-  parameter Real K[6](each unit = "N.m/rad") = {400, 400, 300, 400, 400, 300} "Proportional gains (hipR, kneeR, ankleR, hipL, kneeL, ankleL)";
-  parameter Real C[6](each unit = "N.m.s/rad") = {20, 20, 10, 20, 20, 10} "Derivative gains";
+  parameter Real K[6](each unit = "N.m/rad") = {1500, 1500, 800, 1500, 1500, 800} "Proportional gains (hipR, kneeR, ankleR, hipL, kneeL, ankleL)";
+  parameter Real C[6](each unit = "N.m.s/rad") = {60, 60, 30, 60, 60, 30} "Derivative gains";
   parameter Real enable[6](each unit = "1") = {1, 1, 1, 1, 1, 1} "Per-joint enable (1 = tracked, 0 = channel off)";
   parameter Real omegaGait(unit = "rad/s") = 8.7754 "Gait cycle angular frequency 2 pi / stride time";
   parameter Real phase(unit = "rad") = 0 "Reference phase at time 0";

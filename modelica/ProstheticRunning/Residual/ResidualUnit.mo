@@ -14,11 +14,11 @@ model ResidualUnit "Pelvis residual (assist) actuators: PD on hip forward veloci
   parameter Real omega(unit = "rad/s") = 8.7754 "Gait cycle angular frequency";
   parameter Real phase(unit = "rad") = 0 "Reference phase at time 0";
   parameter Real kx(unit = "N/m") = 0 "Forward position gain (reference x = vRef*time; 0 by default)";
-  parameter Real bx(unit = "N.s/m") = 500 "Forward velocity gain";
-  parameter Real ky(unit = "N/m") = 5000 "Hip height gain";
-  parameter Real by(unit = "N.s/m") = 500 "Hip vertical velocity gain";
-  parameter Real kphi(unit = "N.m/rad") = 500 "HAT angle gain";
-  parameter Real bphi(unit = "N.m.s/rad") = 50 "HAT angular velocity gain";
+  parameter Real bx(unit = "N.s/m") = 1000 "Forward velocity gain";
+  parameter Real ky(unit = "N/m") = 20000 "Hip height gain";
+  parameter Real by(unit = "N.s/m") = 1000 "Hip vertical velocity gain";
+  parameter Real kphi(unit = "N.m/rad") = 2000 "HAT angle gain";
+  parameter Real bphi(unit = "N.m.s/rad") = 200 "HAT angular velocity gain";
   input Real q[9](each start = 0) "Body generalised coordinates [m, m, rad x7]";
   input Real qd[9](each start = 0) "Body generalised velocities [m/s, m/s, rad/s x7]";
   output Real res0[3] "Residual channel at the communication point: x force [N], y force [N], HAT moment [N.m]";
