@@ -194,6 +194,12 @@ class Slave:
     def terminate(self) -> None:
         """End the current run (the instance stays; the next setup() resets it)."""
 
+    raw_step: tuple[Callable, object] | None = None  # FmuSlave: (fmi2DoStep, component)
+
+    def _check(self, status: int, function: str) -> None:
+        if status:
+            raise FMIError(self.name, function, self.time, "", status)
+
     def close(self) -> None:
         """Release the instance and everything it holds."""
 
@@ -221,7 +227,9 @@ def check_parameters(slave: Slave, parameters: Mapping[str, float]) -> None:
     """Raise UserError if a parameter is unknown, not settable before initialisation, or not finite."""
     for name, value in parameters.items():
         var = slave._var(name)
-        if var.causality not in ("parameter", "input") and var.initial not in ("exact", "approx"):
+        if var.variability == "constant" or (
+            var.causality not in ("parameter", "input") and var.initial not in ("exact", "approx")
+        ):
             raise UserError(
                 f"{slave.interface.source}: '{slave.name}.{name}' is a {var.causality} variable, "
                 "expected a parameter (or input/start value) to set"
@@ -373,7 +381,10 @@ class FmuSlave(Slave):
                 raise UserError(
                     f"{self.path}: '{self.name}.{n}' is {var.type}; only Real variables are exchanged"
                 )
-            if for_set and var.causality in ("output", "calculatedParameter", "independent"):
+            if for_set and (
+                var.causality in ("calculatedParameter", "independent")
+                or (var.causality == "output" and var.initial not in ("exact", "approx"))
+            ):
                 raise UserError(f"{self.path}: '{self.name}.{n}' is an {var.causality} and cannot be set")
             refs.append(var.value_reference)
         return (ctypes.c_uint * max(len(refs), 1))(*refs)
@@ -393,6 +404,7 @@ class FmuSlave(Slave):
                 check(status, "fmi2GetReal")
 
         read.keep = keep  # type: ignore[attr-defined]
+        read.raw = (fn, (comp, vrs, n, ptr))  # type: ignore[attr-defined]  # for the master's inner loop
         return read
 
     def writer(self, names: Sequence[str], src: np.ndarray) -> Accessor:
@@ -409,7 +421,14 @@ class FmuSlave(Slave):
                 check(status, "fmi2SetReal")
 
         write.keep = src  # type: ignore[attr-defined]
+        write.raw = (fn, (comp, vrs, n, ptr))  # type: ignore[attr-defined]
         return write
+
+    @property
+    def raw_step(self) -> tuple[Callable, ctypes.c_void_p]:
+        """(fmi2DoStep, component) for the master's inner loop: call fn(component, t, h, 1), then
+        `_check(status, "fmi2DoStep")` on a non-zero status after setting `time = t`."""
+        return self._do_step_fn, self._component
 
     def do_step(self, t: float, h: float) -> None:
         self.time = t

@@ -267,6 +267,17 @@ class Execution:
             units[du].inputs.append(dv)
             units[du].input_src.append(manip_slices[mi].start + ci)
         order = self._order(units, conns, is_ft) if self.algorithm == "gauss-seidel" else list(units)
+        if self.algorithm == "gauss-seidel":
+            # a unit's state outputs need an extra read right after doStep only if a unit visited no later
+            # than itself in the exchange (or itself, through a self-connection) consumes them; otherwise
+            # they are read together with its feedthrough outputs (one FMI call less per step)
+            pos = {name: i for i, name in enumerate(order)}
+            early = {su for su, sv, du, _ in conns if pos[du] <= pos[su] and not is_ft(su, sv)}
+            for name, u in units.items():
+                if u.pre and name not in early:
+                    u.post, u.pre = u.pre + u.post, []
+                    u.post_slice = slice(u.pre_slice.start, u.post_slice.stop)
+                    u.pre_slice = slice(u.pre_slice.start, u.pre_slice.start)
         return units, order, slots, k, manip_slices
 
     def _order(self, units, conns, is_ft) -> list[str]:
@@ -359,31 +370,39 @@ class Execution:
             manips = [(m, values[s]) for m, s in zip(self.manipulators, manip_slices, strict=True)]
             for m, _ in manips:
                 m.start(t0, h)
-            stepping = [(u.slave, pre.get(name)) for name, u in units.items()]
-            if self.algorithm == "gauss-seidel":
-                exchange = [(put.get(name), post.get(name)) for name in order]
-                for _, rd in stepping:
-                    if rd is not None:
-                        rd()
-            else:
-                exchange = [(put.get(name), None) for name in order]
-                for name in units:
-                    for rd in (pre.get(name), post.get(name)):
-                        if rd is not None:
-                            rd()
-                stepping = [(units[nm].slave, _chain(pre.get(nm), post.get(nm))) for nm in units]
+            gs = self.algorithm == "gauss-seidel"
+            exchange = []
+            for name in order:
+                u = units[name]
+                idx, buf, wf, wa = None, None, None, ()
+                if name in put:
+                    idx, buf, write = put[name]
+                    wf, wa = _raw(write)
+                rf, ra = _raw(post[name]) if gs and name in post else (None, ())
+                exchange.append((idx, buf, wf, wa, rf, ra, u.slave))
+            stepping = []
+            for name, u in units.items():
+                reads = [pre.get(name)] if gs else [pre.get(name), post.get(name)]
+                raw = u.slave.raw_step
+                stepping.append((u.slave, raw, tuple(_raw(r) for r in reads if r is not None)))
+                for r in reads:  # values at t0, as after a step
+                    if r is not None:
+                        r()
             take = np.take
             while True:
                 t = t0 + n * h
                 for m, out in manips:
                     m.apply(n, t, out)
-                for pw, rd in exchange:
-                    if pw is not None:
-                        idx, buf, write = pw
+                for idx, buf, wf, wa, rf, ra, slave in exchange:
+                    if wf is not None:
                         take(values, idx, out=buf)
-                        write()
-                    if rd is not None:
-                        rd()
+                        st = wf(*wa)
+                        if st:
+                            slave._check(st, "fmi2SetReal")
+                    if rf is not None:
+                        st = rf(*ra)
+                        if st:
+                            slave._check(st, "fmi2GetReal")
                 reason = None
                 for obs in observers:
                     r = obs.observe(n, t, values)
@@ -392,10 +411,18 @@ class Execution:
                 if reason is not None or n >= n_steps:
                     report.stop_reason = reason
                     break
-                for slave, rd in stepping:
-                    slave.do_step(t, h)
-                    if rd is not None:
-                        rd()
+                for slave, raw, reads in stepping:
+                    if raw is None:
+                        slave.do_step(t, h)
+                    else:
+                        st = raw[0](raw[1], t, h, 1)
+                        if st:
+                            slave.time = t
+                            slave._check(st, "fmi2DoStep")
+                    for rf, ra in reads:
+                        st = rf(*ra)
+                        if st:
+                            slave._check(st, "fmi2GetReal")
                 n += 1
         except FMIError as exc:
             report.error = exc
@@ -424,17 +451,10 @@ class Execution:
         return s is not None and var in s.interface.variables
 
 
-def _chain(a, b):
-    if a is None:
-        return b
-    if b is None:
-        return a
-
-    def both() -> None:
-        a()
-        b()
-
-    return both
+def _raw(accessor) -> tuple:
+    """(function, args) of an accessor: the raw ctypes call for FMU slaves, the closure itself otherwise."""
+    raw = getattr(accessor, "raw", None)
+    return raw if raw is not None else (accessor, ())
 
 
 # ------------------------------------------------------------------------------------ Simulation
@@ -536,7 +556,11 @@ class Simulation:
         record = self.record if self.record is not None else default_record(self.system)
         interval = self.record_interval if self.record_interval is not None else step
         recorder = Recorder(record, interval=interval)
-        observers = [recorder, *default_observers(self.system, **self.metrics), *extra_observers]
+        observers = [*default_observers(self.system, **self.metrics), *extra_observers]
+        if recorder.requested:
+            observers.insert(0, recorder)
+        else:
+            recorder.time, recorder.data = np.zeros(0), np.zeros((0, 0))
         report = ex.run(stop, step, parameters=params, observers=observers, on_error=on_error)
         summary: dict = {
             "system": str(self.system.path) if self.system.path else self.system.name,

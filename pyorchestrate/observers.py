@@ -39,7 +39,7 @@ def write_csv(path: str | os.PathLike, time: np.ndarray, columns: Sequence[str],
 
 
 class _Integral:
-    """Trapezoidal ∫ f dt over equally spaced communication points, vectorised over components."""
+    """Trapezoidal ∫ f dt over equally spaced communication points, fed in blocks of rows."""
 
     def __init__(self, size: int, h: float):
         self.h = h
@@ -49,11 +49,14 @@ class _Integral:
         self.count = 0
 
     def add(self, f: np.ndarray) -> None:
+        """f: (rows, size) integrand values at consecutive communication points."""
+        if f.shape[0] == 0:
+            return
         if self.first is None:
-            self.first = f.copy()
-        self.acc += f
-        self.last = f
-        self.count += 1
+            self.first = f[0].copy()
+        self.acc += f.sum(axis=0)
+        self.last = f[-1].copy()
+        self.count += f.shape[0]
 
     def value(self) -> np.ndarray:
         if self.count < 2 or self.first is None:
@@ -83,7 +86,7 @@ class Recorder(Observer):
 
     def start(self, ctx: ObserverContext) -> None:
         self.idx = ctx.index(self.columns)
-        h = ctx.step
+        h = self.h = ctx.step
         self.every = max(1, round((self.interval or h) / h))
         rows = ctx.n_steps // self.every + 2
         self._t = np.zeros(rows)
@@ -103,7 +106,7 @@ class Recorder(Observer):
             self._t = np.concatenate([self._t, np.zeros(self._t.size)])
             self._d = np.concatenate([self._d, np.zeros_like(self._d)])
         self._t[self._k] = t
-        self._d[self._k] = values[self.idx]
+        np.take(values, self.idx, out=self._d[self._k])
         self._k += 1
         self._last_recorded = n
 
@@ -115,23 +118,100 @@ class Recorder(Observer):
         self.data = self._d[: self._k].copy()
 
     def summary(self) -> dict:
-        return {"recorded_samples": int(self.time.size), "record_interval_s": self.every * 0 + self.interval}
+        return {"recorded_samples": int(self.time.size), "record_interval_s": self.every * self.h}
 
 
-class TrackingMetric(Observer):
-    """Eq. 4: ∫ Σ_i (φ_ref,i − φ_i)² dt over the 7 segment angles; RMS per segment and overall (degrees)."""
+class Metric:
+    """An online metric fed blocks of consecutive communication points by `MetricSet` (vectorised, so the
+    per-step cost is one row copy for all metrics together). Call order: variables(has), start(ctx),
+    update(t, block) repeatedly (block columns in variables() order), summary()."""
 
-    name = "tracking"
+    def variables(self, has) -> Sequence[str]:
+        return ()
+
+    def start(self, ctx: ObserverContext) -> None:
+        pass
+
+    def update(self, t: np.ndarray, block: np.ndarray) -> None:
+        pass
+
+    def summary(self) -> dict:
+        return {}
+
+
+class MetricSet(Observer):
+    """Buffers the union of its metrics' variables at every communication point and hands each metric
+    its columns in blocks of `chunk` rows (and the remainder at the end)."""
+
+    name = "metrics"
+
+    def __init__(self, metrics: Sequence[Metric], chunk: int = 512):
+        self.metrics = list(metrics)
+        self.chunk = chunk
+
+    def variables(self, has) -> Sequence[str]:
+        self.names: list[str] = []
+        self.cols: list[list[int]] = []
+        for m in self.metrics:
+            own = list(m.variables(has))
+            for v in own:
+                if v not in self.names:
+                    self.names.append(v)
+            self.cols.append([self.names.index(v) for v in own])
+        return self.names
+
+    def start(self, ctx: ObserverContext) -> None:
+        self.idx = ctx.index(self.names)
+        self.buf = np.zeros((self.chunk, len(self.names)))
+        self.tbuf = np.zeros(self.chunk)
+        self.k = 0
+        for m in self.metrics:
+            m.start(ctx)
+
+    def observe(self, n: int, t: float, values: np.ndarray) -> None:
+        k = self.k
+        np.take(values, self.idx, out=self.buf[k])
+        self.tbuf[k] = t
+        self.k = k + 1
+        if self.k == self.chunk:
+            self._flush()
+        return None
+
+    def _flush(self) -> None:
+        if self.k == 0:
+            return
+        block, t = self.buf[: self.k], self.tbuf[: self.k]
+        for m, cols in zip(self.metrics, self.cols, strict=True):
+            if cols:
+                m.update(t, block[:, cols])
+        self.k = 0
+
+    def finish(self, n: int, t: float, values: np.ndarray) -> None:
+        self._flush()
+
+    def summary(self) -> dict:
+        out: dict = {}
+        for m in self.metrics:
+            out.update(m.summary())
+        return out
+
+
+class TrackingMetric(Metric):
+    """Eq. 4: ∫ Σ_i (φ_ref,i − φ_i)² dt over the 7 segment angles; RMS per segment and overall (degrees).
+
+    `reference`, if given, is a vectorised function t (array) → (len(t), 7) reference segment angles (rad)
+    used instead of the units' reference outputs."""
 
     def __init__(
         self,
         body: str = "body",
         controller: str = "controller",
         hat_ref: str = "residual.phiRef",
-        reference: Callable[[float], np.ndarray] | None = None,
+        reference: Callable[[np.ndarray], np.ndarray] | None = None,
     ):
         self.body, self.controller, self.hat_ref_name, self.reference = body, controller, hat_ref, reference
         self.available = False
+        self.use_hat = False
         self.note = ""
 
     def variables(self, has) -> Sequence[str]:
@@ -153,43 +233,35 @@ class TrackingMetric(Observer):
         return seg + refs + ([self.hat_ref_name] if self.use_hat else [])
 
     def start(self, ctx: ObserverContext) -> None:
-        if not self.available:
-            return
-        self.i_seg = ctx.index([f"{self.body}.q[{i}]" for i in range(3, 10)])
-        if self.reference is None:
-            self.i_ref = ctx.index([f"{self.controller}.thetaRef[{j}]" for j in range(1, 7)])
-            self.i_hat = ctx.index([self.hat_ref_name])[0] if self.use_hat else None
         self.integral = _Integral(7, ctx.step)
-        self.ref = np.zeros(7)
 
-    def reference_segments(self, t: float, values: np.ndarray) -> np.ndarray:
-        """Reference segment angles at t (rad): chain sums of the controller's joint references."""
-        if self.reference is not None:
-            return np.asarray(self.reference(t), dtype=float)
-        th = values[self.i_ref]
-        hat = values[self.i_hat] if self.i_hat is not None else values[self.i_seg[0]]
-        r = self.ref
-        r[0] = hat
-        r[1] = hat + th[0]
-        r[2] = r[1] + th[1]
-        r[3] = r[2] + th[2]
-        r[4] = hat + th[3]
-        r[5] = r[4] + th[4]
-        r[6] = r[5] + th[5]
+    @staticmethod
+    def reference_segments(hat: np.ndarray, theta_ref: np.ndarray) -> np.ndarray:
+        """Reference segment angles (rows × 7) down the chain from the HAT and joint references (rad)."""
+        r = np.empty((hat.shape[0], 7))
+        r[:, 0] = hat
+        r[:, 1] = hat + theta_ref[:, 0]
+        r[:, 2] = r[:, 1] + theta_ref[:, 1]
+        r[:, 3] = r[:, 2] + theta_ref[:, 2]
+        r[:, 4] = hat + theta_ref[:, 3]
+        r[:, 5] = r[:, 4] + theta_ref[:, 4]
+        r[:, 6] = r[:, 5] + theta_ref[:, 5]
         return r
 
-    def observe(self, n: int, t: float, values: np.ndarray) -> None:
-        if self.available:
-            e = self.reference_segments(t, values) - values[self.i_seg]
-            self.integral.add(e * e)
-        return None
+    def update(self, t: np.ndarray, block: np.ndarray) -> None:
+        seg = block[:, :7]
+        if self.reference is not None:
+            ref = np.asarray(self.reference(t), dtype=float).reshape(len(t), 7)
+        else:
+            hat = block[:, 13] if self.use_hat else seg[:, 0]
+            ref = self.reference_segments(hat, block[:, 7:13])
+        e = ref - seg
+        self.integral.add(e * e)
 
     def summary(self) -> dict:
         if not self.available or self.integral.duration() == 0:
             return {"tracking_rms_deg": None, "eq4_integral_rad2s": None, "tracking_note": self.note or None}
         integ = self.integral.value()
-        if not self.use_hat:
-            integ[0] = 0.0
         segs = [k for k, s in enumerate(SEGMENTS) if self.use_hat or s != "HAT"]
         rms = np.degrees(np.sqrt(np.maximum(integ, 0.0) / self.integral.duration()))
         per = {SEGMENTS[k]: float(rms[k]) for k in segs}
@@ -201,11 +273,9 @@ class TrackingMetric(Observer):
         }
 
 
-class AnkleMetric(Observer):
+class AnkleMetric(Metric):
     """Eq. 7: ∫ (θ_ankle,normal − θ_ankle,prosthesis)² dt, the normal ankle being the controller's
     reference for that joint (thetaRef[j]); RMS in degrees."""
-
-    name = "ankle"
 
     def __init__(self, joint: int, body: str = "body", controller: str = "controller"):
         self.joint, self.body, self.controller = joint, body, controller
@@ -217,19 +287,11 @@ class AnkleMetric(Observer):
         return names if self.available else ()
 
     def start(self, ctx: ObserverContext) -> None:
-        if self.available:
-            self.i_th, self.i_ref = ctx.index(
-                [f"{self.body}.theta[{self.joint}]", f"{self.controller}.thetaRef[{self.joint}]"]
-            )
-            self.integral = _Integral(1, ctx.step)
-            self._e = np.zeros(1)
+        self.integral = _Integral(1, ctx.step)
 
-    def observe(self, n: int, t: float, values: np.ndarray) -> None:
-        if self.available:
-            e = values[self.i_ref] - values[self.i_th]
-            self._e[0] = e * e
-            self.integral.add(self._e)
-        return None
+    def update(self, t: np.ndarray, block: np.ndarray) -> None:
+        e = block[:, 1:2] - block[:, 0:1]
+        self.integral.add(e * e)
 
     def summary(self) -> dict:
         if not self.available or self.integral.duration() == 0:
@@ -250,11 +312,9 @@ def _body_weight(ctx: ObserverContext, body: str) -> float | None:
     return sum(ctx.get(n) for n in names) * abs(g)
 
 
-class ResidualMetric(Observer):
+class ResidualMetric(Metric):
     """Peak and RMS of the pelvis residual force magnitude |(Fx, Fy)| (N, and in body weights) and of the
     residual HAT torque (N·m), from what the body actually applied (`resApplied`)."""
-
-    name = "residual"
 
     def __init__(self, body: str = "body"):
         self.body = body
@@ -267,27 +327,19 @@ class ResidualMetric(Observer):
 
     def start(self, ctx: ObserverContext) -> None:
         self.bw = _body_weight(ctx, self.body)
-        if self.available:
-            self.idx = ctx.index([f"{self.body}.resApplied[{i}]" for i in (1, 2, 3)])
-            self.integral = _Integral(2, ctx.step)
-            self.peak_f = self.peak_m = 0.0
-            self._sq = np.zeros(2)
+        self.integral = _Integral(2, ctx.step)
+        self.peak_f = self.peak_m = 0.0
 
-    def observe(self, n: int, t: float, values: np.ndarray) -> None:
-        if self.available:
-            fx, fy, m = values[self.idx]
-            f2 = fx * fx + fy * fy
-            self._sq[0] = f2
-            self._sq[1] = m * m
-            self.integral.add(self._sq)
-            if f2 > self.peak_f:
-                self.peak_f = f2
-            if abs(m) > self.peak_m:
-                self.peak_m = abs(m)
-        return None
+    def update(self, t: np.ndarray, block: np.ndarray) -> None:
+        sq = np.empty((block.shape[0], 2))
+        sq[:, 0] = block[:, 0] ** 2 + block[:, 1] ** 2
+        sq[:, 1] = block[:, 2] ** 2
+        self.integral.add(sq)
+        self.peak_f = max(self.peak_f, float(sq[:, 0].max()))
+        self.peak_m = max(self.peak_m, float(np.abs(block[:, 2]).max()))
 
     def summary(self) -> dict:
-        out = {"body_weight_N": self.bw}
+        out: dict = {"body_weight_N": getattr(self, "bw", None)}
         if not self.available or self.integral.duration() == 0:
             out.update(residual_peak_N=None, residual_rms_N=None, residual_peak_bw=None)
             return out
@@ -303,13 +355,12 @@ class ResidualMetric(Observer):
         return out
 
 
-class GRFMetric(Observer):
+class GRFMetric(Metric):
     """Peak vertical ground reaction force per foot (N and body weights)."""
-
-    name = "grf"
 
     def __init__(self, body: str = "body"):
         self.body = body
+        self.available = False
 
     def variables(self, has) -> Sequence[str]:
         names = [f"{self.body}.grfR[2]", f"{self.body}.grfL[2]"]
@@ -318,41 +369,33 @@ class GRFMetric(Observer):
 
     def start(self, ctx: ObserverContext) -> None:
         self.bw = _body_weight(ctx, self.body)
-        if self.available:
-            self.idx = ctx.index([f"{self.body}.grfR[2]", f"{self.body}.grfL[2]"])
-            self.peak = [0.0, 0.0]
+        self.peak = np.zeros(2)
 
-    def observe(self, n: int, t: float, values: np.ndarray) -> None:
-        if self.available:
-            r, l_ = values[self.idx]
-            if r > self.peak[0]:
-                self.peak[0] = float(r)
-            if l_ > self.peak[1]:
-                self.peak[1] = float(l_)
-        return None
+    def update(self, t: np.ndarray, block: np.ndarray) -> None:
+        self.peak = np.maximum(self.peak, block.max(axis=0))
 
     def summary(self) -> dict:
         if not self.available:
             return {"grf_peak_N": None, "grf_peak_bw": None}
-        p = max(self.peak)
+        p = float(self.peak.max())
+        bw = self.bw
         return {
             "grf_peak_N": p,
-            "grf_peak_bw": p / self.bw if self.bw else None,
-            "grf_peak_bw_right": self.peak[0] / self.bw if self.bw else None,
-            "grf_peak_bw_left": self.peak[1] / self.bw if self.bw else None,
+            "grf_peak_bw": p / bw if bw else None,
+            "grf_peak_bw_right": float(self.peak[0]) / bw if bw else None,
+            "grf_peak_bw_left": float(self.peak[1]) / bw if bw else None,
         }
 
 
-class StrideCounter(Observer):
+class StrideCounter(Metric):
     """Counts right foot strikes (rising edges of body.contactR after at least `min_flight` s off the
     ground, so contact chatter does not count); completed strides = strikes − 1."""
-
-    name = "strides"
 
     def __init__(self, body: str = "body", signal: str = "contactR", min_flight: float = 0.05):
         self.name_sig = f"{body}.{signal}"
         self.min_flight = min_flight
         self.strikes: list[float] = []
+        self.available = False
 
     def variables(self, has) -> Sequence[str]:
         self.available = has(self.name_sig)
@@ -360,25 +403,21 @@ class StrideCounter(Observer):
 
     def start(self, ctx: ObserverContext) -> None:
         self.strikes = []
-        if self.available:
-            self.i = int(ctx.index([self.name_sig])[0])
-            self.in_contact: bool | None = None
-            self.left_ground = -math.inf
+        self.in_contact: bool | None = None
+        self.left_ground = -math.inf
 
-    def observe(self, n: int, t: float, values: np.ndarray) -> None:
-        if not self.available:
-            return None
-        c = values[self.i] > 0.5
+    def update(self, t: np.ndarray, block: np.ndarray) -> None:
+        c = block[:, 0] > 0.5
         if self.in_contact is None:
-            self.in_contact = c
-        elif c and not self.in_contact:
-            if t - self.left_ground >= self.min_flight:
-                self.strikes.append(t)
-            self.in_contact = True
-        elif not c and self.in_contact:
-            self.in_contact = False
-            self.left_ground = t
-        return None
+            self.in_contact = bool(c[0])
+        prev = np.concatenate([[self.in_contact], c[:-1]])
+        for i in np.nonzero(c != prev)[0]:
+            if c[i]:
+                if t[i] - self.left_ground >= self.min_flight:
+                    self.strikes.append(float(t[i]))
+            else:
+                self.left_ground = float(t[i])
+        self.in_contact = bool(c[-1])
 
     def summary(self) -> dict:
         if not self.available:
@@ -408,25 +447,26 @@ class FallDetector(Observer):
         self.fell, self.fall_time, self.fall_reason = False, None, None
 
     def variables(self, has) -> Sequence[str]:
-        names = [f"{self.body}.q[{i}]" for i in range(1, 10)]
+        names = [f"{self.body}.q[2]", f"{self.body}.q[3]"]
         self.available = all(has(v) for v in names)
         return names if self.available else ()
 
     def start(self, ctx: ObserverContext) -> None:
         self.fell, self.fall_time, self.fall_reason = False, None, None
         if self.available:
-            self.idx = ctx.index([f"{self.body}.q[{i}]" for i in range(1, 10)])
+            self.iy, self.iphi = (int(i) for i in ctx.index([f"{self.body}.q[2]", f"{self.body}.q[3]"]))
             self.threshold = self.min_hip_height
 
     def observe(self, n: int, t: float, values: np.ndarray) -> str | None:
         if not self.available:
             return None
-        q = values[self.idx]
-        y, phi = q[1], q[2]
+        y, phi = float(values[self.iy]), float(values[self.iphi])
         if self.threshold is None:
             self.threshold = self.hip_fraction * y
+        if y >= self.threshold and -self.max_hat <= phi <= self.max_hat:
+            return None  # the common case, decided with two comparisons (NaN fails both)
         reason = None
-        if not np.isfinite(q).all():
+        if not (math.isfinite(y) and math.isfinite(phi)):
             reason = "non-finite body state"
         elif y < self.threshold:
             reason = f"hip height {y:.3f} m below {self.threshold:.3f} m"
@@ -459,10 +499,10 @@ def default_observers(system, **options) -> list[Observer]:
         from pyorchestrate.errors import UserError
 
         raise UserError(f"unknown metric option(s): {', '.join(options)}")
-    obs: list[Observer] = [TrackingMetric(**track_opts)]
-    obs += [AnkleMetric(j) for j in prosthetic_joints(system) if j in (3, 6)]
-    obs += [ResidualMetric(), GRFMetric(), StrideCounter(), FallDetector(**fall_opts)]
-    return obs
+    metrics: list[Metric] = [TrackingMetric(**track_opts)]
+    metrics += [AnkleMetric(j) for j in prosthetic_joints(system) if j in (3, 6)]
+    metrics += [ResidualMetric(), GRFMetric(), StrideCounter()]
+    return [MetricSet(metrics), FallDetector(**fall_opts)]
 
 
 def default_record(system) -> list[str]:

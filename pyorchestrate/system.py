@@ -21,10 +21,18 @@ from pathlib import Path
 from typing import NamedTuple
 
 from pyorchestrate.errors import UserError
-from pyorchestrate.fmi import FmuSlave, Interface, read_interface
+from pyorchestrate.fmi import FmuSlave, Interface, Variable, read_interface
 from pyorchestrate.ssp import Ssd, SsdBinding, SsdComponent, SsdConnection, SsdConnector, read_ssd, write_ssd
 
 SETTABLE = ("parameter", "input")
+
+
+def settable(v: Variable) -> bool:
+    """May be given a value before initialisation: a parameter, an input, or a variable with an exact or
+    approximate start value (a state output's initial value, e.g. the body's q[2])."""
+    if v.variability == "constant" or v.causality == "independent":
+        return False
+    return v.causality in SETTABLE or v.initial in ("exact", "approx")
 
 
 class Connection(NamedTuple):
@@ -222,8 +230,8 @@ class System:
         v = itf.variables.get(var)
         if v is None:
             return f"unit '{unit}' ({Path(itf.source).name}) has no variable '{var}'"
-        if v.causality not in SETTABLE:
-            return f"'{unit}.{var}' is {v.causality}, expected a parameter or input"
+        if not settable(v):
+            return f"'{unit}.{var}' is {v.causality} ({v.initial or 'no initial'}), expected a parameter, input or start value"
         if v.variability == "constant":
             return f"'{unit}.{var}' is a constant and cannot be set"
         if not isinstance(value, int | float) or not math.isfinite(value):
@@ -291,8 +299,10 @@ class System:
             nv = new.variables.get(var)
             if nv is None:
                 problems.append(f"parameter '{var}' (set in the system) does not exist")
-            elif nv.causality not in SETTABLE:
-                problems.append(f"'{var}' (set in the system) is {nv.causality}, expected a parameter")
+            elif not settable(nv):
+                problems.append(
+                    f"'{var}' (set in the system) is {nv.causality}, expected a parameter or start value"
+                )
         if problems:
             raise UserError(
                 f"cannot replace unit '{unit}' with {new_path.name}: {len(problems)} interface mismatch(es): "

@@ -1,0 +1,134 @@
+"""Write the shipped SSP systems (normal.ssd, amputee_right.ssd and their .ssv parameter sets).
+
+    .venv/bin/python systems/make_systems.py
+
+The wiring follows docs/interfaces.md; the parameter values are the ones the monolithic oracle models use
+(modelica/ProstheticRunning/Systems/Monolithic*.mo), so the co-simulated and monolithic systems are the
+same physics: the body starts in the same running pose, and the amputee's right shank and foot carry the
+prosthesis' masses. Everything else keeps the FMUs' defaults.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from pyorchestrate.ssp import Ssd, SsdBinding, SsdComponent, SsdConnection, SsdConnector, write_ssd
+
+HERE = Path(__file__).resolve().parent
+
+# initial running pose and velocities at t = 0 (as in MonolithicNormal.mo / MonolithicAmputee.mo)
+Q0 = [0.0, 0.90730, -0.17890, 0.37608, 0.16231, 0.16192, -0.23446, -1.12653, -1.40056]
+QD0 = [3.0, -0.20710, -0.28827, -0.18718, -2.59708, -2.84104, 3.12395, -6.57128, -4.94397]
+# right-leg prosthesis: residual shank + socket + pylon, prosthetic foot (MonolithicAmputee.mo, docs/models.md)
+PROSTHETIC_RIGHT = {
+    "mShank[1]": 2.3,
+    "cShank[1]": 0.165,
+    "IShank[1]": 0.025,
+    "mFoot[1]": 0.6,
+    "IFoot[1]": 0.0025,
+}
+
+
+def vec(name: str, n: int) -> list[str]:
+    return [f"{name}[{i}]" for i in range(1, n + 1)]
+
+
+def body_start() -> dict[str, float]:
+    values = {f"q[{i + 1}]": v for i, v in enumerate(Q0)}
+    values.update({f"qd[{i + 1}]": v for i, v in enumerate(QD0)})
+    values["internalStepSize"] = 1e-4  # dt-converged contact (docs/models.md), stated explicitly
+    return values
+
+
+def wire(conns: list[SsdConnection], a: str, outs: list[str], b: str, ins: list[str]) -> None:
+    assert len(outs) == len(ins)
+    conns.extend(SsdConnection(a, o, b, i) for o, i in zip(outs, ins, strict=True))
+
+
+def finish(name: str, description: str, comps: list[tuple[str, str, dict[str, float]]], conns) -> Ssd:
+    components = []
+    for unit, fmu, params in comps:
+        kinds: dict[str, str] = {}
+        for c in conns:
+            if c.end_element == unit:
+                kinds.setdefault(c.end_connector, "input")
+            if c.start_element == unit:
+                kinds.setdefault(c.start_connector, "output")
+        bindings = [SsdBinding(source=f"{name}_{unit}.ssv", values=params)] if params else []
+        components.append(
+            SsdComponent(
+                name=unit,
+                source=f"../fmus/{fmu}.fmu",
+                connectors=[
+                    SsdConnector(n, k) for k0 in ("input", "output") for n, k in kinds.items() if k == k0
+                ],
+                bindings=bindings,
+            )
+        )
+    return Ssd(name, components, conns, start_time=0.0, stop_time=5.0, description=description)
+
+
+def common_wiring(conns: list[SsdConnection], joints: list[int]) -> None:
+    """Body latch, residual loop, body → controller, controller → body for the given joints."""
+    wire(conns, "body", vec("q", 9), "body", vec("q0", 9))  # the impedance latch, explicit
+    wire(conns, "body", vec("qd", 9), "body", vec("qd0", 9))
+    wire(conns, "body", vec("theta", 6), "controller", vec("theta", 6))
+    wire(conns, "body", vec("omega", 6), "controller", vec("omega", 6))
+    wire(conns, "body", vec("q", 9), "residual", vec("q", 9))
+    wire(conns, "body", vec("qd", 9), "residual", vec("qd", 9))
+    for ch in ("res0", "kres", "bres"):
+        wire(conns, "residual", vec(ch, 3), "body", vec(ch, 3))
+    for ch in ("tau0", "k", "b"):
+        names = [f"{ch}[{j}]" for j in joints]
+        wire(conns, "controller", names, "body", names)
+
+
+def normal() -> Ssd:
+    conns: list[SsdConnection] = []
+    common_wiring(conns, [1, 2, 3, 4, 5, 6])
+    return finish(
+        "normal",
+        "Normal runner: 7-segment body, PD joint controller on all six joints, pelvis residual actuators",
+        [
+            ("body", "Body", body_start()),
+            ("controller", "JointController", {}),
+            ("residual", "ResidualUnit", {}),
+        ],
+        conns,
+    )
+
+
+def amputee_right() -> Ssd:
+    conns: list[SsdConnection] = []
+    common_wiring(conns, [1, 2, 4, 5, 6])
+    for unit in ("sach", "lock"):
+        wire(conns, "body", ["theta[3]", "omega[3]"], unit, ["theta", "omega"])
+    wire(conns, "sach", ["tau0", "k", "b"], "ankle_sum", ["tau0_1", "k_1", "b_1"])
+    wire(conns, "lock", ["tau0", "k", "b"], "ankle_sum", ["tau0_2", "k_2", "b_2"])
+    wire(conns, "ankle_sum", ["tau0", "k", "b"], "body", ["tau0[3]", "k[3]", "b[3]"])
+    body = body_start()
+    body.update(PROSTHETIC_RIGHT)
+    return finish(
+        "amputee_right",
+        "Right below-knee amputee: prosthetic right shank and foot, SACH spring + range lock summed on the right "
+        "ankle channel, controller on the five healthy joints (enable[3] = 0), pelvis residual actuators",
+        [
+            ("body", "Body", body),
+            ("controller", "JointController", {"enable[3]": 0.0}),
+            ("residual", "ResidualUnit", {}),
+            ("sach", "SACHSpring", {}),
+            ("lock", "LockUnit", {}),
+            ("ankle_sum", "ChannelSum2", {}),
+        ],
+        conns,
+    )
+
+
+def main() -> None:
+    for ssd in (normal(), amputee_right()):
+        write_ssd(ssd, HERE / f"{ssd.name}.ssd")
+        print("wrote", HERE / f"{ssd.name}.ssd")
+
+
+if __name__ == "__main__":
+    main()
