@@ -1,6 +1,6 @@
 """Cheap built-in objectives (pure Python) so the optimiser, CLI and tests run without any FMU.
 
-- `quadratic`: scaled squared distance to a known optimum (`[objective.options] optimum = {name = value}`).
+- `quadratic`: squared distance to a known optimum (`[objective.options] optimum = {name = value}`).
 - `rosenbrock`: the Rosenbrock valley over all variables, minimum 0 at x = 1.
 - `faulty`: `quadratic`, but an evaluation whose `when` variable exceeds `above` fails the way a broken FMU
   does: `fault = "segfault" | "exit" | "hang" | "raise" | "nan"`. Used to test that a GA survives it.
@@ -37,29 +37,35 @@ def _options(scenario: Scenario, allowed: set[str]) -> dict[str, Any]:
 
 
 class QuadraticTask(ScenarioTask):
-    """F = sum(((x_i - c_i) / (upper_i - lower_i))**2); minimum 0 at the configured optimum c."""
+    """F = sum over `optimum` of (p[name] - c)**2, by parameter name; minimum 0 at the optimum.
+
+    Without an `optimum` option every optimised variable's target is the middle of its bounds. Working on
+    named parameters (not on x) keeps F the same in a sweep, where other parameters are the variables.
+    """
 
     def __init__(self, scenario: Scenario, allowed: frozenset[str] = frozenset({"optimum"})) -> None:
         super().__init__(scenario)
         opts = _options(scenario, set(allowed))
-        optimum = opts.get("optimum", {})
+        optimum = opts.get("optimum")
+        if optimum is None:
+            optimum = {v.name: (v.lower + v.upper) / 2 for v in scenario.variables}
         if not isinstance(optimum, dict):
             raise UserError(f"{scenario.path}: objective.options.optimum: expected a table {{name = value}}")
-        names = set(scenario.names)
+        known = set(scenario.overrides(np.zeros(scenario.n_var)))
         for k, v in optimum.items():
-            if k not in names:
-                raise UserError(f"{scenario.path}: objective.options.optimum.{k}: not an optimised variable")
+            if k not in known:
+                raise UserError(
+                    f"{scenario.path}: objective.options.optimum.{k}: not a variable or parameter"
+                )
             if isinstance(v, bool) or not isinstance(v, (int, float)):
                 raise UserError(
                     f"{scenario.path}: objective.options.optimum.{k}: expected a number, got {v!r}"
                 )
-        mid = (scenario.lower + scenario.upper) / 2
-        self.optimum = np.array([float(optimum.get(n, m)) for n, m in zip(scenario.names, mid, strict=True)])
-        self.scale = scenario.upper - scenario.lower
+        self.optimum = {k: float(v) for k, v in optimum.items()}
 
-    def __call__(self, x: np.ndarray) -> tuple[float, dict[str, Any]]:
-        d = (np.asarray(x, dtype=np.float64) - self.optimum) / self.scale
-        return float(np.dot(d, d)), {"distance": float(np.sqrt(np.dot(d, d)))}
+    def run(self, overrides: dict[str, float]) -> tuple[float, dict[str, Any]]:
+        f = math.fsum((overrides[k] - c) ** 2 for k, c in self.optimum.items())
+        return f, {"distance": math.sqrt(f)}
 
 
 class RosenbrockTask(ScenarioTask):
@@ -89,8 +95,9 @@ class FaultyTask(QuadraticTask):
         when = opts.get("when", scenario.names[0])
         if when not in scenario.names:
             raise UserError(f"{scenario.path}: objective.options.when: {when!r} is not an optimised variable")
-        self.index = scenario.names.index(when)
-        above = opts.get("above", 0.9 * scenario.upper[self.index] + 0.1 * scenario.lower[self.index])
+        self.when = when
+        i = scenario.names.index(when)
+        above = opts.get("above", 0.9 * scenario.upper[i] + 0.1 * scenario.lower[i])
         if isinstance(above, bool) or not isinstance(above, (int, float)):
             raise UserError(f"{scenario.path}: objective.options.above: expected a number, got {above!r}")
         self.above = float(above)
@@ -99,9 +106,9 @@ class FaultyTask(QuadraticTask):
     def setup(self) -> None:
         self.n_since_setup = 0
 
-    def __call__(self, x: np.ndarray) -> tuple[float, dict[str, Any]]:
+    def run(self, overrides: dict[str, float]) -> tuple[float, dict[str, Any]]:
         self.n_since_setup += 1
-        if x[self.index] > self.above:
+        if overrides[self.when] > self.above:
             if self.fault == "segfault":
                 ctypes.string_at(0)  # reads address 0: SIGSEGV, as a crashing FMU would
             elif self.fault == "exit":
@@ -110,10 +117,10 @@ class FaultyTask(QuadraticTask):
                 while True:
                     time.sleep(1.0)
             elif self.fault == "raise":
-                raise RuntimeError(f"injected failure at x[{self.index}] = {x[self.index]}")
+                raise RuntimeError(f"injected failure at {self.when} = {overrides[self.when]}")
             else:
                 return math.nan, {"pid": os.getpid(), "n_since_setup": self.n_since_setup}
-        f, info = super().__call__(x)
+        f, info = super().run(overrides)
         info.update(pid=os.getpid(), n_since_setup=self.n_since_setup)
         return f, info
 
@@ -186,7 +193,7 @@ class PendulumTask(ScenarioTask):
         return f, info
 
 
-register_objective("quadratic", QuadraticTask, "scaled squared distance to a known optimum (tests)")
+register_objective("quadratic", QuadraticTask, "squared distance to a known optimum (tests)")
 register_objective("rosenbrock", RosenbrockTask, "Rosenbrock valley, minimum 0 at x = 1 (tests)")
 register_objective(
     "faulty", FaultyTask, "quadratic that segfaults/exits/hangs/raises past a threshold (tests)"

@@ -44,6 +44,9 @@ class EvaluationCache:
     def __init__(self, path: str | Path | None = None) -> None:
         self.path = Path(path) if path is not None else None
         self._db = sqlite3.connect(str(self.path) if self.path else ":memory:")
+        # WAL + synchronous=NORMAL: a killed process never loses a committed row, and a commit costs no fsync
+        self._db.execute("PRAGMA journal_mode=WAL")
+        self._db.execute("PRAGMA synchronous=NORMAL")
         self._db.execute(_SCHEMA)
         self._db.commit()
         self.hits = 0

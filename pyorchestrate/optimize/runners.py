@@ -387,37 +387,43 @@ class PoolRunner(Runner):
 # dask
 # ==================================================================================================
 
-_DASK_TASKS: dict[tuple[str, int], list[Any]] = {}  # in each dask worker: (token, thread) -> [task, n]
+_DASK_RUNNERS: dict[tuple[str, int], Runner] = {}  # in each dask worker: (token, thread) -> its runner
 
 
-def _dask_evaluate(task_bytes: bytes, token: str, x: np.ndarray, recycle_after: int) -> tuple:
-    """Runs on a dask worker: set the task up once per worker thread, evaluate x, recycle after N."""
+def _dask_evaluate(
+    task_bytes: bytes, token: str, x: np.ndarray, timeout: float | None, recycle_after: int
+) -> tuple:
+    """Runs on a dask worker: each worker thread keeps a one-process PoolRunner (so a segfault or a hang
+    kills only that child, never the dask worker) and reuses it for every evaluation of this task."""
     import threading
 
     key = (token, threading.get_ident())
-    entry = _DASK_TASKS.get(key)
-    if entry is None:
+    runner = _DASK_RUNNERS.get(key)
+    if runner is None:
+        task = pickle.loads(task_bytes)
+        runner = PoolRunner(task, 1, timeout, recycle_after)
+        _DASK_RUNNERS[key] = runner
+    try:
         try:
-            task = pickle.loads(task_bytes)
-            task.setup()
-        except BaseException as exc:
-            return ("setup_error", f"{type(exc).__name__}: {exc}", type(exc).__name__, traceback.format_exc())
-        entry = _DASK_TASKS[key] = [task, 0]
-    r = evaluate_one(entry[0], x)
-    entry[1] += 1
-    if recycle_after and entry[1] >= recycle_after:
-        with contextlib.suppress(Exception):
-            getattr(entry[0], "close", lambda: None)()
-        del _DASK_TASKS[key]
+            r = runner.map([x])[0]
+        except AssertionError:  # daemonic dask worker (distributed.worker.daemon = True): no children
+            runner.close()
+            runner = _DASK_RUNNERS[key] = SerialRunner(runner.task, recycle_after)
+            r = runner.map([x])[0]
+    except Exception as exc:  # setup failed (missing FMU ...): the parent raises it for the user
+        _DASK_RUNNERS.pop(key, None)
+        return ("setup_error", str(exc), type(exc).__name__, traceback.format_exc())
     return ("result", r.f, r.info, r.status, r.seconds)
 
 
 class DaskRunner(Runner):
     """Evaluations on a dask.distributed cluster: `address` of a scheduler, or a LocalCluster of `workers`.
 
-    Each worker thread sets the task up once and reuses it. A worker that dies is reported by dask as
-    KilledWorker -> status "crash". The timeout is per batch (timeout x rounds of the batch over the
-    cluster's threads); evaluations still running then get status "timeout" and their workers restarted.
+    Each dask worker thread keeps one persistent evaluation process (a one-worker PoolRunner), so the task
+    is set up once per thread, a crash or hang is contained and timed out per evaluation as in
+    PoolRunner, and recycling works the same. Remote workers must allow child processes
+    (`distributed.worker.daemon: false`); daemonic ones fall back to evaluating in the worker itself.
+    A dask worker lost while evaluating (e.g. out of memory) gives status "crash".
     """
 
     def __init__(
@@ -437,7 +443,6 @@ class DaskRunner(Runner):
         self._token = os.urandom(8).hex()
         self._client: Any = None
         self._cluster: Any = None
-        self._task_future: Any = None
 
     def _start(self) -> None:
         import dask
@@ -449,13 +454,11 @@ class DaskRunner(Runner):
             except OSError as exc:
                 raise UserError(f"--dask {self.address}: cannot connect to the scheduler ({exc})") from None
         else:
-            # a deterministic crash would otherwise be retried on (and kill) 3 more workers
-            with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+            with dask.config.set({"distributed.worker.daemon": False}):
                 self._cluster = LocalCluster(
                     n_workers=self.workers, threads_per_worker=1, processes=True, dashboard_address=None
                 )
             self._client = Client(self._cluster)
-        self._task_future = self._client.scatter(self._task_bytes, broadcast=True, hash=False)
 
     @property
     def n_workers(self) -> int:
@@ -464,54 +467,33 @@ class DaskRunner(Runner):
         return max(1, sum(w["nthreads"] for w in self._client.scheduler_info()["workers"].values()))
 
     def map(self, X: np.ndarray | list[np.ndarray]) -> list[EvalResult]:
-        from distributed import wait as dask_wait
-
         if self._client is None:
             self._start()
         X = [np.asarray(x, dtype=np.float64) for x in X]
         futures = [
             self._client.submit(
-                _dask_evaluate, self._task_future, self._token, x, self.recycle_after, pure=False
+                _dask_evaluate, self._task_bytes, self._token, x, self.timeout, self.recycle_after, pure=False
             )
             for x in X
         ]
-        limit = None
-        if self.timeout:
-            limit = self.timeout * math.ceil(len(X) / self.n_workers) + 5.0
-        with contextlib.suppress(Exception):
-            dask_wait(futures, timeout=limit)
         out: list[EvalResult] = []
-        stuck = []
-        for fut in futures:
-            if not fut.done():
-                stuck.append(fut)
-                out.append(
-                    EvalResult(
-                        math.nan, {"error": "evaluation did not finish in time"}, "timeout", limit or 0
-                    )
-                )
-                continue
+        for fut in futures:  # gathered in input order
             try:
                 kind, *rest = fut.result()
-            except Exception as exc:  # KilledWorker: the worker process died running it
+            except Exception as exc:  # KilledWorker: the dask worker itself died running it
                 out.append(
                     EvalResult(math.nan, {"error": f"{type(exc).__name__}: {exc}".splitlines()[0]}, "crash")
                 )
                 continue
             if kind == "setup_error":
                 msg, typ, tb = rest
-                self.close()
+                for f in futures:
+                    f.cancel()
                 if typ == "UserError":
-                    raise UserError(msg.split(": ", 1)[-1])
-                raise RuntimeError(f"task setup failed on a dask worker: {msg}\n{tb}")
+                    raise UserError(msg)
+                raise RuntimeError(f"task setup failed on a dask worker: {typ}: {msg}\n{tb}")
             f, info, status, secs = rest
             out.append(EvalResult(f, info, status, secs))
-        if stuck:
-            busy = [w for w, keys in self._client.processing().items() if keys]
-            for fut in stuck:
-                fut.cancel()
-            with contextlib.suppress(Exception):
-                self._client.restart_workers(busy)
         self._count(out)
         return out
 
@@ -522,7 +504,7 @@ class DaskRunner(Runner):
         if self._cluster is not None:
             with contextlib.suppress(Exception):
                 self._cluster.close()
-        self._client = self._cluster = self._task_future = None
+        self._client = self._cluster = None
 
 
 def make_runner(

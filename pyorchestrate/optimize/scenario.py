@@ -220,16 +220,19 @@ class _Ctx:
     def fail(self, key: str, msg: str) -> UserError:
         return UserError(f"{self.path}: {key}: {msg}")
 
-    def number(self, table: dict, key: str, where: str, default: Any = ..., positive: bool = False) -> Any:
+    def number(
+        self, table: dict, key: str, where: str, default: Any = ..., positive: bool = False, label: str = ""
+    ) -> Any:
+        label = label or f"{where}{key}"
         if key not in table:
             if default is ...:
-                raise self.fail(f"{where}{key}", "missing (expected a number)")
+                raise self.fail(label, "missing (expected a number)")
             return default
         v = table[key]
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise self.fail(f"{where}{key}", f"expected a finite number, got {v!r}")
+            raise self.fail(label, f"expected a finite number, got {v!r}")
         if positive and v <= 0:
-            raise self.fail(f"{where}{key}", f"expected a number > 0, got {v!r}")
+            raise self.fail(label, f"expected a number > 0, got {v!r}")
         return float(v)
 
     def integer(self, table: dict, key: str, where: str, default: int, minimum: int) -> int:
@@ -320,8 +323,8 @@ def parse_scenario(text: str, path: str | Path = "<scenario>") -> Scenario:
     params_t = ctx.table(doc, "parameters")
     parameters: dict[str, float] = {}
     for k in params_t:
-        ctx.param_name(k, f"parameters.{k}")
-        parameters[k] = ctx.number(params_t, k, "parameters.")
+        ctx.param_name(k, f'parameters."{k}"')
+        parameters[k] = ctx.number(params_t, k, "parameters.", label=f'parameters."{k}"')
 
     # [variables]
     vars_t = ctx.table(doc, "variables")
