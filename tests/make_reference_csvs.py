@@ -357,9 +357,9 @@ def read_reference(name: str) -> tuple[list[str], np.ndarray]:
     """Column names and data of fmus/reference/<name>.csv."""
     path = reference_path(name)
     with open(path, encoding="utf-8") as fh:
-        header = [ln for ln in fh if not ln.startswith("#")][0]
-    cols = header.strip().split(",")
-    return cols, np.loadtxt(path, delimiter=",", comments="#", skiprows=1, ndmin=2)
+        lines = [ln for ln in fh if not ln.startswith("#")]
+    cols = lines[0].strip().split(",")
+    return cols, np.loadtxt(lines[1:], delimiter=",", ndmin=2)
 
 
 def write_reference(name: str) -> Path:
