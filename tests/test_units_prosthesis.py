@@ -82,7 +82,7 @@ def test_lock_matches_eq5_and_is_zero_inside() -> None:
     for th in inside:
         assert _eval(f, s, th, 5.0) == (0.0, 0.0, 0.0)
     # continuity at both limits and opposition to further rotation beyond them
-    for lim, sign in ((thd, -1.0), (thp, 1.0)):
+    for lim in (thd, thp):
         for d in (1e-9, 1e-6):
             assert abs(_eval(f, s, lim + d, 0.0)[0]) < E * 2e-12 + 1e-6 * E * d
             assert abs(_eval(f, s, lim - d, 0.0)[0]) < E * 2e-12 + 1e-6 * E * d
