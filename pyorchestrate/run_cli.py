@@ -1,0 +1,229 @@
+"""`pyorchestrate run`: co-simulate an SSP system and write DIR/result.csv, DIR/summary.json (and figures).
+
+    pyorchestrate run systems/amputee_right.ssd --stop 5 --step 1e-3 \\
+        --replace sach=fmus/LinearSpring.fmu --set sach.stiffness=300 --out results/linear
+
+Everything the user gives is checked before the run starts (one-line error, exit 2). Results are written
+into a temporary directory next to DIR and renamed into place, so DIR is either the old complete result or
+the new one, never a mixture; an existing DIR is only replaced with --force.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import math
+import os
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+from pyorchestrate.errors import UserError
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "run",
+        help="co-simulate an SSP system (.ssd) and write result.csv + summary.json",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("system", help="SSP system structure file, e.g. systems/normal.ssd")
+    p.add_argument("--stop", type=float, default=None, help="stop time [s] (default: the .ssd's, else 5)")
+    p.add_argument("--step", type=float, default=1e-3, help="macro (communication) step [s] (default 1e-3)")
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="UNIT.VAR=VALUE",
+        help="set a parameter or start value, e.g. controller.K[1]=300 (repeatable)",
+    )
+    p.add_argument(
+        "--replace",
+        action="append",
+        default=[],
+        metavar="UNIT=FMU",
+        help="swap a unit's FMU, e.g. sach=fmus/LinearSpring.fmu (interface checked; repeatable)",
+    )
+    p.add_argument("--algorithm", choices=("gauss-seidel", "jacobi"), default="gauss-seidel")
+    p.add_argument(
+        "--record-interval", type=float, default=2e-3, help="result.csv sample interval [s] (default 2e-3)"
+    )
+    p.add_argument(
+        "--record",
+        nargs="+",
+        default=None,
+        metavar="UNIT.VAR",
+        help="variables to record (default: all outputs)",
+    )
+    p.add_argument("--out", required=True, help="result directory (must not exist unless --force)")
+    p.add_argument("--force", action="store_true", help="replace an existing --out directory (atomically)")
+    p.add_argument("--no-figures", action="store_true", help="skip the figures hook")
+    p.set_defaults(func=run)
+
+
+def _pairs(items: list[str], what: str, example: str) -> list[tuple[str, str]]:
+    out = []
+    for item in items:
+        key, eq, value = item.partition("=")
+        if not eq or not key.strip() or not value.strip():
+            raise UserError(f"{what} '{item}': expected {example}")
+        out.append((key.strip(), value.strip()))
+    return out
+
+
+def _finite(x):
+    """JSON-safe copy: non-finite floats become None (JSON has no NaN)."""
+    if isinstance(x, float):
+        return x if math.isfinite(x) else None
+    if isinstance(x, dict):
+        return {str(k): _finite(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_finite(v) for v in x]
+    if hasattr(x, "item"):  # numpy scalars
+        return _finite(x.item())
+    return x
+
+
+def _versions() -> dict[str, str]:
+    import fmpy
+    import numpy
+
+    try:
+        from importlib.metadata import version
+
+        own = version("pyorchestrate")
+    except Exception:
+        own = "unknown"
+    return {
+        "pyorchestrate": own,
+        "fmpy": fmpy.__version__,
+        "numpy": numpy.__version__,
+        "python": sys.version.split()[0],
+    }
+
+
+def _figures_hook():
+    """pyorchestrate.report.figures.run_figures if that module exists, else None."""
+    try:
+        from pyorchestrate.report.figures import run_figures
+    except ModuleNotFoundError as exc:
+        if exc.name in ("pyorchestrate.report", "pyorchestrate.report.figures"):
+            return None
+        raise
+    return run_figures
+
+
+def prepare(args: argparse.Namespace):
+    """Load and check everything the user gave (no simulation yet): returns (Simulation, stop, out)."""
+    from pyorchestrate.master import Simulation, step_count
+    from pyorchestrate.system import System
+
+    if not (math.isfinite(args.step) and args.step > 0):
+        raise UserError(f"--step {args.step}: expected a finite number > 0 (seconds)")
+    if args.record_interval is not None and not (
+        math.isfinite(args.record_interval) and args.record_interval > 0
+    ):
+        raise UserError(f"--record-interval {args.record_interval}: expected a finite number > 0 (seconds)")
+    out = Path(args.out)
+    if out.exists() and not args.force:
+        raise UserError(
+            f"--out {out}: already exists; choose another directory or pass --force to replace it"
+        )
+    if out.exists() and not out.is_dir():
+        raise UserError(f"--out {out}: exists and is not a directory")
+    system = System.load(args.system)
+    for unit, path in _pairs(args.replace, "--replace", "UNIT=path/to/unit.fmu"):
+        system.replace(unit, path)
+    for name, value in _pairs(args.set, "--set", "unit.variable=value, e.g. controller.K[1]=300"):
+        system.set(name, value)
+    system.check()
+    stop = args.stop if args.stop is not None else (system.stop_time or 5.0)
+    step_count(system.start_time, stop, args.step)  # validates stop/step
+    record = args.record
+    if record is not None:
+        for name in record:
+            unit, _, var = name.partition(".")
+            if unit not in system.components or var not in system.interface(unit).variables:
+                raise UserError(f"--record {name}: no such unit.variable in {args.system}")
+    sim = Simulation(system, algorithm=args.algorithm, record=record, record_interval=args.record_interval)
+    return sim, stop, out
+
+
+def run(args: argparse.Namespace) -> int:
+    sim, stop, out = prepare(args)
+    parent = out.resolve().parent
+    parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=parent))
+    try:
+        with sim:
+            result = sim.run(stop, args.step)
+        result.to_csv(tmp / "result.csv")
+        summary = dict(result.summary)
+        summary["command"] = ["pyorchestrate", "run", *sys.argv[2:]] if sys.argv[1:2] == ["run"] else None
+        summary["created"] = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
+        summary["versions"] = _versions()
+        summary["figures"] = None
+        hook = None if args.no_figures else _figures_hook()
+        if hook is not None:
+            try:
+                hook(tmp)
+                summary["figures"] = sorted(
+                    p.name for p in tmp.iterdir() if p.suffix in (".png", ".svg", ".gif")
+                )
+            except Exception as exc:  # figures never cost the run its results
+                summary["figures"] = f"failed: {type(exc).__name__}: {exc}"
+                print(f"warning: figures failed: {exc}", file=sys.stderr)
+        with open(tmp / "summary.json", "w") as fh:
+            json.dump(_finite(summary), fh, indent=2)
+            fh.write("\n")
+        _move_into_place(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    _print_summary(summary, out)
+    if summary["status"] == "failed":
+        print(f"error: run failed: {summary['error']}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _move_into_place(tmp: Path, out: Path) -> None:
+    """Rename tmp to out; an existing out is first renamed aside and removed only after the swap."""
+    if not out.exists():
+        os.replace(tmp, out)
+        return
+    old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.resolve().parent))
+    os.rmdir(old)
+    os.replace(out, old)
+    try:
+        os.replace(tmp, out)
+    except BaseException:
+        os.replace(old, out)  # put the previous result back
+        raise
+    shutil.rmtree(old, ignore_errors=True)
+
+
+def _fmt(x, spec: str = ".3g") -> str:
+    return "n/a" if x is None else format(x, spec)
+
+
+def _print_summary(s: dict, out: Path) -> None:
+    track = s.get("tracking_rms_deg") or {}
+    lines = [
+        f"{s['system']}: {s['status']} at t={s['end_time']:.3f} s"
+        + (f" (fell: {s['fall_reason']})" if s.get("fell") else ""),
+        f"  strides {_fmt(s.get('strides'), 'd') if s.get('strides') is not None else 'n/a'}, "
+        f"tracking RMS {_fmt(track.get('overall'))} deg"
+        + (
+            f", prosthetic ankle RMS {_fmt(s.get('ankle_rms_deg'))} deg"
+            if s.get("ankle_rms_deg") is not None
+            else ""
+        ),
+        f"  residual peak {_fmt(s.get('residual_peak_N'))} N ({_fmt(100 * s['residual_peak_bw'] if s.get('residual_peak_bw') is not None else None)} % BW), "
+        f"RMS {_fmt(s.get('residual_rms_N'))} N; vGRF peak {_fmt(s.get('grf_peak_bw'))} BW",
+        f"  wall {s['wall_time_s']:.2f} s, {_fmt(s.get('realtime_factor'))}x real time -> {out}/",
+    ]
+    print("\n".join(lines))
