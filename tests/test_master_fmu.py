@@ -1,0 +1,187 @@
+"""FmuSlave and the master on real FMUs: small ones built here with the project builder, and the shipped
+systems against their monolithic oracles (DESIGN §2, issue 5 check 6)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pyorchestrate.errors import UserError
+from pyorchestrate.fmi import FMIError, FmuSlave, read_interface, sha256_file
+from pyorchestrate.master import Execution, Simulation
+from pyorchestrate.observers import Recorder
+
+ROOT = Path(__file__).resolve().parents[1]
+FMUS = ROOT / "fmus"
+
+TEST_MO = """
+package CosimTest
+  model Osc "x'' = -w^2 x + f"
+    parameter Real w(unit = "rad/s") = 6.0 "angular frequency";
+    input Real f(start = 0.0, unit = "m/s2") "forcing";
+    output Real x(start = 1.0, fixed = true, unit = "m") "position";
+    output Real v(start = 0.0, fixed = true, unit = "m/s") "velocity";
+  equation
+    der(x) = v;
+    der(v) = -w * w * x + f;
+  end Osc;
+  model Gain "y = k u"
+    parameter Real k = 2.0 "gain";
+    input Real u(start = 0.0) "input";
+    output Real y "output";
+  equation
+    y = k * u;
+  end Gain;
+  model Clock "y = time"
+    output Real y(unit = "s") "time";
+  equation
+    y = time;
+  end Clock;
+end CosimTest;
+"""
+
+
+@pytest.fixture(scope="module")
+def test_fmus(tmp_path_factory) -> dict[str, Path]:
+    build = pytest.importorskip("pyorchestrate.build.fmu")
+    d = tmp_path_factory.mktemp("fmus")
+    mo = d / "CosimTest.mo"
+    mo.write_text(TEST_MO)
+    out = {}
+    for name in ("Osc", "Gain", "Clock"):
+        out[name] = d / f"{name}.fmu"
+        build.build_fmu([mo], f"CosimTest.{name}", out[name], ident=f"CT{name}", step=1e-3)
+    return out
+
+
+def test_fmu_slave_interface_reset_parameters_and_hash(test_fmus):
+    itf = read_interface(test_fmus["Osc"])
+    assert (itf.variables["x"].causality, itf.variables["x"].unit) == ("output", "m")
+    assert itf.depends_on_inputs("x") == ()  # a state: no direct feedthrough
+    s = FmuSlave(test_fmus["Osc"], "osc")
+    try:
+        assert s.sha256 == sha256_file(test_fmus["Osc"]) and len(s.sha256) == 64
+        out = np.zeros(2)
+        rd = s.reader(["x", "v"], out)
+        runs = []
+        for w in (6.0, 3.0, 6.0):
+            s.setup(0.0, {"w": w})
+            for n in range(1000):
+                s.do_step(n * 1e-3, 1e-3)
+            rd()
+            runs.append(out.copy())
+            s.terminate()
+        # RK4 at 1 ms: cos(w t) to 1e-9; parameters take effect; reset reproduces the first run bit for bit
+        assert runs[0][0] == pytest.approx(math.cos(6.0), abs=1e-9)
+        assert runs[1][0] == pytest.approx(math.cos(3.0), abs=1e-9)
+        np.testing.assert_array_equal(runs[0], runs[2])
+    finally:
+        s.close()
+
+
+def test_fmu_errors_name_unit_function_time_and_message(test_fmus):
+    s = FmuSlave(test_fmus["Osc"], "osc")
+    try:
+        s.setup(0.0, {})
+        s.do_step(0.0, 0.5)
+        with pytest.raises(FMIError) as err:
+            s.set(["f"], [math.inf])
+        e = err.value
+        assert (e.unit, e.function, e.time) == ("osc", "fmi2SetReal", 0.5)
+        assert "f" in e.message and "unit 'osc'" in str(e) and "t=0.5" in str(e)
+    finally:
+        s.close()
+    g = FmuSlave(test_fmus["Gain"], "g")
+    try:
+        with pytest.raises(UserError, match="'g.y' is an output and cannot be set"):
+            g.writer(["y"], np.zeros(1))
+        with pytest.raises(UserError, match="has no variable 'nope'"):
+            g.reader(["nope"], np.zeros(1))
+    finally:
+        g.close()
+    with pytest.raises(UserError, match="not found"):
+        FmuSlave(test_fmus["Osc"].with_name("missing.fmu"), "x")
+
+
+def test_master_on_fmus_gauss_seidel_is_consistent_and_jacobi_lags(test_fmus):
+    def run(alg):
+        slaves = {"g": FmuSlave(test_fmus["Gain"], "g"), "c": FmuSlave(test_fmus["Clock"], "c")}
+        rec = Recorder(["c.y", "g.y"])
+        try:
+            Execution(slaves, [("c", "y", "g", "u")], algorithm=alg).run(1.0, 0.1, observers=[rec])
+        finally:
+            for sl in slaves.values():
+                sl.close()
+        return rec
+
+    gs, jac = run("gauss-seidel"), run("jacobi")
+    np.testing.assert_allclose(gs.data[:, 1], 2 * gs.time, atol=1e-12)
+    np.testing.assert_allclose(jac.data[:, 1], 2 * np.maximum(jac.time - 0.1, 0), atol=1e-12)
+
+
+def _have(*names: str) -> bool:
+    return all((FMUS / f"{n}.fmu").is_file() for n in names)
+
+
+needs_system_fmus = pytest.mark.skipif(
+    not _have(
+        "Body", "JointController", "ResidualUnit", "SACHSpring", "LockUnit", "ChannelSum2", "MonolithicNormal"
+    ),
+    reason="fmus/*.fmu not built (make fmus)",
+)
+
+
+@needs_system_fmus
+@pytest.mark.parametrize(
+    "system,mono", [("normal", "MonolithicNormal"), ("amputee_right", "MonolithicAmputee")]
+)
+def test_cosimulation_matches_monolithic_over_five_strides(system, mono):
+    """1 ms macro steps, impedance channels: every segment angle within 0.5° RMS of the monolithic FMU."""
+    names = [f"q[{i}]" for i in range(1, 10)]
+    stop = 3.6  # five 0.716 s strides
+    with Simulation(ROOT / "systems" / f"{system}.ssd", record=[f"body.{n}" for n in names]) as sim:
+        res = sim.run(stop, 1e-3)
+    assert res.summary["status"] == "completed", res.summary
+    m = FmuSlave(FMUS / f"{mono}.fmu", "mono")
+    try:
+        m.setup(0.0, {})
+        out = np.zeros(9)
+        rd = m.reader(names, out)
+        rd()
+        rows = []
+        rows.append(out.copy())
+        for n in range(round(stop / 1e-3)):
+            m.do_step(n * 1e-3, 1e-3)
+            rd()
+            rows.append(out.copy())
+    finally:
+        m.close()
+    mono_q = np.array(rows)
+    assert res.data.shape == mono_q.shape
+    rms = np.degrees(np.sqrt(np.mean((res.data[:, 2:] - mono_q[:, 2:]) ** 2, axis=0)))
+    assert rms.max() < 0.5, dict(zip(names[2:], rms.round(3), strict=True))
+    assert res.summary["strides"] >= 4
+
+
+@needs_system_fmus
+def test_simulation_reruns_with_overrides_and_pickles_without_fmu_handles():
+    import pickle
+
+    sim = Simulation(ROOT / "systems" / "normal.ssd", record=["body.q[2]"])
+    a = sim.run(0.5, 1e-3)
+    b = sim.run(0.5, 1e-3, overrides={"controller.K[1]": 500.0})
+    c = sim.run(0.5, 1e-3)
+    np.testing.assert_array_equal(a["body.q[2]"], c["body.q[2]"])  # reset() restores everything
+    assert b.summary["parameters"]["controller.K[1]"] == 500.0
+    assert np.abs(a["body.q[2]"] - b["body.q[2]"]).max() > 0
+    clone = pickle.loads(pickle.dumps(sim))  # the FMU instances stay behind
+    assert clone._slaves is None
+    d = clone.run(0.5, 1e-3)
+    np.testing.assert_array_equal(a["body.q[2]"], d["body.q[2]"])
+    sim.close()
+    clone.close()
+    with pytest.raises(TypeError):
+        pickle.dumps(FmuSlave(FMUS / "ChannelSum2.fmu", "x"))

@@ -1,0 +1,147 @@
+"""`pyorchestrate run`: results written atomically, bad input → one-line error and exit code 2."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from pyorchestrate.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+SYSTEMS = ROOT / "systems"
+FMUS = ROOT / "fmus"
+UNIT_FMUS = (
+    "Body",
+    "JointController",
+    "ResidualUnit",
+    "SACHSpring",
+    "LockUnit",
+    "ChannelSum2",
+    "LinearSpring",
+)
+pytestmark = pytest.mark.skipif(
+    not all((FMUS / f"{n}.fmu").is_file() for n in UNIT_FMUS), reason="fmus/*.fmu not built (make fmus)"
+)
+SUMMARY_KEYS = {
+    "strides", "fell", "fall_time", "fall_reason", "tracking_rms_deg", "ankle_rms_deg", "residual_peak_N",
+    "residual_rms_N", "residual_peak_bw", "grf_peak_bw", "wall_time_s", "realtime_factor", "fmus", "parameters",
+}  # fmt: skip
+
+
+def run(capsys, *argv: str) -> tuple[int, str, str]:
+    rc = main(["run", *argv])
+    out = capsys.readouterr()
+    return rc, out.out, out.err
+
+
+def test_amputee_run_with_swapped_unit_writes_csv_and_summary(tmp_path, capsys):
+    out = tmp_path / "res"
+    rc, stdout, err = run(
+        capsys, str(SYSTEMS / "amputee_right.ssd"), "--stop", "0.4", "--replace", f"sach={FMUS / 'LinearSpring.fmu'}",
+        "--set", "sach.stiffness=250", "--set", "controller.K[1]=1400", "--out", str(out), "--no-figures",
+    )  # fmt: skip
+    assert rc == 0, err
+    assert "completed" in stdout and "real time" in stdout
+    s = json.loads((out / "summary.json").read_text())
+    assert SUMMARY_KEYS <= set(s)
+    assert s["parameters"]["sach.stiffness"] == 250.0 and s["parameters"]["controller.K[1]"] == 1400.0
+    assert s["parameters"]["controller.enable[3]"] == 0.0
+    assert s["fmus"]["sach"]["source"].endswith("LinearSpring.fmu") and len(s["fmus"]["body"]["sha256"]) == 64
+    assert set(s["tracking_rms_deg"]) == {
+        "HAT",
+        "thighR",
+        "shankR",
+        "footR",
+        "thighL",
+        "shankL",
+        "footL",
+        "overall",
+    }
+    assert s["ankle_rms_deg"] > 0 and s["prosthetic_joint"] == "ankleR"
+    header = (out / "result.csv").read_text().splitlines()
+    cols = header[0].split(",")
+    assert cols[0] == "time" and "body.q[2]" in cols and "sach.tau0" in cols
+    assert len(header) == 1 + 201  # 0.4 s at the default 2 ms record interval, both ends
+    assert [p.name for p in tmp_path.iterdir()] == ["res"]  # no temporary directories left behind
+
+
+def test_existing_out_is_refused_then_replaced_atomically_with_force(tmp_path, capsys):
+    out = tmp_path / "res"
+    out.mkdir()
+    (out / "marker").write_text("old")
+    args = [str(SYSTEMS / "normal.ssd"), "--stop", "0.05", "--out", str(out), "--no-figures"]
+    rc, _, err = run(capsys, *args)
+    assert rc == 2 and "already exists" in err and "--force" in err
+    assert (out / "marker").read_text() == "old"
+    # a --force run that fails on bad input leaves the old result as it was
+    rc, _, err = run(capsys, *args, "--force", "--set", "controller.K[1]=nan")
+    assert rc == 2 and (out / "marker").exists()
+    rc, _, err = run(capsys, *args, "--force")
+    assert rc == 0, err
+    assert sorted(p.name for p in out.iterdir()) == ["result.csv", "summary.json"]
+    assert [p.name for p in tmp_path.iterdir()] == ["res"]
+
+
+def test_failure_during_the_run_leaves_no_partial_directory(tmp_path, capsys, monkeypatch):
+    import pyorchestrate.master as master
+
+    def boom(self, *a, **k):
+        raise RuntimeError("disk full")
+
+    monkeypatch.setattr(master.RunResult, "to_csv", boom)
+    out = tmp_path / "res"
+    with pytest.raises(RuntimeError, match="disk full"):
+        main(["run", str(SYSTEMS / "normal.ssd"), "--stop", "0.05", "--out", str(out), "--no-figures"])
+    assert list(tmp_path.iterdir()) == []
+
+
+def _bad_ssd(tmp_path: Path) -> Path:
+    p = tmp_path / "bad.ssd"
+    p.write_text("<ssd:SystemStructureDescription")
+    return p
+
+
+def _missing_fmu_ssd(tmp_path: Path) -> Path:
+    for f in SYSTEMS.glob("normal*"):
+        shutil.copy(f, tmp_path / f.name)
+    p = tmp_path / "normal.ssd"
+    p.write_text(p.read_text().replace("../fmus/", f"{FMUS}/").replace("JointController.fmu", "Gone.fmu"))
+    return p
+
+
+@pytest.mark.parametrize(
+    "make_args,match",
+    [
+        (lambda t: [str(t / "nope.ssd")], "file not found"),
+        (lambda t: [str(_bad_ssd(t))], "malformed XML"),
+        (lambda t: [str(_missing_fmu_ssd(t))], "component 'controller': FMU .*Gone.fmu not found"),
+        (lambda t: [str(SYSTEMS / "normal.ssd"), "--set", "ctrl.K[1]=3"], "unknown unit 'ctrl'"),
+        (lambda t: [str(SYSTEMS / "normal.ssd"), "--set", "controller.Kp=3"], "has no variable 'Kp'"),
+        (lambda t: [str(SYSTEMS / "normal.ssd"), "--set", "controller.K[1]"], "expected unit.variable=value"),
+        (lambda t: [str(SYSTEMS / "normal.ssd"), "--set", "controller.K[1]=inf"], "not finite"),
+        (
+            lambda t: [str(SYSTEMS / "amputee_right.ssd"), "--replace", f"sach={FMUS / 'ChannelSum2.fmu'}"],
+            "mismatch",
+        ),
+        (
+            lambda t: [str(SYSTEMS / "amputee_right.ssd"), "--replace", "sach=missing.fmu"],
+            "FMU file not found",
+        ),
+        (lambda t: [str(SYSTEMS / "normal.ssd"), "--step", "0"], "--step 0.0: expected a finite number > 0"),
+        (lambda t: [str(SYSTEMS / "normal.ssd"), "--step=-1e-3"], "expected a finite number > 0"),
+        (lambda t: [str(SYSTEMS / "normal.ssd"), "--stop", "-1"], "stop time"),
+        (lambda t: [str(SYSTEMS / "normal.ssd"), "--record", "body.nope"], "--record body.nope"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(tmp_path, capsys, make_args, match):
+    import re
+
+    out = tmp_path / "out"
+    rc, stdout, err = run(capsys, *make_args(tmp_path), "--out", str(out), "--no-figures")
+    assert rc == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ") and re.search(match, lines[0]), err
+    assert not out.exists()
