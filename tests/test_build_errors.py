@@ -101,6 +101,10 @@ def test_manifest_build_is_incremental(tmp_path):
     spring.write_text(spring.read_text().replace('= 1.0 "stiffness"', '= 1.5 "stiffness"'))
     third = build_all(manifest, mdir, out, verbose=False)
     assert third == {"Pendulum": "up to date", "Decay": "up to date", "Oscillator": "built"}
+    # an FMU replaced by hand (stale or foreign) is rebuilt
+    shutil.copy(out / "Decay.fmu", out / "Pendulum.fmu")
+    fourth = build_all(manifest, mdir, out, verbose=False)
+    assert fourth == {"Pendulum": "built", "Decay": "up to date", "Oscillator": "up to date"}
 
 
 def test_failed_build_leaves_previous_fmus_untouched(tmp_path):
