@@ -4,6 +4,7 @@ systems against their monolithic oracles (DESIGN §2, issue 5 check 6)."""
 from __future__ import annotations
 
 import math
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -185,3 +186,35 @@ def test_simulation_reruns_with_overrides_and_pickles_without_fmu_handles():
     clone.close()
     with pytest.raises(TypeError):
         pickle.dumps(FmuSlave(FMUS / "ChannelSum2.fmu", "x"))
+
+
+def test_jacobi_agrees_with_fmpys_own_ssp_simulator(test_fmus, tmp_path):
+    """The same .ssd run by fmpy.ssp.simulation.simulate_ssp (a Jacobi loop) and by our Jacobi mode."""
+    from fmpy.ssp.simulation import simulate_ssp
+
+    from pyorchestrate.ssp import Ssd, SsdComponent, SsdConnection, SsdConnector, pack_ssp, write_ssd
+    from pyorchestrate.system import System
+
+    for name in ("Clock", "Gain", "Osc"):
+        shutil.copy(test_fmus[name], tmp_path / f"{name}.fmu")
+    comps = [
+        SsdComponent("clock", "Clock.fmu", connectors=[SsdConnector("y", "output")]),
+        SsdComponent(
+            "gain", "Gain.fmu", connectors=[SsdConnector("u", "input"), SsdConnector("y", "output")]
+        ),
+        SsdComponent("osc", "Osc.fmu", connectors=[SsdConnector("f", "input"), SsdConnector("x", "output")]),
+    ]
+    conns = [SsdConnection("clock", "y", "gain", "u"), SsdConnection("gain", "y", "osc", "f")]
+    write_ssd(Ssd("chain", comps, conns), tmp_path / "chain.ssd")
+    pack_ssp(tmp_path / "chain.ssd", tmp_path / "chain.ssp")
+    h, stop = 0.01, 1.0
+    theirs = simulate_ssp(str(tmp_path / "chain.ssp"), stop_time=stop, step_size=h)
+    with Simulation(
+        System.load(tmp_path / "chain.ssd"), algorithm="jacobi", record=["gain.y", "osc.x"]
+    ) as sim:
+        ours = sim.run(stop, h)
+    # FMPy labels row k with the time the step started and stores the values after it: ours at t_{k+1}
+    k = min(len(theirs), len(ours.time) - 1)
+    assert k >= 99
+    np.testing.assert_allclose(ours["gain.y"][1 : k + 1], theirs["gain.y"][:k], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(ours["osc.x"][1 : k + 1], theirs["osc.x"][:k], rtol=0, atol=1e-12)
