@@ -118,9 +118,9 @@ class ObjectiveEntry:
 
 _REGISTRY: dict[str, ObjectiveEntry] = {}
 
-# Modules imported on first lookup; each calls register_objective() at import. The simulation
-# objectives (Eq. 4 tracking, Eq. 7 ankle) get their module added here once they exist.
-OBJECTIVE_MODULES: list[str] = ["pyorchestrate.optimize.builtin"]
+# Modules imported on first lookup; each calls register_objective() at import. Study objectives (Eq. 4
+# tracking, Eq. 7 ankle as SimulationTask subclasses) add their module here.
+OBJECTIVE_MODULES: list[str] = ["pyorchestrate.optimize.builtin", "pyorchestrate.optimize.simulation"]
 _loaded_modules: set[str] = set()
 
 

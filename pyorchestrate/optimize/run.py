@@ -128,11 +128,14 @@ class _Logger:
         self.iteration = 0
         self._evals = open(out / "evaluations.jsonl", "a", encoding="utf-8")  # noqa: SIM115
         self.muted = False
+        self.first_error: str | None = None
 
     def on_evaluated(self, X: np.ndarray, results: list[EvalResult], values: list[float]) -> None:
         if self.muted:
             return
         for x, r, v in zip(X, results, values, strict=True):
+            if not r.ok and self.first_error is None:
+                self.first_error = f"{r.status}: {r.info.get('error', 'objective not finite')}"
             rec = {
                 "stage": self.stage,
                 "iteration": self.iteration,
@@ -375,6 +378,11 @@ def _run_ga(
         algorithm.next()
         wall = time.perf_counter() - t0
         gen = algorithm.n_iter - 1
+        if gen == 1 and problem.counts["failed"] == problem.counts["evaluations"]:
+            raise UserError(
+                f"{scenario.path or scenario.name}: every evaluation of the first generation failed, "
+                f"e.g. {log.first_error}"
+            )
         state["algorithm"] = algorithm
         state["counts"] = dict(problem.counts)
         state["best"] = problem.best
