@@ -86,6 +86,8 @@ class Interface:
     output_dependencies: dict[str, tuple[str, ...] | None] = field(default_factory=dict)
     default_step: float | None = None
     source: str = ""
+    can_interpolate_inputs: bool = False
+    max_output_derivative_order: int = 0
 
     def of_causality(self, causality: str) -> list[Variable]:
         """Variables with the given causality ('input', 'output', 'parameter', ...), in model order."""
@@ -151,6 +153,8 @@ def read_interface(fmu_path: str | os.PathLike) -> Interface:
         output_dependencies=deps,
         default_step=float(step) if step else None,
         source=str(path),
+        can_interpolate_inputs=bool(md.coSimulation.canInterpolateInputs),
+        max_output_derivative_order=int(md.coSimulation.maxOutputDerivativeOrder or 0),
     )
 
 
@@ -423,6 +427,32 @@ class FmuSlave(Slave):
         write.keep = src  # type: ignore[attr-defined]
         write.raw = (fn, (comp, vrs, n, ptr))  # type: ignore[attr-defined]
         return write
+
+    def derivative_reader(self, names: Sequence[str], out: np.ndarray) -> Accessor:
+        """Like reader(), for the first time derivatives of outputs (fmi2GetRealOutputDerivatives)."""
+        return self._derivative_accessor(names, out, "fmi2GetRealOutputDerivatives", for_set=False)
+
+    def derivative_writer(self, names: Sequence[str], src: np.ndarray) -> Accessor:
+        """Like writer(), for the first time derivatives of inputs (fmi2SetRealInputDerivatives)."""
+        return self._derivative_accessor(names, src, "fmi2SetRealInputDerivatives", for_set=True)
+
+    def _derivative_accessor(self, names, arr: np.ndarray, function: str, *, for_set: bool) -> Accessor:
+        if arr.dtype != np.float64 or not arr.flags.c_contiguous or arr.size != len(names):
+            raise ValueError("derivative accessors need a contiguous float64 array of len(names)")
+        vrs = self._refs(names, for_set=for_set)
+        order = (ctypes.c_int * max(len(names), 1))(*([1] * len(names)))
+        n = ctypes.c_size_t(len(names))
+        ptr = arr.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+        fn, comp, check = self._fn[function], self._component, self._check
+
+        def call() -> None:
+            status = fn(comp, vrs, n, order, ptr)
+            if status:
+                check(status, function)
+
+        call.keep = arr  # type: ignore[attr-defined]
+        call.raw = (fn, (comp, vrs, n, order, ptr))  # type: ignore[attr-defined]
+        return call
 
     @property
     def raw_step(self) -> tuple[Callable, ctypes.c_void_p]:

@@ -26,6 +26,14 @@ Algorithms:
   A cycle of feedthrough outputs (an algebraic loop) is refused with the loop named.
 - "jacobi": every unit steps with the inputs read after the previous step (what FMPy's SSP simulator
   does): a feedthrough output arrives one macro step late per unit on the path.
+
+Input interpolation (`input_derivatives=True`, Gauss-Seidel only; the Simulation default): for every
+connection whose source declares maxOutputDerivativeOrder >= 1 and whose destination declares
+canInterpolateInputs, the source's first output derivative is read in the same dependency order
+(fmi2GetRealOutputDerivatives) and handed to the destination (fmi2SetRealInputDerivatives), which then
+interpolates the input linearly inside the step (FMI 2.0 CS, DESIGN §2). Measured on the shipped systems:
+the segment-angle error against the monolithic FMU drops from 0.19° to 0.01° RMS at 1 ms and from 0.94°
+to 0.03° at 5 ms macro steps.
 """
 
 from __future__ import annotations
@@ -138,6 +146,9 @@ class _Unit:
     input_src: list[int] = field(default_factory=list)  # their source slots
     pre: list[str] = field(default_factory=list)  # outputs read after doStep (no feedthrough)
     post: list[str] = field(default_factory=list)  # feedthrough outputs + extra variables, read after set
+    d_inputs: list[str] = field(default_factory=list)  # inputs interpolated with their source's derivative
+    d_src: list[int] = field(default_factory=list)
+    d_out: bool = False  # some consumer interpolates this unit's outputs: read their derivatives too
     pre_slice: slice = field(default_factory=lambda: slice(0, 0))
     post_slice: slice = field(default_factory=lambda: slice(0, 0))
 
@@ -152,9 +163,11 @@ class Execution:
         *,
         algorithm: str = "gauss-seidel",
         manipulators: Sequence[Manipulator] = (),
+        input_derivatives: bool = False,
     ):
         if algorithm not in ALGORITHMS:
             raise UserError(f"algorithm '{algorithm}': expected one of {', '.join(ALGORITHMS)}")
+        self.input_derivatives = input_derivatives and algorithm == "gauss-seidel"
         self.slaves = dict(slaves)
         self.connections = [tuple(c) for c in connections]
         self.algorithm = algorithm
@@ -266,6 +279,13 @@ class Execution:
         for (du, dv), (mi, ci) in manip_cols.items():
             units[du].inputs.append(dv)
             units[du].input_src.append(manip_slices[mi].start + ci)
+        if self.input_derivatives:
+            for su, sv, du, dv in conns:
+                src_itf, dst_itf = self.slaves[su].interface, self.slaves[du].interface
+                if src_itf.max_output_derivative_order >= 1 and dst_itf.can_interpolate_inputs:
+                    units[du].d_inputs.append(dv)
+                    units[du].d_src.append(slots[f"{su}.{sv}"])
+                    units[su].d_out = True
         order = self._order(units, conns, is_ft) if self.algorithm == "gauss-seidel" else list(units)
         if self.algorithm == "gauss-seidel":
             # a unit's state outputs need an extra read right after doStep only if a unit visited no later
@@ -354,16 +374,9 @@ class Execution:
         try:
             for name, u in units.items():
                 u.slave.setup(t0, dict(parameters.get(name, {})))
-            # bound accessors into `values` (views: the FMU writes straight into the slot vector)
-            pre, post, put = {}, {}, {}
-            for name, u in units.items():
-                if u.pre:
-                    pre[name] = u.slave.reader(u.pre, values[u.pre_slice])
-                if u.post:
-                    post[name] = u.slave.reader(u.post, values[u.post_slice])
-                if u.inputs:
-                    buf = np.zeros(len(u.inputs))
-                    put[name] = (np.asarray(u.input_src, dtype=np.intp), buf, u.slave.writer(u.inputs, buf))
+            # bound accessors into `values` (views: the FMU writes straight into the slot vector) and, for
+            # interpolated inputs, into `dvalues` (first time derivatives, same layout)
+            dvalues = np.zeros_like(values)
             ctx = ObserverContext(self, slots, t0, h, n_steps)
             for obs in observers:
                 obs.start(ctx)
@@ -371,38 +384,51 @@ class Execution:
             for m, _ in manips:
                 m.start(t0, h)
             gs = self.algorithm == "gauss-seidel"
-            exchange = []
+            exchange: list[tuple] = []  # (gather source, indices, buffer, fn, args, slave, FMI function)
+            pre_reads: dict[str, list[tuple]] = {name: [] for name in units}
             for name in order:
-                u = units[name]
-                idx, buf, wf, wa = None, None, None, ()
-                if name in put:
-                    idx, buf, write = put[name]
-                    wf, wa = _raw(write)
-                rf, ra = _raw(post[name]) if gs and name in post else (None, ())
-                exchange.append((idx, buf, wf, wa, rf, ra, u.slave))
+                u, sl = units[name], units[name].slave
+                if u.inputs:
+                    buf = np.zeros(len(u.inputs))
+                    idx = np.asarray(u.input_src, dtype=np.intp)
+                    exchange.append((values, idx, buf, *_raw(sl.writer(u.inputs, buf)), sl, "fmi2SetReal"))
+                if u.d_inputs:
+                    dbuf = np.zeros(len(u.d_inputs))
+                    didx = np.asarray(u.d_src, dtype=np.intp)
+                    acc = sl.derivative_writer(u.d_inputs, dbuf)
+                    exchange.append((dvalues, didx, dbuf, *_raw(acc), sl, "fmi2SetRealInputDerivatives"))
+                groups = [(u.pre, u.pre_slice, True), (u.post, u.post_slice, not gs)]
+                if u.post and gs:
+                    exchange.append(
+                        (None, None, None, *_raw(sl.reader(u.post, values[u.post_slice])), sl, "fmi2GetReal")
+                    )
+                    if u.d_out:
+                        acc = sl.derivative_reader(u.post, dvalues[u.post_slice])
+                        exchange.append((None, None, None, *_raw(acc), sl, "fmi2GetRealOutputDerivatives"))
+                for names, sli, after_step in groups:
+                    if names and after_step:
+                        pre_reads[name].append((*_raw(sl.reader(names, values[sli])), "fmi2GetReal"))
+                        if u.d_out:
+                            acc = sl.derivative_reader(names, dvalues[sli])
+                            pre_reads[name].append((*_raw(acc), "fmi2GetRealOutputDerivatives"))
             stepping = []
             for name, u in units.items():
-                reads = [pre.get(name)] if gs else [pre.get(name), post.get(name)]
-                raw = u.slave.raw_step
-                stepping.append((u.slave, raw, tuple(_raw(r) for r in reads if r is not None)))
-                for r in reads:  # values at t0, as after a step
-                    if r is not None:
-                        r()
+                stepping.append((u.slave, u.slave.raw_step, tuple(pre_reads[name])))
+                for fn, args, fname in pre_reads[name]:  # values at t0, as after a step
+                    st = fn(*args)
+                    if st:
+                        u.slave._check(st, fname)
             take = np.take
             while True:
                 t = t0 + n * h
                 for m, out in manips:
                     m.apply(n, t, out)
-                for idx, buf, wf, wa, rf, ra, slave in exchange:
-                    if wf is not None:
-                        take(values, idx, out=buf)
-                        st = wf(*wa)
-                        if st:
-                            slave._check(st, "fmi2SetReal")
-                    if rf is not None:
-                        st = rf(*ra)
-                        if st:
-                            slave._check(st, "fmi2GetReal")
+                for src, idx, buf, fn, args, slave, fname in exchange:
+                    if src is not None:
+                        take(src, idx, out=buf)
+                    st = fn(*args)
+                    if st:
+                        slave._check(st, fname)
                 reason = None
                 for obs in observers:
                     r = obs.observe(n, t, values)
@@ -419,10 +445,10 @@ class Execution:
                         if st:
                             slave.time = t
                             slave._check(st, "fmi2DoStep")
-                    for rf, ra in reads:
-                        st = rf(*ra)
+                    for fn, args, fname in reads:
+                        st = fn(*args)
                         if st:
-                            slave._check(st, "fmi2GetReal")
+                            slave._check(st, fname)
                 n += 1
         except FMIError as exc:
             report.error = exc
@@ -503,6 +529,7 @@ class Simulation:
         record: Sequence[str] | None = None,
         record_interval: float | None = None,
         metrics: Mapping | None = None,
+        input_derivatives: bool = True,
     ):
         from pyorchestrate.system import System
 
@@ -517,6 +544,7 @@ class Simulation:
         self.record = list(record) if record is not None else None
         self.record_interval = record_interval
         self.metrics = dict(metrics or {})
+        self.input_derivatives = input_derivatives
         self._slaves: dict[str, Slave] | None = None
 
     def __getstate__(self):
@@ -551,7 +579,11 @@ class Simulation:
         params = self.system.parameters_by_unit(overrides)
         slaves = self.slaves()
         ex = Execution(
-            slaves, self.system.connection_tuples(), algorithm=self.algorithm, manipulators=manipulators
+            slaves,
+            self.system.connection_tuples(),
+            algorithm=self.algorithm,
+            manipulators=manipulators,
+            input_derivatives=self.input_derivatives,
         )
         record = self.record if self.record is not None else default_record(self.system)
         interval = self.record_interval if self.record_interval is not None else step
@@ -565,6 +597,7 @@ class Simulation:
         summary: dict = {
             "system": str(self.system.path) if self.system.path else self.system.name,
             "algorithm": self.algorithm,
+            "input_derivatives": self.input_derivatives,
             "step": step,
             "stop_time": stop,
             "end_time": report.end_time,

@@ -49,6 +49,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--algorithm", choices=("gauss-seidel", "jacobi"), default="gauss-seidel")
     p.add_argument(
+        "--no-input-derivatives",
+        action="store_true",
+        help="hold inputs constant over a step instead of interpolating them with the sources' output derivatives",
+    )
+    p.add_argument(
         "--record-interval", type=float, default=2e-3, help="result.csv sample interval [s] (default 2e-3)"
     )
     p.add_argument(
@@ -148,7 +153,13 @@ def prepare(args: argparse.Namespace):
             unit, _, var = name.partition(".")
             if unit not in system.components or var not in system.interface(unit).variables:
                 raise UserError(f"--record {name}: no such unit.variable in {args.system}")
-    sim = Simulation(system, algorithm=args.algorithm, record=record, record_interval=args.record_interval)
+    sim = Simulation(
+        system,
+        algorithm=args.algorithm,
+        record=record,
+        record_interval=args.record_interval,
+        input_derivatives=not args.no_input_derivatives,
+    )
     return sim, stop, out
 
 

@@ -135,35 +135,42 @@ needs_system_fmus = pytest.mark.skipif(
 )
 
 
-@needs_system_fmus
-@pytest.mark.parametrize(
-    "system,mono", [("normal", "MonolithicNormal"), ("amputee_right", "MonolithicAmputee")]
-)
-def test_cosimulation_matches_monolithic_over_five_strides(system, mono):
-    """1 ms macro steps, impedance channels: every segment angle within 0.5° RMS of the monolithic FMU."""
-    names = [f"q[{i}]" for i in range(1, 10)]
-    stop = 3.6  # five 0.716 s strides
-    with Simulation(ROOT / "systems" / f"{system}.ssd", record=[f"body.{n}" for n in names]) as sim:
-        res = sim.run(stop, 1e-3)
-    assert res.summary["status"] == "completed", res.summary
+def _monolithic_q(mono: str, stop: float, h: float) -> np.ndarray:
     m = FmuSlave(FMUS / f"{mono}.fmu", "mono")
     try:
         m.setup(0.0, {})
         out = np.zeros(9)
-        rd = m.reader(names, out)
+        rd = m.reader([f"q[{i}]" for i in range(1, 10)], out)
         rd()
-        rows = []
-        rows.append(out.copy())
-        for n in range(round(stop / 1e-3)):
-            m.do_step(n * 1e-3, 1e-3)
+        rows = [out.copy()]
+        for n in range(round(stop / h)):
+            m.do_step(n * h, h)
             rd()
             rows.append(out.copy())
     finally:
         m.close()
-    mono_q = np.array(rows)
+    return np.array(rows)
+
+
+@needs_system_fmus
+@pytest.mark.parametrize(
+    "system,mono", [("normal", "MonolithicNormal"), ("amputee_right", "MonolithicAmputee")]
+)
+@pytest.mark.parametrize(
+    "h,derivatives,limit_deg",
+    [(1e-3, False, 0.5), (1e-3, True, 0.05), (5e-3, True, 0.1)],  # measured: 0.19, 0.01, 0.03 deg
+)
+def test_cosimulation_matches_monolithic_over_five_strides(system, mono, h, derivatives, limit_deg):
+    """Impedance channels (+ input interpolation): every segment angle close to the monolithic FMU."""
+    stop = 3.6  # five 0.716 s strides
+    record = [f"body.q[{i}]" for i in range(1, 10)]
+    with Simulation(ROOT / "systems" / f"{system}.ssd", record=record, input_derivatives=derivatives) as sim:
+        res = sim.run(stop, h)
+    assert res.summary["status"] == "completed", res.summary
+    mono_q = _monolithic_q(mono, stop, h)
     assert res.data.shape == mono_q.shape
     rms = np.degrees(np.sqrt(np.mean((res.data[:, 2:] - mono_q[:, 2:]) ** 2, axis=0)))
-    assert rms.max() < 0.5, dict(zip(names[2:], rms.round(3), strict=True))
+    assert rms.max() < limit_deg, dict(zip(record[2:], rms.round(4), strict=True))
     assert res.summary["strides"] >= 4
 
 
