@@ -341,6 +341,7 @@ class FmuSlave(Slave):
         check_parameters(self, parameters)
         if self._state in ("running", "terminated"):
             self._call("fmi2Reset")
+        _LOGS[self._log_key] = []  # messages of earlier runs do not describe this one
         self.time = float(start_time)
         self._call("fmi2SetupExperiment", 0, 0.0, float(start_time), 0, 0.0)
         if parameters:

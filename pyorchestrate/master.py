@@ -597,7 +597,7 @@ class Simulation:
         summary: dict = {
             "system": str(self.system.path) if self.system.path else self.system.name,
             "algorithm": self.algorithm,
-            "input_derivatives": self.input_derivatives,
+            "input_derivatives": ex.input_derivatives,
             "step": step,
             "stop_time": stop,
             "end_time": report.end_time,

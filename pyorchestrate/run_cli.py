@@ -47,6 +47,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="UNIT=FMU",
         help="swap a unit's FMU, e.g. sach=fmus/LinearSpring.fmu (interface checked; repeatable)",
     )
+    p.add_argument(
+        "--input",
+        action="append",
+        default=[],
+        metavar="CSV",
+        help="time series driving inputs: a 'time' column and one column per unit.variable (linear "
+        "interpolation, last value held); a driven input is disconnected from its SSP connection (repeatable)",
+    )
     p.add_argument("--algorithm", choices=("gauss-seidel", "jacobi"), default="gauss-seidel")
     p.add_argument(
         "--no-input-derivatives",
@@ -153,6 +161,17 @@ def prepare(args: argparse.Namespace):
             unit, _, var = name.partition(".")
             if unit not in system.components or var not in system.interface(unit).variables:
                 raise UserError(f"--record {name}: no such unit.variable in {args.system}")
+    from pyorchestrate.manipulators import TimeSeriesInput
+
+    inputs = [TimeSeriesInput.from_csv(path) for path in args.input]
+    for ts in inputs:
+        for target in ts.targets:
+            unit, _, var = target.partition(".")
+            v = system.interface(unit).variables.get(var) if unit in system.components else None
+            if v is None or v.causality not in ("input", "parameter"):
+                raise UserError(
+                    f"{ts.source}: column '{target}' is not an input (unit.variable) of {args.system}"
+                )
     sim = Simulation(
         system,
         algorithm=args.algorithm,
@@ -160,6 +179,7 @@ def prepare(args: argparse.Namespace):
         record_interval=args.record_interval,
         input_derivatives=not args.no_input_derivatives,
     )
+    sim.cli_inputs = inputs
     return sim, stop, out
 
 
@@ -170,12 +190,13 @@ def run(args: argparse.Namespace) -> int:
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=parent))
     try:
         with sim:
-            result = sim.run(stop, args.step)
+            result = sim.run(stop, args.step, manipulators=sim.cli_inputs)
         result.to_csv(tmp / "result.csv")
         summary = dict(result.summary)
         summary["command"] = ["pyorchestrate", "run", *sys.argv[2:]] if sys.argv[1:2] == ["run"] else None
         summary["created"] = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
         summary["versions"] = _versions()
+        summary["inputs"] = [str(Path(p).resolve()) for p in args.input]
         summary["figures"] = None
         hook = None if args.no_figures else _figures_hook()
         if hook is not None:

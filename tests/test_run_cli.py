@@ -145,3 +145,23 @@ def test_bad_input_exits_2_with_one_line(tmp_path, capsys, make_args, match):
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: ") and re.search(match, lines[0]), err
     assert not out.exists()
+
+
+def test_time_series_input_replaces_a_connection(tmp_path, capsys):
+    """Recorded torques drive a joint channel open loop: the body applies exactly the CSV's torque."""
+    csv = tmp_path / "torque.csv"
+    csv.write_text("time,body.tau0[1],body.k[1],body.b[1]\n0,0,0,0\n0.1,20,0,0\n1,20,0,0\n")
+    out = tmp_path / "res"
+    rc, _, err = run(
+        capsys, str(SYSTEMS / "normal.ssd"), "--stop", "0.2", "--input", str(csv), "--record", "body.tauApplied[1]",
+        "--record-interval", "0.001", "--out", str(out), "--no-figures",
+    )  # fmt: skip
+    assert rc == 0, err
+    rows = [line.split(",") for line in (out / "result.csv").read_text().splitlines()[1:]]
+    t, tau = (float(r[0]) for r in rows), [float(r[1]) for r in rows]
+    expected = [200.0 * min(ti, 0.1) for ti in t]  # linear ramp to 20 N·m at 0.1 s, then held
+    assert max(abs(a - b) for a, b in zip(tau, expected, strict=True)) < 1e-9
+    bad = tmp_path / "bad.csv"
+    bad.write_text("time,body.q[1]\n0,0\n1,1\n")
+    rc, _, err = run(capsys, str(SYSTEMS / "normal.ssd"), "--input", str(bad), "--out", str(out / "x"))
+    assert rc == 2 and "is not an input" in err
