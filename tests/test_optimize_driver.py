@@ -86,6 +86,12 @@ def final_state(out: Path) -> dict:
     return checkpoint.load(out / "checkpoint.pkl")
 
 
+def evaluations(out: Path) -> list[tuple]:
+    """(stage, iteration, x, f, status) of every logged evaluation (timings and cache flags differ)."""
+    recs = [json.loads(line) for line in (out / "evaluations.jsonl").read_text().splitlines()]
+    return [(r["stage"], r["iteration"], r["x"], r["f"], r["status"]) for r in recs]
+
+
 def history(out: Path) -> list[list]:
     doc = json.loads((out / "result.json").read_text())
     return [[row[k] for k in HIST_KEYS] for row in doc["history"]]
@@ -158,6 +164,7 @@ def test_interrupted_run_resumes_bit_identically(tmp_path: Path, stage: str, at:
     np.testing.assert_array_equal(resumed.x, whole.x)
     assert resumed.f == whole.f
     assert history(out) == history(tmp_path / "whole")
+    assert evaluations(out) == evaluations(tmp_path / "whole")
     a, b = final_state(out)["ga_population"], final_state(tmp_path / "whole")["ga_population"]
     np.testing.assert_array_equal(a["X"], b["X"])
     np.testing.assert_array_equal(a["F"], b["F"])
@@ -214,6 +221,7 @@ def test_killed_process_resumes_where_unbroken_run_ends(tmp_path: Path) -> None:
     np.testing.assert_array_equal(resumed.x, whole.x)
     assert resumed.f == whole.f
     assert history(out) == history(tmp_path / "whole")
+    assert evaluations(out) == evaluations(tmp_path / "whole")
 
 
 def test_crashing_worker_gets_penalty_and_ga_continues(tmp_path: Path) -> None:

@@ -32,22 +32,24 @@ pop_size = 10
 
 def test_shipped_scenarios_use_interface_names() -> None:
     normal = load_scenario(ROOT / "scenarios" / "normal_gains.toml")
-    assert normal.objective == "tracking"
+    assert normal.objective == "summary" and "eq4_integral_rad2s" in normal.weights
     set_names = {n for v in normal.variables for n in (v.name, *v.tied)}
     assert set_names == {f"controller.{g}[{j}]" for g in "KC" for j in range(1, 7)}
     # left leg tied to right leg: joint j+3 follows joint j
     for v in normal.variables:
         j = int(re.search(r"\[(\d)\]", v.name).group(1))
         assert v.tied == (v.name.replace(f"[{j}]", f"[{j + 3}]"),)
-    assert normal.system == (ROOT / "systems" / "normal_running.ssd").resolve()
+    assert normal.system == (ROOT / "systems" / "normal.ssd").resolve()
     x = normal.start_vector()
     over = normal.overrides(x)
     assert over["controller.K[4]"] == over["controller.K[1]"] == 400.0 and len(over) == 12
 
     sach = load_scenario(ROOT / "scenarios" / "sach.toml")
-    assert sach.names == ["sach.a", "sach.b", "sach.c"] and "lock.E" in sach.parameters
+    # the paper's a, b, c are acoef, bcoef, ccoef in SACHSpring.fmu (`b` is its damping output)
+    assert sach.names == ["sach.acoef", "sach.bcoef", "sach.ccoef"] and "lock.E" in sach.parameters
+    assert sach.system == (ROOT / "systems" / "amputee_right.ssd").resolve()
     sens = load_scenario(ROOT / "scenarios" / "sensitivity.toml")
-    assert sens.sweep is not None and sens.sweep.parameters == ("sach.a", "sach.b", "sach.c")
+    assert sens.sweep is not None and sens.sweep.parameters == ("sach.acoef", "sach.bcoef", "sach.ccoef")
     assert sens.sweep.factors == (0.8, 1.0, 1.2)
     assert sens.sweep.base == (ROOT / "results" / "sach" / "result.json").resolve()
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from pyorchestrate.errors import UserError
-from pyorchestrate.optimize import make_task, parse_scenario
+from pyorchestrate.optimize import load_scenario, make_task, parse_scenario
 from pyorchestrate.optimize.runners import PoolRunner, SerialRunner
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -52,11 +52,23 @@ def test_summary_objective_in_worker_matches_in_process_and_reset_is_clean() -> 
     assert serial[0].f != serial[1].f  # the gains reach the controller
 
 
+@pytest.mark.parametrize("name", ["normal_gains", "sach", "sensitivity"])
+def test_shipped_scenarios_name_real_parameters_of_their_systems(name: str) -> None:
+    task = make_task(load_scenario(ROOT / "scenarios" / f"{name}.toml"))  # checks every name against the .ssd
+    assert len(task.fingerprint()) == 64
+
+
 def test_bad_names_and_missing_system_fail_before_any_run(tmp_path: Path) -> None:
     bad = SCEN.replace('"controller.C[1]"', '"controller.Q[1]"')
     with pytest.raises(UserError, match=r"t\.toml: controller\.Q\[1\]") as err:
         make_task(parse_scenario(bad, tmp_path / "t.toml"))
     assert "\n" not in str(err.value)
+    with pytest.raises(UserError, match="speed: objective 'summary' does not use it"):
+        make_task(
+            parse_scenario(
+                SCEN.replace("stop_time = 0.4", "stop_time = 0.4\nspeed = 3.0"), tmp_path / "t.toml"
+            )
+        )
     with pytest.raises(UserError, match="system: objective 'summary' needs a system"):
         make_task(parse_scenario(SCEN.replace(f'system = "{SYSTEM}"', ""), tmp_path / "t.toml"))
 

@@ -126,7 +126,13 @@ class _Logger:
         self.bar: tqdm | None = None
         self.stage = ""
         self.iteration = 0
-        self._evals = open(out / "evaluations.jsonl", "a", encoding="utf-8")  # noqa: SIM115
+        path = out / "evaluations.jsonl"
+        # a resumed run drops what the interrupted generation wrote after the last checkpoint
+        offset = history[-1].get("_evals_offset") if history else None
+        if offset is not None and path.exists() and path.stat().st_size > offset:
+            with open(path, "r+b") as fh:
+                fh.truncate(offset)
+        self._evals = open(path, "a", encoding="utf-8")  # noqa: SIM115
         self.muted = False
         self.first_error: str | None = None
 
@@ -149,6 +155,11 @@ class _Logger:
             }
             self._evals.write(json.dumps(rec, allow_nan=True) + "\n")
         self._evals.flush()
+
+    def offset(self) -> int:
+        """Bytes of evaluations.jsonl written so far (stored with each checkpointed row)."""
+        self._evals.flush()
+        return self._evals.tell()
 
     def row(self, row: dict[str, Any], show: bool = True) -> None:
         self.history.append(row)
@@ -396,6 +407,7 @@ def _run_ga(
             float(algorithm.opt.get("F")[0, 0]),
             t_start,
         )
+        row["_evals_offset"] = log.offset()
         state["history"].append(row)
         checkpoint.save(ckpt_path, state)
         state["history"].pop()
@@ -495,6 +507,7 @@ def _run_pattern(
             float(algorithm.opt.get("F")[0, 0]),
             t_start,
         )
+        row["_evals_offset"] = log.offset()
         state["history"].append(row)
         checkpoint.save(ckpt_path, state)
         state["history"].pop()
@@ -535,7 +548,7 @@ def _write_result(out: Path, scenario: Scenario, result: OptimizeResult, state: 
         "fingerprint": state["identity"]["fingerprint"],
         "evaluation_hash": state["identity"]["evaluation_hash"],
         "versions": _versions(),
-        "history": result.history,
+        "history": [{k: v for k, v in row.items() if not k.startswith("_")} for row in result.history],
     }
     tmp = out / "result.json.tmp"
     tmp.write_text(json.dumps(jsonable(doc), indent=2, allow_nan=True) + "\n", encoding="utf-8")

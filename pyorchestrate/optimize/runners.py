@@ -416,6 +416,15 @@ def _dask_evaluate(
     return ("result", r.f, r.info, r.status, r.seconds)
 
 
+def _dask_cleanup(token: str) -> int:
+    """Runs on every dask worker at close(): stop this task's evaluation processes (frees their FMUs)."""
+    keys = [k for k in _DASK_RUNNERS if k[0] == token]
+    for k in keys:
+        with contextlib.suppress(Exception):
+            _DASK_RUNNERS.pop(k).close()
+    return len(keys)
+
+
 class DaskRunner(Runner):
     """Evaluations on a dask.distributed cluster: `address` of a scheduler, or a LocalCluster of `workers`.
 
@@ -499,6 +508,8 @@ class DaskRunner(Runner):
 
     def close(self) -> None:
         if self._client is not None:
+            with contextlib.suppress(Exception):
+                self._client.run(_dask_cleanup, self._token)
             with contextlib.suppress(Exception):
                 self._client.close()
         if self._cluster is not None:
