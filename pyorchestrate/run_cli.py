@@ -198,6 +198,13 @@ def run(args: argparse.Namespace) -> int:
         summary["versions"] = _versions()
         summary["inputs"] = [str(Path(p).resolve()) for p in args.input]
         summary["figures"] = None
+
+        def write_summary() -> None:
+            with open(tmp / "summary.json", "w") as fh:
+                json.dump(_finite(summary), fh, indent=2)
+                fh.write("\n")
+
+        write_summary()  # the figures hook sees result.csv and summary.json
         hook = None if args.no_figures else _figures_hook()
         if hook is not None:
             try:
@@ -208,9 +215,7 @@ def run(args: argparse.Namespace) -> int:
             except Exception as exc:  # figures never cost the run its results
                 summary["figures"] = f"failed: {type(exc).__name__}: {exc}"
                 print(f"warning: figures failed: {exc}", file=sys.stderr)
-        with open(tmp / "summary.json", "w") as fh:
-            json.dump(_finite(summary), fh, indent=2)
-            fh.write("\n")
+            write_summary()
         _move_into_place(tmp, out)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)

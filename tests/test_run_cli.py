@@ -165,3 +165,33 @@ def test_time_series_input_replaces_a_connection(tmp_path, capsys):
     bad.write_text("time,body.q[1]\n0,0\n1,1\n")
     rc, _, err = run(capsys, str(SYSTEMS / "normal.ssd"), "--input", str(bad), "--out", str(out / "x"))
     assert rc == 2 and "is not an input" in err
+
+
+def test_figures_hook_sees_the_results_and_cannot_lose_them(tmp_path, capsys, monkeypatch):
+    import sys
+    import types
+
+    seen = {}
+
+    def run_figures(result_dir):
+        d = Path(result_dir)
+        seen["files"] = sorted(p.name for p in d.iterdir())
+        (d / "fig.png").write_bytes(b"png")
+
+    fake = types.ModuleType("pyorchestrate.report.figures")
+    fake.run_figures = run_figures
+    monkeypatch.setitem(sys.modules, "pyorchestrate.report.figures", fake)
+    out = tmp_path / "res"
+    rc, _, err = run(capsys, str(SYSTEMS / "normal.ssd"), "--stop", "0.05", "--out", str(out))
+    assert rc == 0, err
+    assert seen["files"] == ["result.csv", "summary.json"]
+    assert json.loads((out / "summary.json").read_text())["figures"] == ["fig.png"]
+
+    def broken(result_dir):
+        raise ValueError("no data")
+
+    fake.run_figures = broken
+    rc, _, err = run(capsys, str(SYSTEMS / "normal.ssd"), "--stop", "0.05", "--out", str(out), "--force")
+    assert rc == 0 and "figures failed" in err
+    s = json.loads((out / "summary.json").read_text())
+    assert s["figures"].startswith("failed: ValueError") and s["status"] == "completed"
