@@ -209,9 +209,8 @@ def run(args: argparse.Namespace) -> int:
         if hook is not None:
             try:
                 hook(tmp)
-                summary["figures"] = sorted(
-                    p.name for p in tmp.iterdir() if p.suffix in (".png", ".svg", ".gif")
-                )
+                figs = [p for p in tmp.rglob("*") if p.suffix in (".png", ".svg", ".gif", ".html")]
+                summary["figures"] = sorted(str(p.relative_to(tmp)) for p in figs)
             except Exception as exc:  # figures never cost the run its results
                 summary["figures"] = f"failed: {type(exc).__name__}: {exc}"
                 print(f"warning: figures failed: {exc}", file=sys.stderr)
