@@ -90,7 +90,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--params",
         type=str,
         default=None,
-        help="comma-separated parameters, e.g. sach.a,b,c; default: the scenario's [sweep]",
+        help="comma-separated parameters, e.g. sach.acoef,bcoef,ccoef; default: the scenario's [sweep]",
     )
     s.add_argument("--factors", type=_floats, default=None, help="comma-separated factors, e.g. 0.8,1.0,1.2")
     s.add_argument(

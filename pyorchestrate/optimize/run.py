@@ -266,8 +266,13 @@ def optimize(
             raise UserError(f"{ckpt_path}: cannot read the checkpoint ({exc})") from None
         for key, value in identity.items():
             if state["identity"].get(key) != value:
+                what = (
+                    "the FMUs, the system or the objective changed"
+                    if key == "fingerprint"
+                    else f"{key} differs"
+                )
                 raise UserError(
-                    f"{ckpt_path}: written for a different scenario ({key} differs); "
+                    f"{ckpt_path}: written for a different scenario ({what}); "
                     f"use another --out or the original scenario"
                 )
     else:
@@ -729,7 +734,18 @@ def sweep(
                 scalar_keys.append(k)
     with open(out / "sweep.csv", "w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)
-        w.writerow(["label", "parameter", "factor", *params, "f", "status", *scalar_keys])
+        fixed_cols = {"label", "parameter", "factor", "f", "status", *params}
+        w.writerow(
+            [
+                "label",
+                "parameter",
+                "factor",
+                *params,
+                "f",
+                "status",
+                *[f"summary_{k}" if k in fixed_cols else k for k in scalar_keys],
+            ]
+        )
         for rec in records:
             w.writerow(
                 [
