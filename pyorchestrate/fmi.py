@@ -257,6 +257,18 @@ def _log_message(env, instance_name, status, category, message) -> None:  # call
         del log[:-20]  # keep the last few
 
 
+_LOGGER_FN = None
+
+
+def _logger_callback(kind):
+    """One logger thunk for the whole process, never freed: FMPy's C log proxy keeps a single global
+    target, so a per-slave thunk freed with its slave would crash any later FMU that logs."""
+    global _LOGGER_FN
+    if _LOGGER_FN is None:
+        _LOGGER_FN = kind(_log_message)
+    return _LOGGER_FN
+
+
 class FmuSlave(Slave):
     """An FMI 2.0 CS FMU: extracted once, instantiated once, reset between runs; raw ctypes fast path."""
 
@@ -291,8 +303,7 @@ class FmuSlave(Slave):
             shutil.rmtree(self._unzipdir, ignore_errors=True)
             raise UserError(f"{self.path}: cannot load the FMU's binary for this platform ({exc})") from None
         cb = fmi2CallbackFunctions()
-        self._logger_fn = fmi2CallbackLoggerTYPE(_log_message)
-        cb.logger = self._logger_fn
+        cb.logger = _logger_callback(fmi2CallbackLoggerTYPE)
         cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         cb.componentEnvironment = self._log_key

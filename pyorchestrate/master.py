@@ -121,6 +121,16 @@ class Observer:
     def finish(self, n: int, t: float, values: np.ndarray) -> None:
         """Called once when the run ends (normally, stopped, or by an FMI error)."""
 
+    # Block interface, used by the compiled loop (pyorchestrate.native): an observer that defines
+    # observe_block(n0, t, rows) gets consecutive communication points at once (rows[i] is the value
+    # vector at t[i], step n0 + i); stop_index(n0, t, rows) must be free of side effects and return the
+    # first row at which the observer would stop the run, or None. Observers without observe_block make
+    # the execution use the Python loop.
+    observe_block = None
+
+    def stop_index(self, n0: int, t: np.ndarray, rows: np.ndarray) -> int | None:
+        return None
+
     def summary(self) -> dict:
         """JSON-serialisable results of this observer."""
         return {}
@@ -164,7 +174,11 @@ class Execution:
         algorithm: str = "gauss-seidel",
         manipulators: Sequence[Manipulator] = (),
         input_derivatives: bool = False,
+        native: bool | None = None,
     ):
+        """`native`: run the inner loop in compiled code (pyorchestrate.native) when every slave is an FMU,
+        no manipulator is used and every observer has a block interface; None = automatic (default, off
+        when the environment variable PYORCHESTRATE_NATIVE=0), False = always the Python loop."""
         if algorithm not in ALGORITHMS:
             raise UserError(f"algorithm '{algorithm}': expected one of {', '.join(ALGORITHMS)}")
         self.input_derivatives = input_derivatives and algorithm == "gauss-seidel"
@@ -172,6 +186,10 @@ class Execution:
         self.connections = [tuple(c) for c in connections]
         self.algorithm = algorithm
         self.manipulators = list(manipulators)
+        if native is None:
+            native = os.environ.get("PYORCHESTRATE_NATIVE", "1") != "0"
+        self.native = native
+        self.used_native = False
         self._check_connections()
 
     def _check_connections(self) -> None:
@@ -338,6 +356,55 @@ class Execution:
             )
         return order
 
+    # ------------------------------------------------------------------------------ native loop
+    def _native_loop(self, units, order, nslots, values, dvalues, observers):
+        """The compiled equivalent of one Gauss-Seidel/Jacobi iteration of run()'s Python loop (same FMI
+        calls in the same order), or None when the Python loop must be used."""
+        if not self.native or self.manipulators or any(o.observe_block is None for o in observers):
+            return None
+        if any(not hasattr(u.slave, "_fn") or not hasattr(u.slave, "_refs") for u in units.values()):
+            return None  # mock or foreign slaves
+        try:
+            from pyorchestrate import native as nat
+        except Exception:
+            return None
+        names = list(units)
+        index = {n: i for i, n in enumerate(names)}
+        gs = self.algorithm == "gauss-seidel"
+        ops: list = []
+
+        def refs(u, var_names, for_set):
+            return list(u.slave._refs(var_names, for_set=for_set))[: len(var_names)]
+
+        def slots(sli):
+            return list(range(sli.start, sli.stop))
+
+        for name in order:
+            u, i = units[name], index[name]
+            if u.inputs:
+                ops.append(nat.Op(nat.OP_SET, i, refs(u, u.inputs, True), list(u.input_src)))
+            if u.d_inputs:
+                ops.append(nat.Op(nat.OP_SETDER, i, refs(u, u.d_inputs, True), list(u.d_src)))
+            if u.post and gs:
+                ops.append(nat.Op(nat.OP_GET, i, refs(u, u.post, False), slots(u.post_slice)))
+                if u.d_out:
+                    ops.append(nat.Op(nat.OP_GETDER, i, refs(u, u.post, False), slots(u.post_slice)))
+        ops.append(nat.Op(nat.OP_REC, -1, [], []))
+        for name, u in units.items():
+            i = index[name]
+            ops.append(nat.Op(nat.OP_STEP, i, [], []))
+            for var_names, sli, after_step in ((u.pre, u.pre_slice, True), (u.post, u.post_slice, not gs)):
+                if var_names and after_step:
+                    ops.append(nat.Op(nat.OP_GET, i, refs(u, var_names, False), slots(sli)))
+                    if u.d_out:
+                        ops.append(nat.Op(nat.OP_GETDER, i, refs(u, var_names, False), slots(sli)))
+        handles = [(units[n].slave._component.value, units[n].slave._fn) for n in names]
+        try:
+            loop = nat.NativeLoop(handles, ops, nslots, list(range(nslots)), buf=values, dbuf=dvalues)
+        except Exception:
+            return None
+        return loop, names
+
     # ------------------------------------------------------------------------------------- run
     def run(
         self,
@@ -419,7 +486,41 @@ class Execution:
                     if st:
                         u.slave._check(st, fname)
             take = np.take
-            while True:
+            native = self._native_loop(units, order, nslots, values, dvalues, observers)
+            self.used_native = native is not None
+            stopped = False
+            if native is not None:
+                loop, unit_names = native
+                chunk = max(1, min(n_steps, int(round(0.25 / h))))
+                while n < n_steps:
+                    m = min(chunk, n_steps - n)
+                    rows, failure = loop.run(n, m, h, rec_every=1, t0=t0)
+                    tt, vals = rows[:, 0], rows[:, 1:]
+                    stop = None
+                    for obs in observers:
+                        i = obs.stop_index(n, tt, vals)
+                        if i is not None and (stop is None or i < stop):
+                            stop = i
+                    if stop is not None:
+                        tt, vals = tt[: stop + 1], vals[: stop + 1]
+                    reason = None
+                    for obs in observers:
+                        r = obs.observe_block(n, tt, vals)
+                        if r and reason is None:
+                            reason, report.stopped_by = r, obs.name
+                    if stop is not None:
+                        n += stop
+                        values[: vals.shape[1]] = vals[-1]
+                        report.stop_reason = reason
+                        stopped = True
+                        break
+                    if failure is not None:
+                        n = failure.step
+                        slave = units[unit_names[failure.op.unit]].slave
+                        slave.time = t0 + n * h
+                        slave._check(failure.status, failure.function)  # raises FMIError
+                    n += m
+            while not stopped:
                 t = t0 + n * h
                 for m, out in manips:
                     m.apply(n, t, out)

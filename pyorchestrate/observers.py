@@ -101,6 +101,21 @@ class Recorder(Observer):
             self._store(n, t, values)
         return None
 
+    def observe_block(self, n0: int, t: np.ndarray, rows: np.ndarray) -> None:
+        first = (-n0) % self.every
+        sel = slice(first, rows.shape[0], self.every)
+        m = len(range(first, rows.shape[0], self.every))
+        if m:
+            if self._k + m > self._t.size:  # only if the run is longer than planned
+                grow = max(self._t.size, self._k + m - self._t.size)
+                self._t = np.concatenate([self._t, np.zeros(grow)])
+                self._d = np.concatenate([self._d, np.zeros((grow, self._d.shape[1]))])
+            self._t[self._k : self._k + m] = t[sel]
+            self._d[self._k : self._k + m] = rows[sel][:, self.idx]
+            self._k += m
+            self._last_recorded = n0 + first + (m - 1) * self.every
+        self._last_n = n0 + rows.shape[0] - 1
+
     def _store(self, n: int, t: float, values: np.ndarray) -> None:
         if self._k >= self._t.size:  # only if the run is longer than planned
             self._t = np.concatenate([self._t, np.zeros(self._t.size)])
@@ -176,6 +191,13 @@ class MetricSet(Observer):
         if self.k == self.chunk:
             self._flush()
         return None
+
+    def observe_block(self, n0: int, t: np.ndarray, rows: np.ndarray) -> None:
+        self._flush()
+        block = rows[:, self.idx]
+        for m, cols in zip(self.metrics, self.cols, strict=True):
+            if cols:
+                m.update(t, block[:, cols])
 
     def _flush(self) -> None:
         if self.k == 0:
@@ -475,6 +497,23 @@ class FallDetector(Observer):
         if reason:
             self.fell, self.fall_time, self.fall_reason = True, t, reason
         return reason
+
+    def stop_index(self, n0: int, t: np.ndarray, rows: np.ndarray) -> int | None:
+        if not self.available or rows.shape[0] == 0:
+            return None
+        y, phi = rows[:, self.iy], rows[:, self.iphi]
+        thr = self.threshold if self.threshold is not None else self.hip_fraction * float(y[0])
+        ok = (y >= thr) & (phi >= -self.max_hat) & (phi <= self.max_hat)  # NaN fails
+        bad = np.flatnonzero(~ok)
+        return int(bad[0]) if bad.size else None
+
+    def observe_block(self, n0: int, t: np.ndarray, rows: np.ndarray) -> str | None:
+        if not self.available or rows.shape[0] == 0:
+            return None
+        if self.threshold is None:
+            self.threshold = self.hip_fraction * float(rows[0, self.iy])
+        i = self.stop_index(n0, t, rows)
+        return None if i is None else self.observe(n0 + i, float(t[i]), rows[i])
 
     def summary(self) -> dict:
         return {"fell": self.fell, "fall_time": self.fall_time, "fall_reason": self.fall_reason}

@@ -82,7 +82,7 @@ def library() -> ctypes.CDLL:
     lib.run_program.restype = ctypes.c_int
     lib.run_program.argtypes = [
         ctypes.POINTER(_Unit), ctypes.POINTER(_Op), ctypes.c_int,
-        ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_double),
+        ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_double), ctypes.c_double,
         ctypes.c_long, ctypes.c_long, ctypes.c_double, ctypes.c_long,
         ctypes.POINTER(ctypes.c_int), ctypes.c_int, ctypes.POINTER(ctypes.c_double), ctypes.c_long,
         ctypes.POINTER(ctypes.c_long), ctypes.POINTER(ctypes.c_long), ctypes.POINTER(ctypes.c_int),
@@ -91,10 +91,12 @@ def library() -> ctypes.CDLL:
     return lib
 
 
-def _fn(dll: ctypes.CDLL, name: str) -> int:
+def _fn(funcs, name: str) -> int:
+    """Address of an FMI function from a CDLL or a {name: ctypes function} mapping (0 if absent)."""
     try:
-        return ctypes.cast(getattr(dll, name), ctypes.c_void_p).value or 0
-    except AttributeError:
+        f = funcs[name] if isinstance(funcs, dict) else getattr(funcs, name)
+        return ctypes.cast(f, ctypes.c_void_p).value or 0
+    except (AttributeError, KeyError):
         return 0
 
 
@@ -119,10 +121,19 @@ class LoopFailure:
 
 
 class NativeLoop:
-    """A compiled program over FMI 2.0 instances. `units` are (component handle, CDLL) pairs, e.g. FMPy's
-    `slave.component` and `slave.dll`; they must stay alive while the loop is used."""
+    """A compiled program over FMI 2.0 instances. `units` are (component handle, functions) pairs: FMPy's
+    `slave.component` and `slave.dll`, or a {name: ctypes function} mapping; they must stay alive while the
+    loop is used. `buf`/`dbuf` (float64, contiguous) may be given to share the value vector with Python."""
 
-    def __init__(self, units: list[tuple[int, ctypes.CDLL]], ops: list[Op], n_buf: int, rec_idx: list[int]):
+    def __init__(
+        self,
+        units: list[tuple[int, object]],
+        ops: list[Op],
+        n_buf: int,
+        rec_idx: list[int],
+        buf: np.ndarray | None = None,
+        dbuf: np.ndarray | None = None,
+    ):
         self._lib = library()
         self.ops = ops
         self._units = (_Unit * len(units))()
@@ -144,12 +155,17 @@ class NativeLoop:
             idx = (ctypes.c_int * max(1, len(op.idx)))(*op.idx)
             self._keep += [vr, idx]
             self._ops[i] = _Op(op.kind, op.unit, len(op.vr), vr, idx)
-        self.buf = np.zeros(max(1, n_buf))
-        self.dbuf = np.zeros(max(1, n_buf))
+        for a in (buf, dbuf):
+            if a is not None and (a.dtype != np.float64 or not a.flags.c_contiguous or a.size < n_buf):
+                raise ValueError("buf/dbuf must be contiguous float64 arrays of at least n_buf values")
+        self.buf = buf if buf is not None else np.zeros(max(1, n_buf))
+        self.dbuf = dbuf if dbuf is not None else np.zeros(max(1, n_buf))
         self.rec_idx = np.asarray(rec_idx, dtype=np.intc)
 
-    def run(self, k0: int, n: int, h: float, rec_every: int = 0) -> tuple[np.ndarray, LoopFailure | None]:
-        """Steps k0 .. k0 + n - 1 (time k h). Returns the recorded rows (time first) and a failure or None."""
+    def run(
+        self, k0: int, n: int, h: float, rec_every: int = 0, t0: float = 0.0
+    ) -> tuple[np.ndarray, LoopFailure | None]:
+        """Steps k0 .. k0 + n - 1 (time t0 + k h). Returns the recorded rows (time first) and a failure."""
         n_rec = len(self.rec_idx)
         cap = n // rec_every + 2 if rec_every > 0 else 0
         rec = np.zeros((max(cap, 1), n_rec + 1))
@@ -157,7 +173,7 @@ class NativeLoop:
         dptr = ctypes.POINTER(ctypes.c_double)
         rc = self._lib.run_program(
             self._units, self._ops, len(self.ops), self.buf.ctypes.data_as(dptr), self.dbuf.ctypes.data_as(dptr),
-            k0, n, h, rec_every, self.rec_idx.ctypes.data_as(ctypes.POINTER(ctypes.c_int)), n_rec,
+            t0, k0, n, h, rec_every, self.rec_idx.ctypes.data_as(ctypes.POINTER(ctypes.c_int)), n_rec,
             rec.ctypes.data_as(dptr), cap, ctypes.byref(rows), ctypes.byref(fstep), ctypes.byref(fstat),
         )  # fmt: skip
         failure = None

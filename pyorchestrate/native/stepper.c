@@ -4,7 +4,7 @@
  * is here. Works with any FMI 2.0 CS FMU: it calls the FMU's own exported functions through pointers.
  *
  * All exchanged values live in one double buffer `buf`; derivative values in `dbuf` (same indexing).
- * Time of macro step k is (k0 + k) * h exactly (integer master time).
+ * Time of macro step k is t0 + (k0 + k) * h (integer master time, never accumulated).
  */
 #include <stddef.h>
 #include <string.h>
@@ -41,7 +41,7 @@ typedef struct {
  * into the next row of rec (rows of n_rec + 1 doubles, time first), at most rec_cap rows; *rec_rows counts
  * the rows written. Returns 0, or 1 + the index of the failing op (the step in *fail_step, status in
  * *fail_status). */
-int run_program(const Unit *units, const Op *ops, int n_ops, double *buf, double *dbuf, long k0, long n, double h,
+int run_program(const Unit *units, const Op *ops, int n_ops, double *buf, double *dbuf, double t0, long k0, long n, double h,
                 long rec_every, const int *rec_idx, int n_rec, double *rec, long rec_cap, long *rec_rows,
                 long *fail_step, int *fail_status) {
     int ord[MAXV];
@@ -51,7 +51,7 @@ int run_program(const Unit *units, const Op *ops, int n_ops, double *buf, double
     for (i = 0; i < MAXV; i++) ord[i] = 1; /* first derivatives */
     for (k = 0; k < n; k++) {
         long kk = k0 + k;
-        double t = (double)kk * h;
+        double t = t0 + (double)kk * h;
         for (o = 0; o < n_ops; o++) {
             const Op *op = &ops[o];
             const Unit *u = &units[op->unit < 0 ? 0 : op->unit];

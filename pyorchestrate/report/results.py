@@ -63,8 +63,11 @@ class RunData:
     @property
     def label(self) -> str:
         """Short name for titles: the result directory's name and the system file's stem."""
+        name = self.path.name
+        if name.startswith(".") and ".tmp-" in name:  # `pyorchestrate run` draws in .OUT.tmp-XXXX
+            name = name[1 : name.index(".tmp-")]
         system = self.summary.get("system")
-        return f"{self.path.name} ({Path(str(system)).stem})" if system else self.path.name
+        return f"{name} ({Path(str(system)).stem})" if system else name
 
     def has(self, *names: str) -> bool:
         """True when every named column was recorded."""
@@ -194,6 +197,9 @@ def _amputation(summary: Mapping) -> str | None:
         return amp
     if amp is None and "amputation" in summary:
         return None
+    joint = summary.get("prosthetic_joint")  # the master's AnkleMetric: "ankleR" / "ankleL"
+    if joint in ("ankleR", "ankleL"):
+        return "right" if joint == "ankleR" else "left"
     # older summaries: infer from the system file name (systems/amputee_right.ssd) or a prosthesis unit
     system = str(summary.get("system") or "").lower()
     for side in ("right", "left"):
@@ -214,8 +220,16 @@ def load_run(result_dir: str | Path) -> RunData:
     summary = _read_summary(path / "summary.json", notes)
     params = _body_parameters(summary, notes)
     geom = BodyGeometry.from_parameters(params)
+    g = float(params.get("g", 9.81))
     mass = sum(params[n] for n in MASS_PARAMETERS)
+    bw = summary.get("body_weight_N")
+    if _is_number(bw) and abs(float(bw) / g - mass) > 0.01 * mass:
+        notes.append(
+            f"summary body_weight_N {float(bw):.1f} N differs from the segment masses' {mass * g:.1f} N"
+        )
     speed = summary.get("speed")
+    if speed is None and _is_number((summary.get("parameters") or {}).get("residual.vRef")):
+        speed = float(summary["parameters"]["residual.vRef"])  # the residual unit's target speed
     if speed is None:
         speed = DEFAULT_SPEED
         notes.append(f"no speed in summary.json: reference at {DEFAULT_SPEED:g} m/s")
@@ -229,7 +243,7 @@ def load_run(result_dir: str | Path) -> RunData:
         parameters=params,
         geometry=geom,
         body_mass=float(mass),
-        g=float(params.get("g", 9.81)),
+        g=g,
         speed=float(speed),
         amputation=_amputation(summary),
         notes=notes,

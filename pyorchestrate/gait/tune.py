@@ -1,0 +1,113 @@
+"""Tuning of the running gait on the monolithic FMU: iterative learning of feed-forward torques.
+
+`learn()` starts from the data reference (Hamner & Delp joint angles, a hip height consistent with the leg
+kinematics and ballistic flight, `consistent.py`) and repeats short runs (5 strides). After each run the
+mean-cycle (order-6 Fourier fit over strides 2-5) of
+  * the PD part of every applied joint torque is added to the feed-forward series (ILC, gain `beta`),
+  * the HAT residual moment is moved onto the hips (split by the feet's vertical load),
+  * the forward-velocity reference takes the run's velocity oscillation (mean kept at the speed),
+so the controller feeds forward what the feedback had to supply and the residual unit stops fighting the
+natural speed oscillation. The result is a plain parameter dict (FMU names).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from pyorchestrate.gait.evaluate import metrics, simulate
+
+ORDER = 6
+#: design choices of the tuned gait (docs/gait.md): a softer "shoe" contact, weaker vertical residual
+DESIGN: dict[str, float] = {
+    "body.kContact": 3e5,
+    "body.dContact": 2.0,
+    "residual.ky": 5000.0,
+    "residual.by": 500.0,
+}
+#: hip-height reference lowered by the softer contact's extra compression (m)
+CONTACT_SINK = 0.015
+
+
+def _basis(t: np.ndarray, omega: float) -> np.ndarray:
+    n = np.arange(1, ORDER + 1)
+    psi = np.multiply.outer(omega * t, n)
+    return np.hstack([np.ones((len(t), 1)), np.cos(psi), np.sin(psi)])
+
+
+def fit_cycle(t: np.ndarray, y: np.ndarray, omega: float) -> np.ndarray:
+    """Least-squares order-6 Fourier coefficients [c0, a1..a6, b1..b6] of y(t), ψ = ω t."""
+    c, *_ = np.linalg.lstsq(_basis(t, omega), y, rcond=None)
+    return c
+
+
+def _set_series(p: dict[str, float], c: np.ndarray, mean: str | None, cos: str, sin: str) -> None:
+    if mean is not None:
+        p[mean] = float(c[0])
+    for n in range(1, ORDER + 1):
+        p[cos.format(n=n)] = float(c[n])
+        p[sin.format(n=n)] = float(c[ORDER + n])
+
+
+def _get_series(p: dict[str, float], mean: str | None, cos: str, sin: str) -> np.ndarray:
+    c0 = p.get(mean, 0.0) if mean is not None else 0.0
+    a = [p.get(cos.format(n=n), 0.0) for n in range(1, ORDER + 1)]
+    b = [p.get(sin.format(n=n), 0.0) for n in range(1, ORDER + 1)]
+    return np.r_[c0, a, b]
+
+
+def learn(
+    start: dict[str, float],
+    amputation: str | None = None,
+    iterations: int = 13,
+    beta: float = 0.5,
+    alpha: float = 0.5,
+    strides: int = 5,
+    log: Callable[[str], None] | None = None,
+) -> tuple[dict[str, float], list[dict[str, Any]]]:
+    """ILC from `start` (controller phase must be 0); returns the learned parameters and per-iteration metrics."""
+    p = dict(start)
+    omega = float(p["controller.omegaGait"])
+    period = 2 * math.pi / omega
+    horizon = strides * period
+    joints = [j for j in range(1, 7) if p.get(f"controller.enable[{j}]", 1.0) != 0.0]
+    ff = {
+        j: _get_series(p, f"controller.ff0[{j}]", f"controller.ffa[{j},{{n}}]", f"controller.ffb[{j},{{n}}]")
+        for j in range(1, 7)
+    }
+    history: list[dict[str, Any]] = []
+    for it in range(iterations):
+        tr = simulate(p, horizon, amputation)
+        m = metrics(tr, horizon, amputation)
+        history.append(m)
+        if log:
+            log(
+                f"iteration {it}: fell={m['fell']} tracking {m['tracking_rms_overall_deg']:.2f} deg, residual peak "
+                f"{m['residual_peak_N'][0]:.0f}/{m['residual_peak_N'][1]:.0f} N, vGRF {m['vgrf_peak_bw']:.2f} BW"
+            )
+        if m["fell"]:
+            break
+        w = tr.t >= period
+        tw = tr.t[w]
+        basis = _basis(tw, omega)
+        for j in joints:
+            pd = tr[f"tauApplied[{j}]"][w] - basis @ ff[j]
+            ff[j] = ff[j] + beta * fit_cycle(tw, pd, omega)
+        moment = tr["resApplied[3]"][w]
+        fr, fl = tr["grfR[2]"][w], tr["grfL[2]"][w]
+        share_r = np.where(fr + fl > 1.0, fr / np.maximum(fr + fl, 1.0), 0.5)
+        if 1 in joints:
+            ff[1] = ff[1] + beta * fit_cycle(tw, -moment * share_r, omega)
+        if 4 in joints:
+            ff[4] = ff[4] + beta * fit_cycle(tw, -moment * (1 - share_r), omega)
+        v = fit_cycle(tw, tr["qd[1]"][w], omega)
+        old_v = _get_series(p, None, "residual.va[{n}]", "residual.vb[{n}]")
+        _set_series(p, (1 - alpha) * old_v + alpha * v, None, "residual.va[{n}]", "residual.vb[{n}]")
+        for j in joints:
+            _set_series(
+                p, ff[j], f"controller.ff0[{j}]", f"controller.ffa[{j},{{n}}]", f"controller.ffb[{j},{{n}}]"
+            )
+    return p, history
