@@ -1,10 +1,13 @@
 within ProstheticRunning.Residual;
 model ResidualUnit "Pelvis residual (assist) actuators: PD on hip forward velocity, hip height and HAT angle toward the reference"
-  // res0 = {kx*(vRef*time - x) + bx*(vRef - xd), ky*(yRef - y) + by*(ydRef - yd), kphi*(phiRef - phi) + bphi*(phidRef - phid)},
-  // kres = {kx, ky, kphi}, bres = {bx, by, bphi}. yRef, phiRef: Fourier series in psi = omega*time + phase.
+  // res0 = {kx*(xRef - x) + bx*(xdRef - xd), ky*(yRef - y) + by*(ydRef - yd), kphi*(phiRef - phi) + bphi*(phidRef - phid)},
+  // kres = {kx, ky, kphi}, bres = {bx, by, bphi}. xdRef = vRef + oscillation (va, vb), yRef, phiRef: Fourier series in
+  // psi = omega*time + phase; xRef is the integral of xdRef.
   // All gains zero = off. Default reference: 3.0 m/s, hip height 0.90 m with a 2-cm step-frequency oscillation
   // (assumption: lowest near mid-stance), trunk lean from Hamner & Delp (2013) (docs/models.md).
-  parameter Real vRef(unit = "m/s") = 3.0 "Reference forward speed";
+  parameter Real vRef(unit = "m/s") = 3.0 "Reference forward speed (mean over a cycle)";
+  parameter Real va[6](each unit = "m/s") = zeros(6) "Forward velocity oscillation cosine coefficients per harmonic (0 = constant speed)";
+  parameter Real vb[6](each unit = "m/s") = zeros(6) "Forward velocity oscillation sine coefficients per harmonic";
   parameter Real y0(unit = "m") = 0.90 "Reference hip height, mean";
   parameter Real ya[6](each unit = "m") = {0, 0.0162, 0, 0, 0, 0} "Hip height cosine coefficients per harmonic";
   parameter Real yb[6](each unit = "m") = {0, -0.0118, 0, 0, 0, 0} "Hip height sine coefficients per harmonic";
@@ -30,6 +33,8 @@ model ResidualUnit "Pelvis residual (assist) actuators: PD on hip forward veloci
   Real cosn[6](each unit = "1") "cos(n psi)";
   Real sinn[6](each unit = "1") "sin(n psi)";
   Real ydRef(unit = "m/s") "Reference hip vertical velocity";
+  Real xdRef(unit = "m/s") "Reference hip forward velocity";
+  Real xRef(unit = "m") "Reference hip forward position (integral of xdRef, 0 at time 0 for constant speed)";
   Real phidRef(unit = "rad/s") "Reference HAT angular velocity";
 protected
   constant Real nh[6] = {1, 2, 3, 4, 5, 6} "Harmonic numbers";
@@ -41,7 +46,9 @@ equation
   ydRef = omega * sum(nh .* (yb .* cosn - ya .* sinn));
   phiRef = phi0 + sum(phia .* cosn + phib .* sinn);
   phidRef = omega * sum(nh .* (phib .* cosn - phia .* sinn));
-  res0[1] = kx * (vRef * time - q[1]) + bx * (vRef - qd[1]);
+  xdRef = vRef + sum(va .* cosn + vb .* sinn);
+  xRef = vRef * time + sum((va .* sinn - vb .* cosn) ./ (omega * nh));
+  res0[1] = kx * (xRef - q[1]) + bx * (xdRef - qd[1]);
   res0[2] = ky * (yRef - q[2]) + by * (ydRef - qd[2]);
   res0[3] = kphi * (phiRef - q[3]) + bphi * (phidRef - qd[3]);
   kres[1] = kx;
