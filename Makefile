@@ -33,6 +33,7 @@ reproduce: fmus
 	$(PY) -m pyorchestrate reproduce --out results/study
 
 bench: fmus
+	$(PY) bench/build_bench.py
 	$(PY) bench/run.py
 
 clean:

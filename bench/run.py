@@ -1,0 +1,140 @@
+"""`make bench`: what the separation into FMUs costs. Prints a table (not a test).
+
+Wall time of 5 strides (3.6 s at the 3 m/s stride time 0.716 s) of the right-leg amputee, every variant with
+the Body's internal RK4 step 0.1 ms and a 1 ms macro step, best of several repeats, one process on one core:
+- monolithic: MonolithicAmputee.fmu alone (same physics in one FMU), doStep only;
+- co-simulation, compiled inner loop (the default), with and without input interpolation;
+- co-simulation, the master's Python loop (PYORCHESTRATE_NATIVE=0);
+- a naive FMPy loop as a first-time user writes it: FMU2Slave per unit, per-variable getReal/setReal by
+  name for every connection, in dependency order, then doStep for each unit.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from fmpy import extract, read_model_description  # noqa: E402
+from fmpy.fmi2 import FMU2Slave  # noqa: E402
+
+from pyorchestrate.master import Execution, Simulation  # noqa: E402
+from pyorchestrate.system import System  # noqa: E402
+
+STOP, H, REPEATS = 3.6, 1e-3, 5
+SYSTEM = ROOT / "systems" / "amputee_right.ssd"
+
+
+def best(fn, repeats: int = REPEATS) -> float:
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def slave(path: Path, name: str) -> tuple[FMU2Slave, dict[str, int]]:
+    md = read_model_description(str(path))
+    s = FMU2Slave(
+        guid=md.guid, unzipDirectory=extract(str(path)), modelIdentifier=md.coSimulation.modelIdentifier,
+        instanceName=name,
+    )  # fmt: skip
+    s.instantiate()
+    return s, {v.name: v.valueReference for v in md.modelVariables}
+
+
+def monolithic() -> float:
+    s, _ = slave(ROOT / "fmus" / "MonolithicAmputee.fmu", "mono")
+
+    def run():
+        s.reset()
+        s.setupExperiment(startTime=0.0)
+        s.enterInitializationMode()
+        s.exitInitializationMode()
+        n = round(STOP / H)
+        for k in range(n):
+            s.doStep(k * H, H)
+
+    return best(run)
+
+
+def cosim(native: bool, interpolate: bool, record: bool) -> tuple[float, dict]:
+    os.environ["PYORCHESTRATE_NATIVE"] = "1" if native else "0"
+    sim = Simulation(SYSTEM, record=None if record else [], input_derivatives=interpolate)
+    sim.run(0.1, H)  # instantiate once, as a GA worker does
+    out = {}
+
+    def run():
+        out["r"] = sim.run(STOP, H)
+
+    t = best(run)
+    sim.close()
+    os.environ.pop("PYORCHESTRATE_NATIVE", None)
+    return t, out["r"].summary
+
+
+def naive() -> float:
+    system = System.load(SYSTEM)
+    units = {n: slave(ROOT / "systems" / c.path if not Path(c.path).is_absolute() else Path(c.path), n)
+             for n, c in system.components.items()}  # fmt: skip
+    conns = system.connection_tuples()
+    # dependency order the way the master derives it (a user would hand-write it)
+    ex = Execution({n: s for n, s in system.instantiate().items()}, conns)
+    order = ex._plan([])[1]
+    params = system.parameters_by_unit()
+
+    def run():
+        for name, (s, vr) in units.items():
+            s.reset()
+            s.setupExperiment(startTime=0.0)
+            s.enterInitializationMode()
+            for k, v in params.get(name, {}).items():
+                s.setReal([vr[k]], [v])
+            s.exitInitializationMode()
+        n = round(STOP / H)
+        for k in range(n):
+            t = k * H
+            for dst in order:
+                for su, sv, du, dv in conns:
+                    if du == dst:
+                        src, svr = units[su]
+                        d, dvr = units[du]
+                        d.setReal([dvr[dv]], [src.getReal([svr[sv]])[0]])
+            for s, _ in units.values():
+                s.doStep(t, H)
+
+    return best(run, repeats=2)
+
+
+def main() -> None:
+    t_mono = monolithic()
+    rows = [("monolithic FMU (MonolithicAmputee.fmu), doStep only", t_mono, None)]
+    for label, native, interp, record in (
+        ("co-sim, compiled loop, held inputs, metrics only", True, False, False),
+        ("co-sim, compiled loop, interpolated inputs, metrics only", True, True, False),
+        ("co-sim, compiled loop, interpolated inputs, recording all outputs", True, True, True),
+        ("co-sim, Python loop, interpolated inputs, metrics only", False, True, False),
+    ):
+        t, summary = cosim(native, interp, record)
+        rows.append((label, t, summary))
+    t_naive = naive()
+    rows.append(("naive FMPy loop (per-variable get/set by name)", t_naive, None))
+    t_default = rows[2][1]
+    print(f"\n5 strides ({STOP} s) of the amputee, 1 ms macro step, body RK4 0.1 ms, best of {REPEATS}:")
+    print(f"{'variant':68s} {'wall [s]':>9s} {'x mono':>7s} {'real-time x':>11s}")
+    for label, t, _ in rows:
+        print(f"{label:68s} {t:9.3f} {t / t_mono:7.2f} {STOP / t:11.1f}")
+    print(f"\nco-sim (compiled, interpolated) / monolithic: {t_default / t_mono:.2f}x  (target <= 1.5x)")
+    print(f"naive FMPy loop / co-sim (compiled, interpolated): {t_naive / t_default:.1f}x  (target >= 5x)")
+    print(f"real-time factor, co-sim (compiled, interpolated): {STOP / t_default:.0f}x  (target >= 30x)")
+    s = rows[2][2]
+    print(f"the timed run: status {s['status']}, {s.get('strides')} strides")
+
+
+if __name__ == "__main__":
+    main()
