@@ -197,3 +197,17 @@ def test_figures_from_a_simulated_amputee(tmp_path):
         s = run.strikes(side)
         assert len(s) >= 3
         assert np.diff(s) == pytest.approx(np.full(len(s) - 1, np.median(np.diff(s))), rel=0.35)
+
+
+def test_run_without_a_complete_stride_skips_the_stride_figures(tmp_path):
+    """A run that ends (falls) before either foot strikes twice: stick figure yes, stride averages no."""
+    d = synthetic_result(tmp_path / "short", duration=0.5)
+    summary = json.loads((d / "summary.json").read_text())
+    summary.update(fell=True, fall_time=0.5, fall_reason="hip height 0.5 m below 0.56 m")
+    (d / "summary.json").write_text(json.dumps(summary))
+    written = {p.name for p in run_figures(d, gif=False)}
+    assert "stick_figure.png" in written and "residuals.png" in written
+    index = {e["file"]: e for e in read_index(d)}
+    for name in ("segment_angles.png", "joint_angles.png", "joint_torques.png"):
+        assert not index[name]["written"] and "no complete stride" in index[name]["note"]
+        assert "fell at 0.50 s" in index[name]["note"]

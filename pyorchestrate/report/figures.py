@@ -108,6 +108,13 @@ class Folder:
         self.notes: list[str] = []
         self.count = [0, 0]
 
+    def require_strides(self) -> None:
+        """Skip the figure when neither foot completed a stride (two strikes of the same foot)."""
+        if all(len(s) < 2 for s in self.strikes):
+            fall = self.run.summary.get("fall_time") if self.run.summary.get("fell") else None
+            why = f" (fell at {float(fall):.2f} s)" if fall is not None else ""
+            raise Skip(f"no complete stride: neither foot struck the ground twice{why}")
+
     def fold(self, y: np.ndarray, side: int) -> np.ndarray:
         """(n_strides, 101) of y over the side's strides after the first (all strides if only one)."""
         s = self.strikes[side]
@@ -212,14 +219,19 @@ def _stick_windows(run: RunData, stride: float) -> list[tuple[float, float, str]
     """Time windows shown as strips: the whole run if short, else 3 strides after start-up and the last 3."""
     t0, t1 = float(run.time[0]), float(run.time[-1])
     span = 3 * stride
+    fell = run.summary.get("fall_time") if run.summary.get("fell") else None
+    end = (
+        f"fell at {float(fell):.2f} s: {run.summary.get('fall_reason') or ''}".rstrip(": ")
+        if fell
+        else "end of run"
+    )
     if t1 - t0 <= span + 0.5 * stride:
-        return [(t0, t1, "whole run")]
+        return [(t0, t1, "whole run" + (f", {end}" if fell else ""))]
     s = run.strikes(0)
     a0 = float(s[1]) if len(s) > 2 and s[1] + span <= t1 else t0
     b0 = max(t1 - span, a0)
     if b0 - a0 < span:  # the two windows would overlap: one longer strip
         return [(a0, t1, "")]
-    end = "until the fall" if run.summary.get("fell") else "end of run"
     return [(a0, a0 + span, "after start-up"), (b0, t1, end)]
 
 
@@ -242,7 +254,7 @@ def fig_stick(run: RunData, ref: ReferenceCurves, out: Path) -> Path:
         xs = np.concatenate([v[:, 0] for v in pos.values()])
         xr.append((float(xs.min()) - 0.1, float(xs.max()) + 0.1))
     top = max(float(p["head"][:, 1].max()) for _, p, _ in strips) + 0.08
-    width = max(hi - lo for lo, hi in xr)
+    width = max(4.0, max(hi - lo for lo, hi in xr))  # a short run is not blown up to the page width
     fig_w = 15.0
     row_h = max(2.2, fig_w * (top + 0.1) / width + 0.6)
     fig, axes = plt.subplots(
@@ -377,6 +389,7 @@ def fig_segments(run: RunData, ref: ReferenceCurves, out: Path) -> Path:
     else:
         qd = qd * DEG
     folder = Folder(run)
+    folder.require_strides()
     pct = _pct()
     names = _side_names(run)
     colours = _side_colours(run)
@@ -458,6 +471,7 @@ def fig_joints(run: RunData, ref: ReferenceCurves, out: Path) -> Path:
     ang, vel, notes = _joint_angles(run)
     thref = run.vector("controller.thetaRef", range(1, 4))
     folder = Folder(run)
+    folder.require_strides()
     pct = _pct()
     names = _side_names(run)
     colours = _side_colours(run)
@@ -516,6 +530,7 @@ def fig_prosthetic_ankle(run: RunData, ref: ReferenceCurves, out: Path) -> Path:
     ang, vel, notes = _joint_angles(run)
     tau = run.vector("body.tauApplied", (3, 6))
     folder = Folder(run)
+    folder.require_strides()
     pct = _pct()
     names = _side_names(run)
     colours = _side_colours(run)
@@ -701,6 +716,7 @@ def fig_torques(run: RunData, ref: ReferenceCurves, out: Path) -> Path:
     _require(run, [f"body.tauApplied[{j}]" for j in range(1, 7)])
     tau = run.vector("body.tauApplied", range(1, 7))
     folder = Folder(run)
+    folder.require_strides()
     pct = _pct()
     names = _side_names(run)
     colours = _side_colours(run)
@@ -879,10 +895,16 @@ def sensitivity_figure(
         if rows.shape[0] == 0:
             ax.plot([], [], color="0.5", label=f"{label}: no complete stride")
             continue
-        colour = cmap(i / max(len(loaded) - 1, 1) * 0.9)
+        colour = cmap(i / max(len(loaded) - 1, 1) * 0.75)  # stop before the pale yellow end
         m = rows.mean(0)
         rms = _rms(m, np.interp(pct, ref.pct, mean))
-        ax.plot(pct, m, color=colour, lw=1.8, label=f"{label}: RMS {rms:.1f}° (n={rows.shape[0]})")
+        ax.plot(
+            pct,
+            m,
+            color=colour,
+            lw=1.8,
+            label=f"{label}: RMS {rms:.2f}° vs reference mean (n={rows.shape[0]})",
+        )
     _stride_axes(
         ax, "ankle dorsiflexion (deg)", "Prosthetic ankle: SACH stiffness sensitivity (stride means)"
     )
