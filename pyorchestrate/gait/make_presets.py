@@ -39,7 +39,7 @@ def main() -> None:
                 "(Hamner & Delp 2013 3.0 m/s reference, de Leva subject); regenerate with "
                 "python -m pyorchestrate.gait.make_presets"
             ),
-            "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+            "created": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
             "fmu": fmu_path(amp).name,
             "fmu_sha256": sha256(fmu_path(amp)),
             "learning": [

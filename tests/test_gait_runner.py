@@ -1,0 +1,79 @@
+"""The tuned gaits (pyorchestrate.gait): the monolithic runners run, track and stay step-converged.
+
+Tolerances are the measured values (docs/gait.md) plus a margin; a short horizon (5 strides) keeps CI fast.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pyorchestrate.errors import UserError
+from pyorchestrate.gait import evaluate, gait_parameters, simulate, start_parameters
+from pyorchestrate.gait.evaluate import metrics
+
+HORIZON = 5 * 0.716  # 5 strides at 3 m/s
+
+
+@pytest.fixture(scope="module")
+def normal() -> dict[str, float]:
+    return gait_parameters(3.0)
+
+
+def test_normal_runs_tracks_and_residuals(normal: dict[str, float]) -> None:
+    m = evaluate(normal, HORIZON)
+    assert not m["fell"]
+    assert m["strides"] >= 4
+    # measured over 20 strides: 1.23 deg overall, every segment <= 1.46 deg
+    assert m["tracking_rms_overall_deg"] < 1.6
+    assert max(m["tracking_rms_deg"].values()) < 2.0
+    # measured: x 64 N, y 410 N (0.60 BW), HAT 44 N m; vGRF 2.55 BW (Hamner & Delp: ~2.5 BW at 3 m/s)
+    assert m["residual_peak_N"][0] < 100
+    assert m["residual_force_peak_bw"] < 0.7
+    assert m["residual_moment_peak_Nm"] < 60
+    assert 2.0 < m["vgrf_peak_bw"] < 3.0
+
+
+def test_learning_improves_on_the_start(normal: dict[str, float]) -> None:
+    start = evaluate(start_parameters(3.0), HORIZON)
+    learned = evaluate(normal, HORIZON)
+    assert learned["tracking_rms_overall_deg"] < start["tracking_rms_overall_deg"] - 1.0
+    assert learned["residual_peak_N"][0] < 0.5 * start["residual_peak_N"][0]
+
+
+def test_same_gait_at_half_the_internal_step(normal: dict[str, float]) -> None:
+    a = simulate(normal, HORIZON, step=1e-4)
+    b = simulate(normal, HORIZON, step=5e-5)
+    assert a.completed and b.completed and len(a.t) == len(b.t)
+    rms = np.degrees(np.sqrt(np.mean((a.q()[:, 2:] - b.q()[:, 2:]) ** 2, axis=0)))
+    assert rms.max() < 1.0  # measured 0.03 deg over 15 s
+    mb = metrics(b, HORIZON)
+    assert not mb["fell"]
+
+
+def test_amputee_runs() -> None:
+    m = evaluate(gait_parameters(3.0, amputation="right"), HORIZON, amputation="right")
+    assert not m["fell"]
+    assert m["strides"] >= 4
+    # measured: prosthetic ankle 8.3 deg RMS against the normal ankle (target 5 deg, not met: docs/gait.md)
+    assert m["ankle_rms_deg"] < 9.5
+    assert m["residual_force_peak_bw"] < 0.8
+
+
+def test_bad_input_is_a_user_error() -> None:
+    with pytest.raises(UserError, match="amputation"):
+        gait_parameters(3.0, amputation="left")
+    with pytest.raises(UserError, match="speed"):
+        gait_parameters(7.0)
+    with pytest.raises(UserError, match="unknown FMU variable"):
+        evaluate({"controller.nonsense": 1.0}, 0.01)
+
+
+def test_a_fall_is_detected(normal: dict[str, float]) -> None:
+    limp = dict(normal)
+    for j in range(1, 7):
+        limp[f"controller.enable[{j}]"] = 0.0
+    for g in ("bx", "ky", "by", "kphi", "bphi"):
+        limp[f"residual.{g}"] = 0.0
+    m = evaluate(limp, 2.0)
+    assert m["fell"] and m["fall_time"] is not None and m["fall_time"] < 2.0
