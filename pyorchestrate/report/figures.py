@@ -42,6 +42,8 @@ DPI = 110
 #: colours: right leg, left leg, prosthetic leg, HAT / whole body, reference band and mean
 C_RIGHT, C_LEFT, C_PROSTH, C_BODY, C_HAT = "#1f5fa8", "#2a9d3a", "#d62728", "#222222", "#7b3fa0"
 C_REF_BAND, C_REF = "0.82", "0.15"
+#: line widths of the right and left leg's mean: the right one wider, so a symmetric gait shows both
+SIDE_LW = (2.6, 1.3)
 STICK_DT = 0.04  # s between drawn stick figures (paper's Fig. 5: ~40 ms)
 GIF_FPS = 25
 GIF_MAX_FRAMES = 250
@@ -136,7 +138,9 @@ class Folder:
         return float(np.mean(d[1:] if len(d) > 1 else d))
 
 
-def _band(ax: plt.Axes, pct: np.ndarray, rows: np.ndarray, colour: str, label: str, ls: str = "-") -> None:
+def _band(
+    ax: plt.Axes, pct: np.ndarray, rows: np.ndarray, colour: str, label: str, ls: str = "-", lw: float = 1.6
+) -> None:
     """Mean line ± 1 SD band of folded rows; a single stride is drawn as a line without band."""
     if rows.shape[0] == 0:
         return
@@ -144,7 +148,7 @@ def _band(ax: plt.Axes, pct: np.ndarray, rows: np.ndarray, colour: str, label: s
     if rows.shape[0] > 1:
         sd = rows.std(axis=0, ddof=1)
         ax.fill_between(pct, mean - sd, mean + sd, color=colour, alpha=0.18, lw=0)
-    ax.plot(pct, mean, color=colour, ls=ls, lw=1.6, label=f"{label} (n={rows.shape[0]})")
+    ax.plot(pct, mean, color=colour, ls=ls, lw=lw, label=f"{label} (n={rows.shape[0]})")
 
 
 def _ref_band(ax: plt.Axes, pct: np.ndarray, mean: np.ndarray, sd: np.ndarray | None, label: str) -> None:
@@ -416,7 +420,14 @@ def fig_segments(run: RunData, ref: ReferenceCurves, out: Path) -> Path:
                 s = 0 if side is None else side
                 rows = folder.fold(sign * sig[:, j], s)
                 lab = "model HAT" if side is None else names[side]
-                _band(ax, pct, rows, C_HAT if side is None else colours[side], lab)
+                _band(
+                    ax,
+                    pct,
+                    rows,
+                    C_HAT if side is None else colours[side],
+                    lab,
+                    lw=1.8 if side is None else SIDE_LW[s],
+                )
             _stride_axes(
                 ax, unit, title if r == 0 else title.split(":")[0].split(" (")[0] + " angular velocity"
             )
@@ -491,7 +502,7 @@ def fig_joints(run: RunData, ref: ReferenceCurves, out: Path) -> Path:
             )
             for side in (0, 1):
                 rows = folder.fold(sig[:, 3 * side + c], side)
-                _band(ax, pct, rows, colours[side], names[side])
+                _band(ax, pct, rows, colours[side], names[side], lw=SIDE_LW[side])
                 if r == 0 and rows.shape[0]:
                     rms = _rms(rows.mean(0), np.interp(pct, ref.pct, mean))
                     rms_txt.append(f"{names[side].split(' ')[0]} {rms:.1f}°")
@@ -548,7 +559,7 @@ def fig_prosthetic_ankle(run: RunData, ref: ReferenceCurves, out: Path) -> Path:
         _ref_band(ax, ref.pct, rm, rs, _ref_label(ref))
         for side in (p, 1 - p):
             rows = folder.fold(sig[:, 3 * side + 2], side)
-            _band(ax, pct, rows, colours[side], names[side])
+            _band(ax, pct, rows, colours[side], names[side], lw=SIDE_LW[side])
             if c == 0 and rows.shape[0]:
                 rms[side] = _rms(rows.mean(0), np.interp(pct, ref.pct, rm))
         _stride_axes(ax, unit, what)
@@ -627,7 +638,7 @@ def fig_grf(run: RunData, ref: ReferenceCurves, out: Path) -> Path:
         stance_txt.append(f"{names[side]} stance {np.mean([b - a for a, b in iv]):.3f} s")
         for ax, comp in zip(axes, (2, 1), strict=True):
             rows = fold_intervals(run.time, run.col(f"body.grf{suf}[{comp}]") / bw, iv)
-            _band(ax, pct, rows, colours[side], names[side])
+            _band(ax, pct, rows, colours[side], names[side], lw=SIDE_LW[side])
     if not stance_txt:
         plt.close(fig)
         raise Skip("no complete stance (vertical GRF above 20 N) in the record")
@@ -728,7 +739,7 @@ def fig_torques(run: RunData, ref: ReferenceCurves, out: Path) -> Path:
         ax = axes[c]
         for side in (0, 1):
             rows = folder.fold(sign[c] * tau[:, 3 * side + c] / run.body_mass, side)
-            _band(ax, pct, rows, colours[side], names[side])
+            _band(ax, pct, rows, colours[side], names[side], lw=SIDE_LW[side])
             if rows.shape[0]:
                 peaks.append(
                     f"{titles[c].split(' ')[0]} {names[side].split(' ')[0]} {np.max(np.abs(rows.mean(0))) * run.body_mass:.0f}"
@@ -846,7 +857,7 @@ def run_figures(
         info.written, info.notes = True, list(notes)
         written.append(path)
     doc = {
-        "result_dir": str(run.path),
+        "run": run.label,
         "reference": {
             "source": ref.source,
             "speed": ref.speed,
