@@ -17,6 +17,7 @@ COMMAND_MODULES = [
     "pyorchestrate.data.cli",
     "pyorchestrate.run_cli",
     "pyorchestrate.optimize.cli",
+    "pyorchestrate.report.cli",
     "pyorchestrate.study_cli",
 ]
 
