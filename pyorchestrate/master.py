@@ -716,6 +716,7 @@ class Simulation:
             for name, c in self.system.components.items()
         }
         summary["parameters"] = {f"{u}.{k}": v for u, p in params.items() for k, v in p.items()}
+        summary.update(_subject_facts(self.system, slaves, summary["parameters"]))
         summary["fmi_warnings"] = {n: list(s.warnings[-5:]) for n, s in slaves.items() if s.warnings}
         return RunResult(summary, recorder.time, recorder.columns, recorder.data)
 
@@ -730,6 +731,23 @@ class Simulation:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _subject_facts(system, slaves: Mapping[str, Slave], parameters: Mapping[str, float]) -> dict:
+    """`amputation` (which side's ankle is driven by a prosthesis unit) and `speed` (the residual unit's
+    forward-velocity reference), so figures and reports need not guess."""
+    from pyorchestrate.observers import prosthetic_joints
+
+    joints = prosthetic_joints(system)
+    out: dict = {"amputation": "right" if 3 in joints else ("left" if 6 in joints else None), "speed": None}
+    if "residual.vRef" in parameters:
+        out["speed"] = float(parameters["residual.vRef"])
+    elif "residual" in slaves and "vRef" in slaves["residual"].interface.variables:
+        try:
+            out["speed"] = float(slaves["residual"].get(["vRef"])[0])
+        except Exception:  # a foreign residual unit: leave it unknown
+            pass
+    return out
 
 
 def default_system_path(name: str) -> Path:

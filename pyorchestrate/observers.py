@@ -67,6 +67,26 @@ class _Integral:
         return max(self.count - 1, 0) * self.h
 
 
+def _window_start(
+    ctx: ObserverContext, controller: str, skip_first_stride: bool, start: float | None
+) -> float:
+    """Start time of the Eq. 4 / Eq. 7 integrals: `start` if given, else one stride period (2π/omegaGait
+    of the controller) after the run's start when skip_first_stride (the paper's 'strides after the
+    first': the start-up transient is left out), else the run's start."""
+    if start is not None:
+        return float(start)
+    if skip_first_stride and ctx.has(f"{controller}.omegaGait"):
+        w = ctx.get(f"{controller}.omegaGait")
+        if w > 0:
+            return ctx.start_time + 2 * math.pi / w
+    return ctx.start_time
+
+
+def _from(t: np.ndarray, t_start: float) -> int:
+    """First row at or after t_start (rows are consecutive communication points)."""
+    return int(np.searchsorted(t, t_start - 1e-12))
+
+
 class Recorder(Observer):
     """Records chosen variables every `interval` seconds (rounded to a whole number of macro steps)."""
 
@@ -230,8 +250,11 @@ class TrackingMetric(Metric):
         controller: str = "controller",
         hat_ref: str = "residual.phiRef",
         reference: Callable[[np.ndarray], np.ndarray] | None = None,
+        skip_first_stride: bool = True,
+        start: float | None = None,
     ):
         self.body, self.controller, self.hat_ref_name, self.reference = body, controller, hat_ref, reference
+        self.skip_first_stride, self.start_option = skip_first_stride, start
         self.available = False
         self.use_hat = False
         self.note = ""
@@ -256,6 +279,8 @@ class TrackingMetric(Metric):
 
     def start(self, ctx: ObserverContext) -> None:
         self.integral = _Integral(7, ctx.step)
+        self.whole = _Integral(7, ctx.step)  # fallback for runs that end before the window starts
+        self.t_start = _window_start(ctx, self.controller, self.skip_first_stride, self.start_option)
 
     @staticmethod
     def reference_segments(hat: np.ndarray, theta_ref: np.ndarray) -> np.ndarray:
@@ -277,13 +302,21 @@ class TrackingMetric(Metric):
         else:
             hat = block[:, 13] if self.use_hat else seg[:, 0]
             ref = self.reference_segments(hat, block[:, 7:13])
-        e = ref - seg
-        self.integral.add(e * e)
+        e2 = (ref - seg) ** 2
+        self.whole.add(e2)
+        self.integral.add(e2[_from(t, self.t_start) :])
 
     def summary(self) -> dict:
-        if not self.available or self.integral.duration() == 0:
+        if not self.available or self.whole.duration() == 0:
             return {"tracking_rms_deg": None, "eq4_integral_rad2s": None, "tracking_note": self.note or None}
-        integ = self.integral.value()
+        acc, t_from = self.integral, self.t_start
+        if acc.duration() == 0:  # the run ended before the window: report the whole run, say so
+            acc, t_from = self.whole, None
+            self.note = (
+                self.note + "; " if self.note else ""
+            ) + "run shorter than the skipped first stride: whole run"
+        self.integral = acc
+        integ = acc.value()
         segs = [k for k, s in enumerate(SEGMENTS) if self.use_hat or s != "HAT"]
         rms = np.degrees(np.sqrt(np.maximum(integ, 0.0) / self.integral.duration()))
         per = {SEGMENTS[k]: float(rms[k]) for k in segs}
@@ -291,6 +324,7 @@ class TrackingMetric(Metric):
         return {
             "tracking_rms_deg": per,
             "eq4_integral_rad2s": float(integ[segs].sum()),
+            "metrics_from_s": t_from,
             "tracking_note": self.note or None,
         }
 
@@ -299,8 +333,16 @@ class AnkleMetric(Metric):
     """Eq. 7: ∫ (θ_ankle,normal − θ_ankle,prosthesis)² dt, the normal ankle being the controller's
     reference for that joint (thetaRef[j]); RMS in degrees."""
 
-    def __init__(self, joint: int, body: str = "body", controller: str = "controller"):
+    def __init__(
+        self,
+        joint: int,
+        body: str = "body",
+        controller: str = "controller",
+        skip_first_stride: bool = True,
+        start: float | None = None,
+    ):
         self.joint, self.body, self.controller = joint, body, controller
+        self.skip_first_stride, self.start_option = skip_first_stride, start
         self.available = False
 
     def variables(self, has) -> Sequence[str]:
@@ -310,17 +352,21 @@ class AnkleMetric(Metric):
 
     def start(self, ctx: ObserverContext) -> None:
         self.integral = _Integral(1, ctx.step)
+        self.whole = _Integral(1, ctx.step)
+        self.t_start = _window_start(ctx, self.controller, self.skip_first_stride, self.start_option)
 
     def update(self, t: np.ndarray, block: np.ndarray) -> None:
         e = block[:, 1:2] - block[:, 0:1]
-        self.integral.add(e * e)
+        self.whole.add(e * e)
+        self.integral.add((e * e)[_from(t, self.t_start) :])
 
     def summary(self) -> dict:
-        if not self.available or self.integral.duration() == 0:
+        if not self.available or self.whole.duration() == 0:
             return {"ankle_rms_deg": None, "eq7_integral_rad2s": None}
-        v = float(self.integral.value()[0])
+        acc = self.integral if self.integral.duration() > 0 else self.whole
+        v = float(acc.value()[0])
         return {
-            "ankle_rms_deg": math.degrees(math.sqrt(max(v, 0.0) / self.integral.duration())),
+            "ankle_rms_deg": math.degrees(math.sqrt(max(v, 0.0) / acc.duration())),
             "eq7_integral_rad2s": v,
             "prosthetic_joint": JOINTS[self.joint - 1],
         }
@@ -410,12 +456,16 @@ class GRFMetric(Metric):
 
 
 class StrideCounter(Metric):
-    """Counts right foot strikes (rising edges of body.contactR after at least `min_flight` s off the
-    ground, so contact chatter does not count); completed strides = strikes − 1."""
+    """Counts right foot strikes from body.contactR: the starts of stance intervals, after dropping touches
+    shorter than `min_touch` s (swing-phase toe scuffs) and merging a stance with a bounce that follows it
+    within `merge_gap` s (the same rule as pyorchestrate.report.results.foot_strikes); a run that starts in
+    contact has no strike at its first sample. Completed strides = strikes − 1."""
 
-    def __init__(self, body: str = "body", signal: str = "contactR", min_flight: float = 0.05):
+    def __init__(
+        self, body: str = "body", signal: str = "contactR", min_touch: float = 0.02, merge_gap: float = 0.08
+    ):
         self.name_sig = f"{body}.{signal}"
-        self.min_flight = min_flight
+        self.min_touch, self.merge_gap = min_touch, merge_gap
         self.strikes: list[float] = []
         self.available = False
 
@@ -424,26 +474,43 @@ class StrideCounter(Metric):
         return [self.name_sig] if self.available else ()
 
     def start(self, ctx: ObserverContext) -> None:
-        self.strikes = []
+        self.intervals: list[list[float]] = []  # [start, end] of contact; end = inf while open
         self.in_contact: bool | None = None
-        self.left_ground = -math.inf
+        self.t_first: float | None = None
+        self.t_last = -math.inf
 
     def update(self, t: np.ndarray, block: np.ndarray) -> None:
         c = block[:, 0] > 0.5
         if self.in_contact is None:
             self.in_contact = bool(c[0])
+            self.t_first = float(t[0])
+            if self.in_contact:
+                self.intervals.append([float(t[0]), math.inf])
         prev = np.concatenate([[self.in_contact], c[:-1]])
         for i in np.nonzero(c != prev)[0]:
             if c[i]:
-                if t[i] - self.left_ground >= self.min_flight:
-                    self.strikes.append(float(t[i]))
-            else:
-                self.left_ground = float(t[i])
+                self.intervals.append([float(t[i]), math.inf])
+            elif self.intervals:
+                self.intervals[-1][1] = float(t[i])
         self.in_contact = bool(c[-1])
+        self.t_last = float(t[-1])
+
+    def _strikes(self) -> list[float]:
+        merged: list[list[float]] = []
+        for a, b in self.intervals:
+            b = min(b, self.t_last)
+            if b - a < self.min_touch and b < self.t_last:
+                continue  # a scuff (an open interval at the end of the run is kept)
+            if merged and a - merged[-1][1] < self.merge_gap:
+                merged[-1][1] = b  # a bounce right after the stance
+            else:
+                merged.append([a, b])
+        return [a for a, _ in merged if a > (self.t_first if self.t_first is not None else -math.inf)]
 
     def summary(self) -> dict:
         if not self.available:
             return {"strides": None, "right_foot_strikes_s": None}
+        self.strikes = self._strikes()
         return {"strides": max(len(self.strikes) - 1, 0), "right_foot_strikes_s": list(self.strikes)}
 
 
@@ -530,16 +597,18 @@ def prosthetic_joints(system, body: str = "body", controller: str = "controller"
 
 def default_observers(system, **options) -> list[Observer]:
     """The study's metrics for a system: Eq. 4 tracking, Eq. 7 per prosthetic ankle, residuals, GRF, strides,
-    fall detection. `options` go to FallDetector (min_hip_height, hip_fraction, max_hat_deg) and
-    TrackingMetric (hat_ref, reference)."""
+    fall detection. `options` go to FallDetector (min_hip_height, hip_fraction, max_hat_deg),
+    TrackingMetric (hat_ref, reference) and to both Eq. 4 and Eq. 7 (skip_first_stride, start)."""
     fall_opts = {k: options.pop(k) for k in ("min_hip_height", "hip_fraction", "max_hat_deg") if k in options}
     track_opts = {k: options.pop(k) for k in ("hat_ref", "reference") if k in options}
+    window = {k: options.pop(k) for k in ("skip_first_stride", "start") if k in options}
+    track_opts.update(window)
     if options:
         from pyorchestrate.errors import UserError
 
         raise UserError(f"unknown metric option(s): {', '.join(options)}")
     metrics: list[Metric] = [TrackingMetric(**track_opts)]
-    metrics += [AnkleMetric(j) for j in prosthetic_joints(system) if j in (3, 6)]
+    metrics += [AnkleMetric(j, **window) for j in prosthetic_joints(system) if j in (3, 6)]
     metrics += [ResidualMetric(), GRFMetric(), StrideCounter()]
     return [MetricSet(metrics), FallDetector(**fall_opts)]
 
