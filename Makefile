@@ -30,7 +30,7 @@ demo: fmus
 	$(PY) -m pyorchestrate demo --out results/demo
 
 reproduce: fmus
-	$(PY) -m pyorchestrate reproduce --out results/study
+	$(PY) -m pyorchestrate reproduce --out results/study --force
 
 bench: fmus
 	$(PY) bench/build_bench.py

@@ -183,20 +183,22 @@ def prepare(args: argparse.Namespace):
     return sim, stop, out
 
 
-def run(args: argparse.Namespace) -> int:
-    sim, stop, out = prepare(args)
+def write_run_dir(
+    result, out: Path, *, figures: bool = True, gif: bool = True, extra: dict | None = None
+) -> dict:
+    """result.csv, summary.json and (unless figures=False) the figures of one run into `out`, written in
+    a temporary folder next to it and moved into place (an existing `out` is replaced only after the new
+    one is complete). Returns the summary as written."""
+    out = Path(out)
     parent = out.resolve().parent
     parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=parent))
     try:
-        with sim:
-            result = sim.run(stop, args.step, manipulators=sim.cli_inputs)
         result.to_csv(tmp / "result.csv")
         summary = dict(result.summary)
-        summary["command"] = ["pyorchestrate", "run", *sys.argv[2:]] if sys.argv[1:2] == ["run"] else None
+        summary.update(extra or {})
         summary["created"] = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
         summary["versions"] = _versions()
-        summary["inputs"] = [str(Path(p).resolve()) for p in args.input]
         summary["figures"] = None
 
         def write_summary() -> None:
@@ -205,10 +207,10 @@ def run(args: argparse.Namespace) -> int:
                 fh.write("\n")
 
         write_summary()  # the figures hook sees result.csv and summary.json
-        hook = None if args.no_figures else _figures_hook()
+        hook = _figures_hook() if figures else None
         if hook is not None:
             try:
-                hook(tmp)
+                hook(tmp) if gif else hook(tmp, gif=False)
                 figs = [p for p in tmp.rglob("*") if p.suffix in (".png", ".svg", ".gif", ".html")]
                 summary["figures"] = sorted(str(p.relative_to(tmp)) for p in figs)
             except Exception as exc:  # figures never cost the run its results
@@ -219,6 +221,18 @@ def run(args: argparse.Namespace) -> int:
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+    return summary
+
+
+def run(args: argparse.Namespace) -> int:
+    sim, stop, out = prepare(args)
+    with sim:
+        result = sim.run(stop, args.step, manipulators=sim.cli_inputs)
+    extra = {
+        "command": ["pyorchestrate", "run", *sys.argv[2:]] if sys.argv[1:2] == ["run"] else None,
+        "inputs": [str(Path(p).resolve()) for p in args.input],
+    }
+    summary = write_run_dir(result, out, figures=not args.no_figures, extra=extra)
     _print_summary(summary, out)
     if summary["status"] == "failed":
         print(f"error: run failed: {summary['error']}", file=sys.stderr)

@@ -32,6 +32,7 @@ from pyorchestrate.report.results import (  # noqa: E402
     RunData,
     fold_intervals,
     fold_strides,
+    joint_work,
     load_run,
     reference_curves,
     stance_intervals,
@@ -596,23 +597,21 @@ def fig_prosthetic_ankle(run: RunData, ref: ReferenceCurves, out: Path) -> Path:
 
 
 def _ankle_work(run: RunData, folder: Folder, side: int) -> float | None:
-    """Mean net work (J) the ankle torque does on the foot per stride, ∫ τ θ̇ dt over folded strides."""
-    names = [f"body.tauApplied[{3 * side + 3}]", f"body.omega[{3 * side + 3}]"]
-    if run.has(*names):
-        power = run.col(names[0]) * run.col(names[1])
-    elif run.has(names[0], f"body.jointVel[{3 * side + 3}]"):
-        power = run.col(names[0]) * run.col(
-            f"body.jointVel[{3 * side + 3}]"
-        )  # ankle: anatomical = model sign
-    else:
+    """Mean net work (J) the ankle torque does on the foot per stride, ∫ τ dθ over the strides after the
+    first (results.joint_work: exact for a spring, unlike ∫ τ θ̇ dt at the recording rate)."""
+    j = 3 * side + 3
+    tau_name = f"body.tauApplied[{j}]"
+    theta_name = next((n for n in (f"body.theta[{j}]", f"body.jointAngle[{j}]") if run.has(n)), None)
+    if theta_name is None or not run.has(tau_name):  # ankle: anatomical angle = model angle
         return None
+    tau, theta = run.col(tau_name), run.col(theta_name)
     s = folder.strikes[side]
     if len(s) < 2:
         return None
     works = []
     for a, b in zip(s[:-1], s[1:], strict=True):
         m = (run.time >= a) & (run.time <= b)
-        works.append(float(np.trapezoid(power[m], run.time[m])))
+        works.append(joint_work(tau[m], theta[m])[0])
     return float(np.mean(works[1:] if len(works) > 1 else works))
 
 

@@ -407,3 +407,14 @@ def reference_curves(speed: float = DEFAULT_SPEED) -> ReferenceCurves:
         stance_sd=ssd,
         notes=notes,
     )
+
+
+def joint_work(tau: np.ndarray, theta: np.ndarray) -> tuple[float, float, float]:
+    """(net, absorbed, returned) work (J) of a joint torque over consecutive samples, as ∫ τ dθ with the
+    trapezoid rule in θ. Integrating τ·θ̇ in time instead aliases the fast ankle rattle at a range stop
+    (1 ms samples): a conservative spring then seems to absorb energy; ∫ τ dθ closes to round-off."""
+    tau, theta = np.asarray(tau, dtype=float), np.asarray(theta, dtype=float)
+    if tau.size < 2:
+        return 0.0, 0.0, 0.0
+    dw = 0.5 * (tau[1:] + tau[:-1]) * np.diff(theta)
+    return float(dw.sum()), float(-dw[dw < 0].sum()), float(dw[dw > 0].sum())

@@ -1,0 +1,106 @@
+"""The whole study in its quick form (every stage runs), the demo, and the work integral it reports."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from conftest import ROOT, project_fmu
+
+from pyorchestrate.report.results import joint_work
+
+
+def test_joint_work_of_a_spring_is_exact_even_when_sampled_coarsely():
+    """A linear spring rattling faster than 1 kHz samples (two incommensurate tones): ∫ τ dθ by the
+    trapezoid rule in θ telescopes to the exact change of spring energy; ∫ τ θ̇ dt at the same samples,
+    even with the exact θ̇, is off by tens of joules."""
+    K = 2e4  # N m / rad
+    t = np.arange(0, 1.0 + 1e-12, 1e-3)
+    w1, w2 = 2 * np.pi * 377.3, 2 * np.pi * 91.7
+    theta = 0.05 * np.sin(w1 * t + 0.3) + 0.03 * np.sin(w2 * t)
+    omega = 0.05 * w1 * np.cos(w1 * t + 0.3) + 0.03 * w2 * np.cos(w2 * t)
+    tau = -K * theta
+    net, absorbed, returned = joint_work(tau, theta)
+    exact = -0.5 * K * (theta[-1] ** 2 - theta[0] ** 2)
+    assert net == pytest.approx(exact, rel=1e-9, abs=1e-9)
+    assert net == pytest.approx(returned - absorbed, rel=1e-9)
+    assert abs(np.trapezoid(tau * omega, t) - exact) > 10.0
+
+
+@pytest.fixture(scope="module")
+def quick_study(tmp_path_factory):
+    project_fmu("Body")
+    out = tmp_path_factory.mktemp("study") / "quick"
+    cmd = [sys.executable, "-m", "pyorchestrate", "reproduce", "--quick", "--out", str(out)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=900)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return out, proc.stdout
+
+
+def test_reproduce_quick_runs_every_stage(quick_study):
+    out, stdout = quick_study
+    study = json.loads((out / "study.json").read_text())
+    assert set(study["stages"]) == {
+        "normal_gains",
+        "normal_gate",
+        "sach",
+        "sach_gate",
+        "sensitivity",
+        "open_loop",
+    }
+    for gate in ("normal_gate", "sach_gate"):
+        g = study["stages"][gate]
+        assert g["internal_steps_s"] == [1e-4, 5e-5]
+        assert set(g["summaries"]) == {"default_step", "half_step"}
+        assert isinstance(g["passed"], bool) and len(g["segment_rms_difference_deg"]) == 7
+    assert [r["factor"] for r in study["stages"]["sensitivity"]["runs"]] == [0.8, 1.0, 1.2]
+    assert (out / study["stages"]["sensitivity"]["figure"]).stat().st_size > 10_000
+    assert set(study["optimised_parameters"]) >= {"controller.K[1]", "sach.acoef", "sach.bcoef", "sach.ccoef"}
+    work = study["results"]["amputee"]["prosthetic_ankle_work"]
+    assert (
+        work["stored_J_per_stride"] > 0 and abs(work["net_J_per_stride"]) < 0.05 * work["stored_J_per_stride"]
+    )
+    assert "verdict" in study["stages"]["open_loop"]
+    for key in study["targets"]:
+        assert key in stdout
+    for run in ("normal", "amputee"):
+        assert (out / "runs" / run / "figures" / "stick_figure.png").exists()
+    assert (out / "runs" / "amputee" / "figures" / "prosthetic_ankle.png").exists()
+    assert (out / "normal_gains" / "checkpoint.pkl").exists() and (out / "sach" / "result.json").exists()
+
+
+def test_report_is_one_self_contained_page(quick_study):
+    out, _ = quick_study
+    html = (out / "report.html").read_text()
+    assert "http://" not in html and "https://" not in html and 'src="file' not in html
+    assert html.count("data:image/png;base64,") >= 10
+    for heading in ("Targets", "Validity gates", "Fig. 9", "Open loop"):
+        assert heading in html
+
+
+def test_reproduce_refuses_a_non_empty_output(quick_study):
+    out, _ = quick_study
+    before = sorted(p.name for p in out.iterdir())
+    proc = subprocess.run(
+        [sys.executable, "-m", "pyorchestrate", "reproduce", "--quick", "--out", str(out)],
+        capture_output=True, text=True, cwd=ROOT,
+    )  # fmt: skip
+    assert proc.returncode == 2 and "exists and is not empty" in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert sorted(p.name for p in out.iterdir()) == before
+
+
+def test_demo_writes_both_runs(tmp_path):
+    project_fmu("Body")
+    proc = subprocess.run(
+        [sys.executable, "-m", "pyorchestrate", "demo", "--out", str(tmp_path / "d"), "--stop", "1.5"],
+        capture_output=True, text=True, cwd=ROOT, timeout=300,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert "normal" in proc.stdout and "amputee" in proc.stdout and "prosthetic ankle RMS" in proc.stdout
+    for run in ("normal", "amputee"):
+        s = json.loads((tmp_path / "d" / run / "summary.json").read_text())
+        assert s["status"] == "completed" and (tmp_path / "d" / run / "result.csv").exists()
