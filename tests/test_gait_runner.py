@@ -24,14 +24,22 @@ def test_normal_runs_tracks_and_residuals(normal: dict[str, float]) -> None:
     m = evaluate(normal, HORIZON)
     assert not m["fell"]
     assert m["strides"] >= 4
-    # measured over 20 strides: 1.23 deg overall, every segment <= 1.46 deg
-    assert m["tracking_rms_overall_deg"] < 1.6
-    assert max(m["tracking_rms_deg"].values()) < 2.0
-    # measured: x 64 N, y 410 N (0.60 BW), HAT 44 N m; vGRF 2.55 BW (Hamner & Delp: ~2.5 BW at 3 m/s)
-    assert m["residual_peak_N"][0] < 100
-    assert m["residual_force_peak_bw"] < 0.7
-    assert m["residual_moment_peak_Nm"] < 60
-    assert 2.0 < m["vgrf_peak_bw"] < 3.0
+    # measured over 20 strides: 1.67 deg overall, every segment <= 2.5 deg
+    assert m["tracking_rms_overall_deg"] < 2.0
+    assert max(m["tracking_rms_deg"].values()) < 3.0
+    # vertical residual off (the body carries itself); forward 64 N = 9.3 % BW; HAT 94 N m; vGRF 3.38 BW
+    assert m["residual_peak_N"][1] == 0.0
+    assert m["residual_force_peak_bw"] < 0.10
+    assert m["residual_moment_peak_Nm"] < 110
+    assert 2.0 < m["vgrf_peak_bw"] < 3.6
+
+
+def test_normal_carries_its_weight_at_half_step(normal: dict[str, float]) -> None:
+    # impulse over whole strides: measured 1.004 at 5e-5 s (1.050 at 1e-4 s: the 1 ms GRF samples there
+    # overstate the force, docs/gait.md)
+    m = evaluate(normal, HORIZON, step=5e-5)
+    assert abs(m["vertical_force_balance"] - 1.0) < 0.02
+    assert m["residual_force_peak_bw"] < 0.11
 
 
 def test_learning_improves_on_the_start(normal: dict[str, float]) -> None:
@@ -46,7 +54,7 @@ def test_same_gait_at_half_the_internal_step(normal: dict[str, float]) -> None:
     b = simulate(normal, HORIZON, step=5e-5)
     assert a.completed and b.completed and len(a.t) == len(b.t)
     rms = np.degrees(np.sqrt(np.mean((a.q()[:, 2:] - b.q()[:, 2:]) ** 2, axis=0)))
-    assert rms.max() < 1.0  # measured 0.03 deg over 15 s
+    assert rms.max() < 1.0  # measured 0.10 deg over 15 s
     mb = metrics(b, HORIZON)
     assert not mb["fell"]
 

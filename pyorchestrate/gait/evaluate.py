@@ -221,6 +221,10 @@ def metrics(tr: Trajectory, stop_time: float, amputation: str | None = None) -> 
     st = strikes(grf_y[t <= end], t[t <= end])
     vgrf = np.maximum(tr["grfR[2]"], tr["grfL[2]"])[win]
     peak_grf = float(np.max(np.hypot(tr["grfR[2]"], tr["grfR[1]"])[win])) if win.any() else float("nan")
+    # impulse check (DESIGN §5): over whole strides the sampled vertical external forces must average to BW
+    whole = (t >= st[1]) & (t < st[-1]) if len(st) >= 3 else np.zeros_like(t, dtype=bool)
+    fy = tr["grfR[2]"] + tr["grfL[2]"] + tr["resApplied[2]"]
+    balance = float(np.mean(fy[whole]) / bw) if whole.any() else float("nan")
     out: dict[str, Any] = {
         "stop_time": stop_time,
         "fell": fell,
@@ -239,6 +243,7 @@ def metrics(tr: Trajectory, stop_time: float, amputation: str | None = None) -> 
         "residual_peak_pct_peak_grf": float(100 * np.max(fres) / peak_grf),
         "vgrf_peak_bw": float(np.max(vgrf) / bw),
         "body_weight_N": bw,
+        "vertical_force_balance": balance,  # 1 = the 1 ms samples carry the weight; off 1: step too coarse
     }
     return out
 

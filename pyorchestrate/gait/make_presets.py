@@ -13,7 +13,7 @@ import os
 
 from pyorchestrate.gait.evaluate import evaluate, fmu_path
 from pyorchestrate.gait.params import PRESET_DIR, preset_name, start_parameters
-from pyorchestrate.gait.tune import learn
+from pyorchestrate.gait.tune import tune
 
 PRESETS = [(3.0, 70.0, 1.75, "male", None), (3.0, 70.0, 1.75, "male", "right")]
 
@@ -29,13 +29,14 @@ def main() -> None:
     PRESET_DIR.mkdir(exist_ok=True)
     for speed, mass, height, sex, amp in PRESETS:
         name = preset_name(speed, mass, height, sex, amp)
-        p, hist = learn(start_parameters(speed, mass, height, sex, amp), amp, log=print)
+        p, hist = tune(start_parameters(speed, mass, height, sex, amp), amp, log=print)
         check = evaluate(p, 15.0, amp)
         doc = {
             "name": name,
             "inputs": {"speed": speed, "mass": mass, "height": height, "sex": sex, "amputation": amp},
             "provenance": (
-                "pyorchestrate.gait.tune.learn from pyorchestrate.gait.params.start_parameters "
+                "pyorchestrate.gait.tune.tune (learn, then free_vertical for the normal runner) from "
+                "pyorchestrate.gait.params.start_parameters "
                 "(Hamner & Delp 2013 3.0 m/s reference, de Leva subject); regenerate with "
                 "python -m pyorchestrate.gait.make_presets"
             ),

@@ -2,7 +2,7 @@
 
 `gait_parameters()` returns a shipped preset (pyorchestrate/gait/presets/*.json, made by
 `python -m pyorchestrate.gait.make_presets`) when the subject and speed match one exactly, else it builds
-the start parameters from the data and runs the feed-forward learning (`tune.learn`, ~10 s) once per
+the start parameters from the data and runs the tuning (`tune.tune`: ILC, then free vertical, ~8 s) once per
 process.
 """
 
@@ -17,7 +17,7 @@ from pyorchestrate.data.anthropometry import subject_parameters
 from pyorchestrate.errors import UserError
 from pyorchestrate.gait.consistent import consistent_hip_height
 from pyorchestrate.gait.reference import data_reference
-from pyorchestrate.gait.tune import CONTACT_SINK, DESIGN, ORDER, learn
+from pyorchestrate.gait.tune import AMPUTEE_DESIGN, CONTACT_SINK, DESIGN, ORDER, tune
 
 PRESET_DIR = Path(__file__).resolve().parent / "presets"
 #: prosthetic ankle defaults for the amputee (the FMU defaults, stated explicitly)
@@ -72,6 +72,7 @@ def start_parameters(
     if amputation is not None:
         p["controller.enable[3]"] = 0.0
         p.update(PROSTHESIS)
+        p.update(AMPUTEE_DESIGN)
     return p
 
 
@@ -79,7 +80,7 @@ def start_parameters(
 def _learned(
     speed: float, mass: float, height: float, sex: str, amputation: str | None
 ) -> tuple[tuple[str, float], ...]:
-    p, _ = learn(start_parameters(speed, mass, height, sex, amputation), amputation)
+    p, _ = tune(start_parameters(speed, mass, height, sex, amputation), amputation)
     return tuple(p.items())
 
 

@@ -7,7 +7,9 @@ mean-cycle (order-6 Fourier fit over strides 2-5) of
   * the HAT residual moment is moved onto the hips (split by the feet's vertical load),
   * the forward-velocity reference takes the run's velocity oscillation (mean kept at the speed),
 so the controller feeds forward what the feedback had to supply and the residual unit stops fighting the
-natural speed oscillation. The result is a plain parameter dict (FMU names).
+natural speed oscillation. `free_vertical()` then switches the vertical residual off (normal runner: the body
+carries its own weight, flight is ballistic), weakens the forward one and refits the velocity oscillation.
+The result is a plain parameter dict (FMU names).
 """
 
 from __future__ import annotations
@@ -21,13 +23,17 @@ import numpy as np
 from pyorchestrate.gait.evaluate import metrics, simulate
 
 ORDER = 6
-#: design choices of the tuned gait (docs/gait.md): a softer "shoe" contact, weaker vertical residual
+#: design choices of the tuned gait (docs/gait.md): a softer "shoe" contact, weaker vertical residual during
+#: learning (switched off afterwards for the normal runner, `free_vertical`); contact damping 1 s/m (2 s/m
+#: made the stance GRF of the free-vertical gait step-dependent: 3.77 vs 3.41 BW peak at 1e-4 vs 5e-5 s)
 DESIGN: dict[str, float] = {
     "body.kContact": 3e5,
-    "body.dContact": 2.0,
+    "body.dContact": 1.0,
     "residual.ky": 5000.0,
     "residual.by": 500.0,
 }
+#: the amputee keeps the earlier contact damping: with 1 s/m its vertical residual peak rose 442 -> 517 N
+AMPUTEE_DESIGN: dict[str, float] = {"body.dContact": 2.0}
 #: hip-height reference lowered by the softer contact's extra compression (m)
 CONTACT_SINK = 0.015
 
@@ -110,4 +116,61 @@ def learn(
             _set_series(
                 p, ff[j], f"controller.ff0[{j}]", f"controller.ffa[{j},{{n}}]", f"controller.ffb[{j},{{n}}]"
             )
+    return p, history
+
+
+#: forward-velocity residual gain after `free_vertical` (N s/m): the peak forward residual stays under 10 % BW
+FREE_BX = 400.0
+
+
+def free_vertical(
+    p: dict[str, float],
+    amputation: str | None = None,
+    bx: float = FREE_BX,
+    iterations: int = 3,
+    strides: int = 5,
+    log: Callable[[str], None] | None = None,
+) -> tuple[dict[str, float], list[dict[str, Any]]]:
+    """Vertical residual off (ky = by = 0), forward gain `bx`, velocity oscillation refitted to the free run.
+
+    No feed-forward is changed: the learned joint torques carry the body; the residual that remains is the
+    forward speed regulation (the mean speed the runner would drift to is in the history, `mean_speed`).
+    """
+    p = dict(p)
+    p["residual.ky"] = 0.0
+    p["residual.by"] = 0.0
+    p["residual.bx"] = float(bx)
+    omega = float(p["controller.omegaGait"])
+    period = 2 * math.pi / omega
+    history: list[dict[str, Any]] = []
+    for it in range(iterations):
+        tr = simulate(p, (strides + 1) * period, amputation)
+        m = metrics(tr, (strides + 1) * period, amputation)
+        w = tr.t >= period
+        v = fit_cycle(tr.t[w], tr["qd[1]"][w], omega)
+        m["mean_speed"] = float(v[0])
+        history.append(m)
+        if log:
+            log(
+                f"free vertical {it}: fell={m['fell']} tracking {m['tracking_rms_overall_deg']:.2f} deg, "
+                f"residual peak {m['residual_peak_N'][0]:.0f}/{m['residual_peak_N'][1]:.0f} N, mean speed {v[0]:.3f}"
+            )
+        if m["fell"]:
+            break
+        _set_series(p, v, None, "residual.va[{n}]", "residual.vb[{n}]")
+    return p, history
+
+
+def tune(
+    start: dict[str, float], amputation: str | None = None, log: Callable[[str], None] | None = None
+) -> tuple[dict[str, float], list[dict[str, Any]]]:
+    """The whole tuning: `learn()` (feed-forward ILC), then for the normal runner `free_vertical()`.
+
+    The amputee keeps the vertical residual: without it the learned healthy-joint torques do not carry the
+    prosthetic gait (measured: tracking 7.8 deg, HAT residual moment 709 N m).
+    """
+    p, history = learn(start, amputation, log=log)
+    if amputation is None:
+        p, more = free_vertical(p, amputation, log=log)
+        history += more
     return p, history
