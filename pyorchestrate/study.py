@@ -47,7 +47,7 @@ class Settings:
     gif: bool = True
 
 
-FULL = Settings(pop=24, gens=10, pattern_evals=60, opt_stop=8.0, gate_stop=15.0, final_stop=15.0, workers=2)
+FULL = Settings(pop=24, gens=10, pattern_evals=60, opt_stop=8.0, gate_stop=16.0, final_stop=16.0, workers=2)
 QUICK = Settings(
     pop=6, gens=2, pattern_evals=6, opt_stop=2.0, gate_stop=3.0, final_stop=3.0, workers=2, gif=False
 )
@@ -97,29 +97,66 @@ def segment_rms_difference(a, b) -> dict[str, float]:
     return out
 
 
+IMPULSE_LIMIT = 0.02  # impulse-momentum mismatch allowed, as a fraction of body weight x time
+
+
+def impulse_balance(result) -> dict[str, float | None]:
+    """Vertical impulse of all external forces (GRF, pelvis residual, gravity; trapezoid over the recorded
+    communication points) against the change of the body's vertical momentum, over whole strides after the
+    first. Returns the mismatch as a fraction of body weight x time (0 for consistent physics and samples)."""
+    s = result.summary
+    strikes = s.get("right_foot_strikes_s") or []
+    bw = s["residual_peak_N"] / s["residual_peak_bw"] if s.get("residual_peak_bw") else None
+    if len(strikes) < 3 or not bw:
+        return {"impulse_error_bw": None, "mean_vertical_force_bw": None}
+    t = np.asarray(result.time)
+    sel = (t >= strikes[1]) & (t <= strikes[-1])
+    tt = t[sel]
+    fy = sum(np.asarray(result[c])[sel] for c in ("body.grfR[2]", "body.grfL[2]", "body.resApplied[2]"))
+    p = np.asarray(result["body.momentum[2]"])[sel]
+    duration = float(tt[-1] - tt[0])
+    impulse = float(np.trapezoid(fy, tt)) - bw * duration
+    return {
+        "impulse_error_bw": (impulse - float(p[-1] - p[0])) / (bw * duration),
+        "mean_vertical_force_bw": float(np.trapezoid(fy, tt)) / (bw * duration),
+    }
+
+
 def validity_gate(system: str, params: dict[str, float], stop: float, base_step: float = 1e-4) -> dict:
-    """DESIGN §5: re-run at half the internal step and a longer horizon; flag a changed gait or a fall."""
+    """DESIGN §5: re-run at half the internal step over a longer horizon; flag a changed gait, a fall, or
+    external impulses that do not match the momentum change (physics the 1 ms samples do not carry)."""
+    record = [f"body.q[{i}]" for i in range(3, 10)] + [
+        "body.grfR[2]", "body.grfL[2]", "body.resApplied[2]", "body.momentum[2]", "body.contactR",
+    ]  # fmt: skip
     runs = {}
     for label, h in (("default_step", base_step), ("half_step", base_step / 2)):
         p = dict(params)
         p["body.internalStepSize"] = h
-        runs[label] = simulate(system, p, stop, record=[f"body.q[{i}]" for i in range(3, 10)])
+        runs[label] = simulate(system, p, stop, record=record)
     diff = segment_rms_difference(runs["default_step"], runs["half_step"])
     worst = max(diff.values())
-    fell = [k for k, r in runs.items() if r.summary["status"] != "completed"]
+    balance = {k: impulse_balance(r) for k, r in runs.items()}
     flags = []
     if worst > GATE_LIMIT_DEG:
         flags.append(f"gait changes at half the internal step: {worst:.2f} deg RMS > {GATE_LIMIT_DEG} deg")
-    for k in fell:
-        s = runs[k].summary
-        flags.append(
-            f"{k} run {s['status']} at t={s['end_time']:.2f} s ({s.get('fall_reason') or s.get('error')})"
-        )
+    for k, r in runs.items():
+        s = r.summary
+        if s["status"] != "completed":
+            flags.append(
+                f"{k} run {s['status']} at t={s['end_time']:.2f} s ({s.get('fall_reason') or s.get('error')})"
+            )
+        e = balance[k]["impulse_error_bw"]
+        if e is not None and abs(e) > IMPULSE_LIMIT:
+            flags.append(
+                f"{k}: external impulse differs from the momentum change by {100 * e:.1f} % of body weight x time "
+                f"(mean vertical force {balance[k]['mean_vertical_force_bw']:.3f} BW)"
+            )
     return {
         "horizon_s": stop,
         "internal_steps_s": [base_step, base_step / 2],
         "segment_rms_difference_deg": diff,
         "worst_difference_deg": worst,
+        "impulse_balance": balance,
         "passed": not flags,
         "flags": flags,
         "summaries": {k: _brief(r.summary) for k, r in runs.items()},
@@ -428,6 +465,12 @@ def _gate_row(g: dict) -> dict:
         "horizon (s)": g["horizon_s"],
         "flags": "; ".join(g["flags"]) or "none",
         **{f"{k} strides": v["strides"] for k, v in g["summaries"].items()},
+        **{
+            f"{k} impulse error (% BW x T)": (
+                None if v["impulse_error_bw"] is None else 100 * v["impulse_error_bw"]
+            )
+            for k, v in g.get("impulse_balance", {}).items()
+        },  # fmt: skip
     }
 
 
