@@ -717,6 +717,9 @@ class Simulation:
         }
         summary["parameters"] = {f"{u}.{k}": v for u, p in params.items() for k, v in p.items()}
         summary.update(_subject_facts(self.system, slaves, summary["parameters"]))
+        dropped = {u: v for u, v in getattr(self.system, "dropped_parameters", {}).items() if v}
+        if dropped:
+            summary["dropped_parameters"] = dropped  # parameter-set values of replaced units, not applied
         summary["fmi_warnings"] = {n: list(s.warnings[-5:]) for n, s in slaves.items() if s.warnings}
         return RunResult(summary, recorder.time, recorder.columns, recorder.data)
 

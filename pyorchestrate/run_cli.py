@@ -150,6 +150,12 @@ def prepare(args: argparse.Namespace):
     system = System.load(args.system)
     for unit, path in _pairs(args.replace, "--replace", "UNIT=path/to/unit.fmu"):
         system.replace(unit, path)
+        if system.dropped_parameters.get(unit):
+            print(
+                f"note: {unit}: the system's values for {', '.join(system.dropped_parameters[unit])} belong to the "
+                f"replaced FMU and are not used by {Path(path).name}",
+                file=sys.stderr,
+            )
     for name, value in _pairs(args.set, "--set", "unit.variable=value, e.g. controller.K[1]=300"):
         system.set(name, value)
     system.check()

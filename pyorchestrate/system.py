@@ -99,6 +99,7 @@ class System:
         self.stop_time: float | None = None
         self.description: str | None = None
         self._interfaces: dict[str, Interface] = {}
+        self.dropped_parameters: dict[str, list[str]] = {}  # per replaced unit: old parameter-set entries
 
     # ------------------------------------------------------------------------------- load / save
     @classmethod
@@ -265,7 +266,9 @@ class System:
     def replace(self, unit: str, fmu_path: str | os.PathLike) -> None:
         """Swap the unit's FMU after checking the new interface against the old one and the system's use
         of it: every connected variable must exist with the same causality, variability and unit, every
-        parameter set must exist. All mismatches are listed in one UserError; nothing changes then."""
+        parameter the user set (overrides) must exist. All mismatches are listed in one UserError; nothing
+        changes then. Values from the system's parameter sets (.ssv bindings) were written for the old FMU:
+        those the new FMU has are kept, the others are dropped and listed in `dropped_parameters[unit]`."""
         comp = self._component(unit)
         new_path = Path(fmu_path).resolve()
         new = read_interface(new_path)
@@ -295,7 +298,7 @@ class System:
                     problems.append(f"'{var}' has unit '{nv.unit or '1'}', expected '{ov.unit or '1'}'")
                 if nv.type != ov.type:
                     problems.append(f"'{var}' is {nv.type}, expected {ov.type}")
-        for var in comp.parameters:
+        for var in comp.overrides:
             nv = new.variables.get(var)
             if nv is None:
                 problems.append(f"parameter '{var}' (set in the system) does not exist")
@@ -308,6 +311,14 @@ class System:
                 f"cannot replace unit '{unit}' with {new_path.name}: {len(problems)} interface mismatch(es): "
                 + "; ".join(problems)
             )
+        dropped: list[str] = []
+        kept_bindings = []
+        for b in comp.bindings:
+            keep = {k: v for k, v in b.values.items() if k in new.variables and settable(new.variables[k])}
+            dropped += [k for k in b.values if k not in keep]
+            kept_bindings.append(SsdBinding(source=b.source, values=keep, prefix=b.prefix))
+        comp.bindings = kept_bindings
+        self.dropped_parameters[unit] = sorted(set(dropped))
         comp.path = new_path
         comp.source = os.path.relpath(new_path, self.path.parent) if self.path else str(new_path)
         self._interfaces[unit] = new

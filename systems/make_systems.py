@@ -2,10 +2,11 @@
 
     .venv/bin/python systems/make_systems.py
 
-The wiring follows docs/interfaces.md; the parameter values are the ones the monolithic oracle models use
-(modelica/ProstheticRunning/Systems/Monolithic*.mo), so the co-simulated and monolithic systems are the
-same physics: the body starts in the same running pose, and the amputee's right shank and foot carry the
-prosthesis' masses. Everything else keeps the FMUs' defaults.
+The wiring follows docs/interfaces.md. The parameter sets are the tuned gait of a 70 kg, 1.75 m male at
+3.0 m/s (pyorchestrate.gait.gait_parameters, shipped presets, docs/gait.md) on top of what the monolithic
+oracle models set (modelica/ProstheticRunning/Systems/Monolithic*.mo: the running start pose, the
+prosthesis' masses), so `pyorchestrate run systems/normal.ssd` runs the tuned gait. Rerun this script
+whenever the presets change.
 """
 
 from __future__ import annotations
@@ -83,16 +84,28 @@ def common_wiring(conns: list[SsdConnection], joints: list[int]) -> None:
         wire(conns, "controller", names, "body", names)
 
 
+def tuned(amputation: str | None) -> dict[str, dict[str, float]]:
+    """The gait preset's parameters per unit (pyorchestrate.gait)."""
+    from pyorchestrate.gait import gait_parameters
+
+    per: dict[str, dict[str, float]] = {}
+    for name, value in gait_parameters(3.0, amputation=amputation).items():
+        unit, _, var = name.partition(".")
+        per.setdefault(unit, {})[var] = float(value)
+    return per
+
+
 def normal() -> Ssd:
     conns: list[SsdConnection] = []
     common_wiring(conns, [1, 2, 3, 4, 5, 6])
+    p = tuned(None)
     return finish(
         "normal",
         "Normal runner: 7-segment body, PD joint controller on all six joints, pelvis residual actuators",
         [
-            ("body", "Body", body_start()),
-            ("controller", "JointController", {}),
-            ("residual", "ResidualUnit", {}),
+            ("body", "Body", {**body_start(), **p.get("body", {})}),
+            ("controller", "JointController", p.get("controller", {})),
+            ("residual", "ResidualUnit", p.get("residual", {})),
         ],
         conns,
     )
@@ -106,18 +119,20 @@ def amputee_right() -> Ssd:
     wire(conns, "sach", ["tau0", "k", "b"], "ankle_sum", ["tau0_1", "k_1", "b_1"])
     wire(conns, "lock", ["tau0", "k", "b"], "ankle_sum", ["tau0_2", "k_2", "b_2"])
     wire(conns, "ankle_sum", ["tau0", "k", "b"], "body", ["tau0[3]", "k[3]", "b[3]"])
+    p = tuned("right")
     body = body_start()
     body.update(PROSTHETIC_RIGHT)
+    body.update(p.get("body", {}))
     return finish(
         "amputee_right",
         "Right below-knee amputee: prosthetic right shank and foot, SACH spring + range lock summed on the right "
         "ankle channel, controller on the five healthy joints (enable[3] = 0), pelvis residual actuators",
         [
             ("body", "Body", body),
-            ("controller", "JointController", {"enable[3]": 0.0}),
-            ("residual", "ResidualUnit", {}),
-            ("sach", "SACHSpring", {}),
-            ("lock", "LockUnit", {}),
+            ("controller", "JointController", {**p.get("controller", {}), "enable[3]": 0.0}),
+            ("residual", "ResidualUnit", p.get("residual", {})),
+            ("sach", "SACHSpring", p.get("sach", {})),
+            ("lock", "LockUnit", p.get("lock", {})),
             ("ankle_sum", "ChannelSum2", {}),
         ],
         conns,

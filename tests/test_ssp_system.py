@@ -242,7 +242,11 @@ def test_replace_with_a_compatible_unit_runs(tmp_path):
     from pyorchestrate.master import Simulation
 
     s = System.load(SYSTEMS / "amputee_right.ssd")
+    ssv = set(s.components["sach"].parameters)
     s.replace("sach", FMUS / "LinearSpring.fmu")
+    # the SACH parameter set does not apply to the linear spring: dropped, listed, never sent to the FMU
+    assert set(s.dropped_parameters["sach"]) == ssv - set(s.interface("sach").variables)
+    assert not set(s.components["sach"].parameters) & set(s.dropped_parameters["sach"])
     s.set("sach.stiffness", 300.0)
     s.check()
     with Simulation(s, record=["sach.tau0", "body.theta[3]"]) as sim:
