@@ -10,7 +10,7 @@ import pytest
 
 from pyorchestrate.errors import UserError
 from pyorchestrate.gait import evaluate, gait_parameters, simulate, start_parameters
-from pyorchestrate.gait.evaluate import metrics
+from pyorchestrate.gait.evaluate import default_step, metrics
 
 HORIZON = 5 * 0.716  # 5 strides at 3 m/s
 
@@ -59,13 +59,32 @@ def test_same_gait_at_half_the_internal_step(normal: dict[str, float]) -> None:
     assert not mb["fell"]
 
 
-def test_amputee_runs() -> None:
-    m = evaluate(gait_parameters(3.0, amputation="right"), HORIZON, amputation="right")
+@pytest.fixture(scope="module")
+def amputee() -> dict[str, float]:
+    return gait_parameters(3.0, amputation="right")
+
+
+def test_amputee_runs(amputee: dict[str, float]) -> None:
+    m = evaluate(amputee, HORIZON, amputation="right")
     assert not m["fell"]
     assert m["strides"] >= 4
     # measured: prosthetic ankle 8.3 deg RMS against the normal ankle (target 5 deg, not met: docs/gait.md)
     assert m["ankle_rms_deg"] < 9.5
     assert m["residual_force_peak_bw"] < 0.8
+
+
+def test_amputee_default_step_is_honest(amputee: dict[str, float]) -> None:
+    """DESIGN §5: at the default internal step the sampled external impulse equals the momentum change.
+
+    At 1e-4 s the light prosthetic foot's contact-damping mode is outside RK4's stability bound and the
+    sampled forces miss 25 % of the stride impulse (measured -0.25 BW; 2.5e-5 s: < 1e-5, docs/gait.md).
+    """
+    assert default_step("right") <= 2.5e-5
+    m = evaluate(amputee, HORIZON, amputation="right")
+    assert abs(m["impulse_error_bw"]) < 0.005
+    assert abs(m["vertical_force_balance"] - 1.0) < 0.01
+    coarse = evaluate(amputee, HORIZON, amputation="right", step=1e-4)
+    assert coarse["impulse_error_bw"] < -0.1  # the metric sees the artefact it is there to catch
 
 
 def test_bad_input_is_a_user_error() -> None:

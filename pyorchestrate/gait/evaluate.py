@@ -29,6 +29,12 @@ FALL_HIP_HEIGHT = 0.6
 FALL_HAT_DEV = math.radians(45.0)
 #: a right-foot strike is a rise of the right vertical GRF through this force (N) after swing
 STRIKE_FORCE = 50.0
+#: default internal RK4 step (s) per model (None = normal, "right" = amputee). The prosthetic foot
+#: (0.48-0.6 kg, I_eff about the ankle 0.0037 kg m^2) loaded on its toe point has a fast damping mode,
+#: lambda ~ -(dContact F x_toe^2 + mu F y_toe^2 / vFriction) / I_eff ~ -7e4 1/s at 2300 N: RK4 at 1e-4 s is
+#: outside its stability bound (|lambda h| < 2.78); the foot then "hovers" over the ground between RK4 stages
+#: and the sampled GRF misses 25 % of the stride impulse (docs/gait.md, "Stage 3"). 2.5e-5 s is converged.
+DEFAULT_STEP: dict[str | None, float] = {None: 1e-4, "right": 2.5e-5}
 
 OUTPUTS = (
     [f"q[{i}]" for i in range(1, 10)]
@@ -38,6 +44,7 @@ OUTPUTS = (
     + [f"tauApplied[{i}]" for i in range(1, 7)]
     + [f"resApplied[{i}]" for i in range(1, 4)]
     + [f"thetaRef[{i}]" for i in range(1, 7)]
+    + ["momentum[1]", "momentum[2]"]
 )
 
 
@@ -119,11 +126,20 @@ class Trajectory:
         return np.stack([self.data[f"qd[{i}]"] for i in range(1, 10)], axis=1)
 
 
+def default_step(amputation: str | None) -> float:
+    """The internal RK4 step (s) at which the model's forces are converged (DEFAULT_STEP)."""
+    fmu_path(amputation)  # validates amputation
+    return DEFAULT_STEP[amputation]
+
+
 def simulate(
-    params: dict[str, float], stop_time: float, amputation: str | None = None, step: float = 1e-4
+    params: dict[str, float], stop_time: float, amputation: str | None = None, step: float | None = None
 ) -> Trajectory:
-    """Run the monolithic FMU from t = 0 with `params` (FMU names) at internal step `step`; 1 ms samples."""
+    """Run the monolithic FMU from t = 0 with `params` (FMU names) at internal step `step` (None: the
+    model's `default_step`); 1 ms samples."""
     loaded = _load(fmu_path(amputation))
+    if step is None:
+        step = default_step(amputation)
     s, vrs = loaded.slave, loaded.vrs
     unknown = [k for k in params if k not in vrs]
     if unknown:
@@ -225,6 +241,12 @@ def metrics(tr: Trajectory, stop_time: float, amputation: str | None = None) -> 
     whole = (t >= st[1]) & (t < st[-1]) if len(st) >= 3 else np.zeros_like(t, dtype=bool)
     fy = tr["grfR[2]"] + tr["grfL[2]"] + tr["resApplied[2]"]
     balance = float(np.mean(fy[whole]) / bw) if whole.any() else float("nan")
+    impulse_error = float("nan")
+    if whole.any():
+        # trapezoid of the sampled forces minus the weight, against the momentum change, per BW x duration
+        tw, dur = t[whole], float(t[whole][-1] - t[whole][0])
+        dp = float(tr["momentum[2]"][whole][-1] - tr["momentum[2]"][whole][0])
+        impulse_error = (float(np.trapezoid(fy[whole], tw)) - bw * dur - dp) / (bw * dur)
     out: dict[str, Any] = {
         "stop_time": stop_time,
         "fell": fell,
@@ -244,6 +266,7 @@ def metrics(tr: Trajectory, stop_time: float, amputation: str | None = None) -> 
         "vgrf_peak_bw": float(np.max(vgrf) / bw),
         "body_weight_N": bw,
         "vertical_force_balance": balance,  # 1 = the 1 ms samples carry the weight; off 1: step too coarse
+        "impulse_error_bw": impulse_error,  # (sampled vertical impulse - momentum change) / (BW x time)
     }
     return out
 
@@ -260,8 +283,9 @@ def body_mass(params: dict[str, float], amputation: str | None) -> float:
 
 
 def evaluate(
-    params: dict[str, float], stop_time: float, amputation: str | None = None, step: float = 1e-4
+    params: dict[str, float], stop_time: float, amputation: str | None = None, step: float | None = None
 ) -> dict[str, Any]:
-    """Simulate the monolithic runner with params and return metrics(): strides, fall, RMS, residuals, vGRF."""
+    """Simulate the monolithic runner with params and return metrics(): strides, fall, RMS, residuals, vGRF,
+    force balance and impulse error. `step` None: the model's converged default (DEFAULT_STEP)."""
     tr = simulate(params, stop_time, amputation, step)
     return metrics(tr, stop_time, amputation)

@@ -11,7 +11,7 @@ import hashlib
 import json
 import os
 
-from pyorchestrate.gait.evaluate import evaluate, fmu_path
+from pyorchestrate.gait.evaluate import default_step, evaluate, fmu_path
 from pyorchestrate.gait.params import PRESET_DIR, preset_name, start_parameters
 from pyorchestrate.gait.tune import tune
 
@@ -43,6 +43,9 @@ def main() -> None:
             "created": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
             "fmu": fmu_path(amp).name,
             "fmu_sha256": sha256(fmu_path(amp)),
+            "internal_step_s": default_step(
+                amp
+            ),  # learned and checked at this RK4 step (evaluate.DEFAULT_STEP)
             "learning": [
                 {k: h[k] for k in ("fell", "tracking_rms_overall_deg", "residual_peak_N", "vgrf_peak_bw")}
                 for h in hist
