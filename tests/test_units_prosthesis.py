@@ -51,16 +51,26 @@ def _check_channel(f: Fmu, s, formula, omegas=(0.0, -2.0, 3.0)) -> None:
 
 @pytest.mark.parametrize(
     "params",
-    [{}, {"acoef": 800.0, "bcoef": -150.0, "ccoef": 250.0, "d": 4.0}],
-    ids=["defaults", "cubic+damping"],
+    [
+        {},
+        {"acoef": 800.0, "bcoef": -150.0, "ccoef": 250.0, "d": 4.0},
+        {"acoef": 800.0, "bcoef": -150.0, "ccoef": 250.0, "d": 4.0, "theta0": -0.15},
+    ],
+    ids=["defaults", "cubic+damping", "cubic+damping+neutral"],
 )
 def test_sach_spring_matches_eq6(params: dict[str, float]) -> None:
-    """tau = -(a th^2 + b th + c) th - d om; k = 3a th^2 + 2b th + c; b = d."""
+    """u = th - theta0: tau = -(a u^2 + b u + c) u - d om; k = 3a u^2 + 2b u + c; b = d."""
     f, s = _unit("SACHSpring", params)
-    p = {n: params.get(n, f.start(n)) for n in ("acoef", "bcoef", "ccoef", "d")}
-    _check_channel(
-        f, s, lambda th, om: -(p["acoef"] * th**2 + p["bcoef"] * th + p["ccoef"]) * th - p["d"] * om
-    )
+    p = {n: params.get(n, f.start(n)) for n in ("acoef", "bcoef", "ccoef", "d", "theta0")}
+    assert f.start("theta0") == 0.0  # the default keeps the paper's law
+
+    def formula(th: float, om: float) -> float:
+        u = th - p["theta0"]
+        return -(p["acoef"] * u**2 + p["bcoef"] * u + p["ccoef"]) * u - p["d"] * om
+
+    _check_channel(f, s, formula)
+    # the neutral angle is where the spring is unloaded
+    assert _eval(f, s, p["theta0"], 0.0)[0] == pytest.approx(0.0, abs=1e-12)
     f.cleanup()
 
 
