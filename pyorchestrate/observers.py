@@ -474,6 +474,9 @@ class StrideCounter(Metric):
         return [self.name_sig] if self.available else ()
 
     def start(self, ctx: ObserverContext) -> None:
+        # the reference's gait phase at a strike: 0 % is the data's right foot strike (pyorchestrate.data)
+        self.omega = ctx.get("controller.omegaGait") if ctx.has("controller.omegaGait") else None
+        self.phase = ctx.get("controller.phase") if ctx.has("controller.phase") else 0.0
         self.intervals: list[list[float]] = []  # [start, end] of contact; end = inf while open
         self.in_contact: bool | None = None
         self.t_first: float | None = None
@@ -511,7 +514,13 @@ class StrideCounter(Metric):
         if not self.available:
             return {"strides": None, "right_foot_strikes_s": None}
         self.strikes = self._strikes()
-        return {"strides": max(len(self.strikes) - 1, 0), "right_foot_strikes_s": list(self.strikes)}
+        out = {"strides": max(len(self.strikes) - 1, 0), "right_foot_strikes_s": list(self.strikes)}
+        if self.omega and len(self.strikes) > 1:
+            # where in the reference cycle the model's right foot lands (the data's strike is at 0 %);
+            # strikes after the first, wrapped to [-50, 50) %
+            ph = [((self.omega * t + self.phase) / (2 * math.pi) + 0.5) % 1.0 - 0.5 for t in self.strikes[1:]]
+            out["foot_strike_phase_pct"] = 100.0 * float(np.mean(ph))
+        return out
 
 
 class FallDetector(Observer):

@@ -179,6 +179,7 @@ def _brief(s: dict) -> dict:
         "residual_peak_bw": s.get("residual_peak_bw"),
         "residual_rms_N": s.get("residual_rms_N"),
         "grf_peak_bw": s.get("grf_peak_bw"),
+        "foot_strike_phase_pct": s.get("foot_strike_phase_pct"),
         "wall_time_s": s.get("wall_time_s"),
     }
 
