@@ -10,7 +10,12 @@ from pyorchestrate.report.results import foot_strikes
 
 
 class _Ctx:
+    """The part of ObserverContext the stride counter uses: a system without a controller."""
+
     step = 1e-3
+
+    def has(self, name: str) -> bool:
+        return False
 
 
 def _count(t, contact, chunk=137):
