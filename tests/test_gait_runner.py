@@ -68,8 +68,9 @@ def test_amputee_runs(amputee: dict[str, float]) -> None:
     m = evaluate(amputee, HORIZON, amputation="right")
     assert not m["fell"]
     assert m["strides"] >= 4
-    # measured: prosthetic ankle 8.3 deg RMS against the normal ankle (target 5 deg, not met: docs/gait.md)
-    assert m["ankle_rms_deg"] < 9.5
+    # measured: prosthetic ankle 6.9 deg RMS against the normal ankle over 15 s (was 8.3 with the neutral at 0;
+    # target 5 deg, not met by a passive spring: docs/gait.md)
+    assert m["ankle_rms_deg"] < 7.8
     assert m["residual_force_peak_bw"] < 0.8
 
 

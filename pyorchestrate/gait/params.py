@@ -20,15 +20,21 @@ from pyorchestrate.gait.reference import data_reference
 from pyorchestrate.gait.tune import AMPUTEE_DESIGN, CONTACT_SINK, DESIGN, ORDER, tune
 
 PRESET_DIR = Path(__file__).resolve().parent / "presets"
-#: prosthetic ankle defaults for the amputee (the FMU defaults, stated explicitly)
+#: prosthetic ankle of the amputee gait (docs/gait.md, "Stage 3"): SACH spring with a neutral angle theta0
+#: of -5 deg (rests plantarflexed), stiffening Ka(u) = a u^2 + b u + c (Ka > 0 and k > 0 on -0.6..0.45 rad),
+#: foam damping d (damps the 50 Hz swing rattle of the undamped foot), range stop moved out to +28/-27 deg so
+#: the stiffening spring, not the lock, ends dorsiflexion. Found by Nelder-Mead on Eq. 7 (130 runs of 6 s at
+#: the amputee's 2.5e-5 s step): ankle RMS 8.19 -> 6.80 deg. FMU defaults: a = b = 0, c = 400, d = 0,
+#: theta0 = 0, lock +15/-20 deg.
 PROSTHESIS = {
-    "sach.acoef": 0.0,
-    "sach.bcoef": 0.0,
-    "sach.ccoef": 400.0,
-    "sach.d": 0.0,
+    "sach.acoef": 1040.0,
+    "sach.bcoef": 407.0,
+    "sach.ccoef": 136.0,
+    "sach.d": 0.55,
+    "sach.theta0": -0.087,
     "lock.E": 2e4,
-    "lock.thetaDorsi": 0.2618,
-    "lock.thetaPlantar": -0.3491,
+    "lock.thetaDorsi": 0.486,
+    "lock.thetaPlantar": -0.478,
 }
 
 
