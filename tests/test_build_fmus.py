@@ -90,7 +90,12 @@ def test_chain_with_contact_matches_scipy(test_fmus):
 
 
 def test_every_test_fmu_validates(test_fmus):
-    for model in ["BuildTests.Pendulum", "BuildTests.Chain", "BuildTests.Features.Oscillator", "BuildTests.Gain"]:
+    for model in [
+        "BuildTests.Pendulum",
+        "BuildTests.Chain",
+        "BuildTests.Features.Oscillator",
+        "BuildTests.Gain",
+    ]:
         problems = validate_fmu(str(test_fmus(model)))
         assert problems == [], f"{model}: {problems}"
 
