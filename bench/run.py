@@ -1,7 +1,8 @@
 """`make bench`: what the separation into FMUs costs. Prints a table (not a test).
 
 Wall time of 5 strides (3.6 s at the 3 m/s stride time 0.716 s) of the right-leg amputee, every variant with
-the Body's internal RK4 step 0.1 ms and a 1 ms macro step, best of several repeats, one process on one core:
+the Body's internal RK4 step of the shipped system (systems/amputee_right_body.ssv: 25 µs, where its contact
+forces are converged) and a 1 ms macro step, best of several repeats, one process on one core:
 - monolithic: MonolithicAmputee.fmu alone (same physics in one FMU), doStep only;
 - co-simulation, compiled inner loop (the default), with and without input interpolation;
 - co-simulation, the master's Python loop (PYORCHESTRATE_NATIVE=0);
@@ -48,13 +49,19 @@ def slave(path: Path, name: str) -> tuple[FMU2Slave, dict[str, int]]:
     return s, {v.name: v.valueReference for v in md.modelVariables}
 
 
-def monolithic() -> float:
-    s, _ = slave(ROOT / "fmus" / "MonolithicAmputee.fmu", "mono")
+def body_step() -> float:
+    """The Body's internal RK4 step in the system (the monolithic run uses the same)."""
+    return float(System.load(SYSTEM).parameters_by_unit()["body"].get("internalStepSize", 1e-4))
+
+
+def monolithic(h_body: float) -> float:
+    s, vr = slave(ROOT / "fmus" / "MonolithicAmputee.fmu", "mono")
 
     def run():
         s.reset()
         s.setupExperiment(startTime=0.0)
         s.enterInitializationMode()
+        s.setReal([vr["internalStepSize"]], [h_body])
         s.exitInitializationMode()
         n = round(STOP / H)
         for k in range(n):
@@ -63,9 +70,14 @@ def monolithic() -> float:
     return best(run)
 
 
-def cosim(native: bool, interpolate: bool, record: bool) -> tuple[float, dict]:
+def cosim(native: bool, interpolate: bool, record: bool, h_body: float) -> tuple[float, dict]:
     os.environ["PYORCHESTRATE_NATIVE"] = "1" if native else "0"
-    sim = Simulation(SYSTEM, record=None if record else [], input_derivatives=interpolate)
+    sim = Simulation(
+        SYSTEM,
+        {"body.internalStepSize": h_body},
+        record=None if record else [],
+        input_derivatives=interpolate,
+    )
     sim.run(0.1, H)  # instantiate once, as a GA worker does
     out = {}
 
@@ -78,8 +90,9 @@ def cosim(native: bool, interpolate: bool, record: bool) -> tuple[float, dict]:
     return t, out["r"].summary
 
 
-def naive() -> float:
+def naive(h_body: float) -> float:
     system = System.load(SYSTEM)
+    system.set("body.internalStepSize", h_body)
     units = {n: slave(ROOT / "systems" / c.path if not Path(c.path).is_absolute() else Path(c.path), n)
              for n, c in system.components.items()}  # fmt: skip
     conns = system.connection_tuples()
@@ -111,8 +124,8 @@ def naive() -> float:
     return best(run, repeats=2)
 
 
-def main() -> None:
-    t_mono = monolithic()
+def table(h_body: float) -> None:
+    t_mono = monolithic(h_body)
     rows = [("monolithic FMU (MonolithicAmputee.fmu), doStep only", t_mono, None)]
     for label, native, interp, record in (
         ("co-sim, compiled loop, held inputs, metrics only", True, False, False),
@@ -120,20 +133,33 @@ def main() -> None:
         ("co-sim, compiled loop, interpolated inputs, recording all outputs", True, True, True),
         ("co-sim, Python loop, interpolated inputs, metrics only", False, True, False),
     ):
-        t, summary = cosim(native, interp, record)
+        t, summary = cosim(native, interp, record, h_body)
         rows.append((label, t, summary))
-    t_naive = naive()
+    t_naive = naive(h_body)
     rows.append(("naive FMPy loop (per-variable get/set by name)", t_naive, None))
     t_default = rows[2][1]
-    print(f"\n5 strides ({STOP} s) of the amputee, 1 ms macro step, body RK4 0.1 ms, best of {REPEATS}:")
+    print(
+        f"\n5 strides ({STOP} s) of the amputee, 1 ms macro step, body RK4 {h_body * 1e6:g} µs, best of {REPEATS}:"
+    )
     print(f"{'variant':68s} {'wall [s]':>9s} {'x mono':>7s} {'real-time x':>11s}")
     for label, t, _ in rows:
         print(f"{label:68s} {t:9.3f} {t / t_mono:7.2f} {STOP / t:11.1f}")
-    print(f"\nco-sim (compiled, interpolated) / monolithic: {t_default / t_mono:.2f}x  (target <= 1.5x)")
+    print(f"co-sim (compiled, interpolated) / monolithic: {t_default / t_mono:.2f}x  (target <= 1.5x)")
     print(f"naive FMPy loop / co-sim (compiled, interpolated): {t_naive / t_default:.1f}x  (target >= 5x)")
     print(f"real-time factor, co-sim (compiled, interpolated): {STOP / t_default:.0f}x  (target >= 30x)")
     s = rows[2][2]
     print(f"the timed run: status {s['status']}, {s.get('strides')} strides")
+
+
+def main() -> None:
+    h_sys = body_step()
+    print(
+        f"Body internal step of the shipped amputee system: {h_sys * 1e6:g} µs (its forces are converged there);"
+    )
+    print("100 µs (the Body FMU's default) is shown too: the Python overhead matters more there, but the")
+    print("amputee's contact forces are not converged at that step (docs/gait.md, Stage 3).")
+    for h in sorted({h_sys, 1e-4}):
+        table(h)
 
 
 if __name__ == "__main__":

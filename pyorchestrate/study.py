@@ -122,9 +122,14 @@ def impulse_balance(result) -> dict[str, float | None]:
     }
 
 
-def validity_gate(system: str, params: dict[str, float], stop: float, base_step: float = 1e-4) -> dict:
+def validity_gate(system: str, params: dict[str, float], stop: float, base_step: float | None = None) -> dict:
     """DESIGN §5: re-run at half the internal step over a longer horizon; flag a changed gait, a fall, or
     external impulses that do not match the momentum change (physics the 1 ms samples do not carry)."""
+    if base_step is None:  # the system's own step: what the optimiser used
+        from pyorchestrate.system import System
+
+        sys_params = System.load(system_path(system)).parameters_by_unit().get("body", {})
+        base_step = float(params.get("body.internalStepSize", sys_params.get("internalStepSize", 1e-4)))
     record = [f"body.q[{i}]" for i in range(3, 10)] + [
         "body.grfR[2]", "body.grfL[2]", "body.resApplied[2]", "body.momentum[2]", "body.contactR",
     ]  # fmt: skip

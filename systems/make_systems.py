@@ -37,7 +37,6 @@ def vec(name: str, n: int) -> list[str]:
 def body_start() -> dict[str, float]:
     values = {f"q[{i + 1}]": v for i, v in enumerate(Q0)}
     values.update({f"qd[{i + 1}]": v for i, v in enumerate(QD0)})
-    values["internalStepSize"] = 1e-4  # dt-converged contact (docs/models.md), stated explicitly
     return values
 
 
@@ -85,10 +84,12 @@ def common_wiring(conns: list[SsdConnection], joints: list[int]) -> None:
 
 
 def tuned(amputation: str | None) -> dict[str, dict[str, float]]:
-    """The gait preset's parameters per unit (pyorchestrate.gait)."""
+    """The gait preset's parameters per unit (pyorchestrate.gait), with the Body's internal step at which
+    its forces are converged for this system (gait.evaluate.default_step: impulse = momentum change)."""
     from pyorchestrate.gait import gait_parameters
+    from pyorchestrate.gait.evaluate import default_step
 
-    per: dict[str, dict[str, float]] = {}
+    per: dict[str, dict[str, float]] = {"body": {"internalStepSize": default_step(amputation)}}
     for name, value in gait_parameters(3.0, amputation=amputation).items():
         unit, _, var = name.partition(".")
         per.setdefault(unit, {})[var] = float(value)

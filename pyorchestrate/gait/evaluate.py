@@ -34,7 +34,8 @@ STRIKE_FORCE = 50.0
 #: lambda ~ -(dContact F x_toe^2 + mu F y_toe^2 / vFriction) / I_eff ~ -7e4 1/s at 2300 N: RK4 at 1e-4 s is
 #: outside its stability bound (|lambda h| < 2.78); the foot then "hovers" over the ground between RK4 stages
 #: and the sampled GRF misses 25 % of the stride impulse (docs/gait.md, "Stage 3"). 2.5e-5 s is converged.
-DEFAULT_STEP: dict[str | None, float] = {None: 1e-4, "right": 2.5e-5}
+# normal: 5e-5 s (at 1e-4 s the sampled stride impulse is off by +4.4 %, docs/gait.md); amputee: 2.5e-5 s
+DEFAULT_STEP: dict[str | None, float] = {None: 5e-5, "right": 2.5e-5}
 
 OUTPUTS = (
     [f"q[{i}]" for i in range(1, 10)]
