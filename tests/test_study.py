@@ -61,9 +61,9 @@ def test_reproduce_quick_runs_every_stage(quick_study):
     assert (out / study["stages"]["sensitivity"]["figure"]).stat().st_size > 10_000
     assert set(study["optimised_parameters"]) >= {"controller.K[1]", "sach.acoef", "sach.bcoef", "sach.ccoef"}
     work = study["results"]["amputee"]["prosthetic_ankle_work"]
-    assert (
-        work["stored_J_per_stride"] > 0 and abs(work["net_J_per_stride"]) < 0.05 * work["stored_J_per_stride"]
-    )
+    # a passive ankle (spring + foam damping + stop) cannot do net positive work over a stride
+    assert work["stored_J_per_stride"] > 0
+    assert work["net_J_per_stride"] < 0.01 * work["stored_J_per_stride"]
     assert "verdict" in study["stages"]["open_loop"]
     for key in study["targets"]:
         assert key in stdout
