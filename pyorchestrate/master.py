@@ -52,6 +52,7 @@ from pyorchestrate.fmi import FMIError, Slave
 from pyorchestrate.manipulators import Manipulator
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
+GAIT_LOST_DEG = 15.0  # tracking RMS (Eq. 4, all segments) above which summary["gait_lost"] is set
 ConnectionTuple = tuple[str, str, str, str]  # (start unit, start variable, end unit, end variable)
 
 
@@ -707,6 +708,10 @@ class Simulation:
         for obs in observers:
             summary.update(obs.summary())
         summary["status"] = "failed" if report.error else ("fell" if summary.get("fell") else "completed")
+        # a run can keep its hip up (residuals) while the legs leave the gait: say so
+        track = summary.get("tracking_rms_deg")
+        overall = track.get("overall") if isinstance(track, dict) else None
+        summary["gait_lost"] = bool(overall is not None and overall > GAIT_LOST_DEG)
         summary["error"] = str(report.error) if report.error else None
         simulated = report.end_time
         summary["wall_time_s"] = report.wall_time_s

@@ -240,6 +240,12 @@ def run(args: argparse.Namespace) -> int:
     }
     summary = write_run_dir(result, out, figures=not args.no_figures, extra=extra)
     _print_summary(summary, out)
+    if summary.get("gait_lost"):
+        print(
+            f"warning: the legs left the gait (tracking RMS {summary['tracking_rms_deg']['overall']:.1f} deg); "
+            "the metrics describe a broken gait",
+            file=sys.stderr,
+        )
     if summary["status"] == "failed":
         print(f"error: run failed: {summary['error']}", file=sys.stderr)
         return 1
