@@ -462,9 +462,18 @@ class StrideCounter(Metric):
     contact has no strike at its first sample. Completed strides = strikes − 1."""
 
     def __init__(
-        self, body: str = "body", signal: str = "contactR", min_touch: float = 0.02, merge_gap: float = 0.08
+        self,
+        body: str = "body",
+        signal: str = "contactR",
+        min_touch: float = 0.02,
+        merge_gap: float = 0.08,
+        key_suffix: str = "",
+        phase_offset: float = 0.0,
     ):
+        """`key_suffix` names the summary keys (the left foot: "_left"); `phase_offset` is where in the
+        reference cycle that foot's data strike is (left: 0.5, half a cycle after the right)."""
         self.name_sig = f"{body}.{signal}"
+        self.key_suffix, self.phase_offset = key_suffix, phase_offset
         self.min_touch, self.merge_gap = min_touch, merge_gap
         self.strikes: list[float] = []
         self.available = False
@@ -511,15 +520,20 @@ class StrideCounter(Metric):
         return [a for a, _ in merged if a > (self.t_first if self.t_first is not None else -math.inf)]
 
     def summary(self) -> dict:
+        sfx = self.key_suffix
+        strikes_key = "right_foot_strikes_s" if not sfx else f"foot_strikes_s{sfx}"
         if not self.available:
-            return {"strides": None, "right_foot_strikes_s": None}
+            return {f"strides{sfx}": None, strikes_key: None}
         self.strikes = self._strikes()
-        out = {"strides": max(len(self.strikes) - 1, 0), "right_foot_strikes_s": list(self.strikes)}
+        out = {f"strides{sfx}": max(len(self.strikes) - 1, 0), strikes_key: list(self.strikes)}
         if self.omega and len(self.strikes) > 1:
-            # where in the reference cycle the model's right foot lands (the data's strike is at 0 %);
-            # strikes after the first, wrapped to [-50, 50) %
-            ph = [((self.omega * t + self.phase) / (2 * math.pi) + 0.5) % 1.0 - 0.5 for t in self.strikes[1:]]
-            out["foot_strike_phase_pct"] = 100.0 * float(np.mean(ph))
+            # where in the reference cycle the model's foot lands relative to the data's strike of that
+            # foot (right: 0 %, left: 50 %); strikes after the first, wrapped to [-50, 50) %
+            ph = [
+                ((self.omega * t + self.phase) / (2 * math.pi) - self.phase_offset + 0.5) % 1.0 - 0.5
+                for t in self.strikes[1:]
+            ]
+            out[f"foot_strike_phase_pct{sfx}"] = 100.0 * float(np.mean(ph))
         return out
 
 
@@ -619,6 +633,7 @@ def default_observers(system, **options) -> list[Observer]:
     metrics: list[Metric] = [TrackingMetric(**track_opts)]
     metrics += [AnkleMetric(j, **window) for j in prosthetic_joints(system) if j in (3, 6)]
     metrics += [ResidualMetric(), GRFMetric(), StrideCounter()]
+    metrics += [StrideCounter(signal="contactL", key_suffix="_left", phase_offset=0.5)]
     return [MetricSet(metrics), FallDetector(**fall_opts)]
 
 

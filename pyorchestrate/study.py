@@ -185,6 +185,7 @@ def _brief(s: dict) -> dict:
         "residual_rms_N": s.get("residual_rms_N"),
         "grf_peak_bw": s.get("grf_peak_bw"),
         "foot_strike_phase_pct": s.get("foot_strike_phase_pct"),
+        "foot_strike_phase_pct_left": s.get("foot_strike_phase_pct_left"),
         "wall_time_s": s.get("wall_time_s"),
     }
 
