@@ -21,6 +21,7 @@ import tempfile
 from pathlib import Path
 
 from pyorchestrate.errors import UserError
+from pyorchestrate.provenance import versions
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -98,24 +99,6 @@ def _finite(x):
     if hasattr(x, "item"):  # numpy scalars
         return _finite(x.item())
     return x
-
-
-def _versions() -> dict[str, str]:
-    import fmpy
-    import numpy
-
-    try:
-        from importlib.metadata import version
-
-        own = version("pyorchestrate")
-    except Exception:
-        own = "unknown"
-    return {
-        "pyorchestrate": own,
-        "fmpy": fmpy.__version__,
-        "numpy": numpy.__version__,
-        "python": sys.version.split()[0],
-    }
 
 
 def _figures_hook():
@@ -204,7 +187,7 @@ def write_run_dir(
         summary = dict(result.summary)
         summary.update(extra or {})
         summary["created"] = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
-        summary["versions"] = _versions()
+        summary["versions"] = versions()
         summary["figures"] = None
 
         def write_summary() -> None:

@@ -270,33 +270,29 @@ def reproduce(
     study: dict[str, Any] = {"quick": quick, "seed": seed, "settings": settings.__dict__, "stages": {}}
     stages = study["stages"]
 
-    # 1-2. normal running gains (Eq. 4)
-    t0 = time.perf_counter()
-    normal0 = base_parameters(None)
-    sc = _scenario(ROOT / "scenarios" / "normal_gains.toml", normal0, settings, seed, settings.opt_stop)
-    normal = optimise("normal gains", sc, out / "normal_gains")
-    stages["normal_gains"] = {
-        "variables": {k: normal[k] for k in sc.names},
-        "start": {k: normal0.get(k) for k in sc.names},
-        "wall_time_s": time.perf_counter() - t0,
-    }
-    _log("normal gate: half internal step, longer horizon")
-    stages["normal_gate"] = validity_gate("normal", normal, settings.gate_stop)
+    def ga_stage(stage: str, scenario: str, system: str, base: dict[str, float]) -> dict[str, float]:
+        """GA over the scenario's variables from `base`, then its validity gate; the best parameters."""
+        t0 = time.perf_counter()
+        sc = _scenario(ROOT / "scenarios" / scenario, base, settings, seed, settings.opt_stop)
+        best = optimise(stage, sc, out / stage)
+        stages[stage] = {
+            "variables": {k: best[k] for k in sc.names},
+            "start": {k: base.get(k) for k in sc.names},
+            "wall_time_s": time.perf_counter() - t0,
+        }
+        _log(f"{stage} gate: half internal step, longer horizon")
+        stages[f"{stage}_gate"] = validity_gate(system, best, settings.gate_stop)
+        return best
 
+    # 1-2. normal running gains (Eq. 4)
+    normal = ga_stage("normal_gains", "normal_gains.toml", "normal", base_parameters(None))
     # 3-4. SACH coefficients (Eq. 7) with the healthy joints under the optimised gains
-    t0 = time.perf_counter()
-    amp0 = base_parameters("right")
-    gains = {k: v for k, v in normal.items() if k.startswith(("controller.K[", "controller.C["))}
-    amp_base = {**amp0, **{k: v for k, v in gains.items() if not k.endswith("[3]")}}
-    sc = _scenario(ROOT / "scenarios" / "sach.toml", amp_base, settings, seed, settings.opt_stop)
-    amputee = optimise("SACH", sc, out / "sach")
-    stages["sach"] = {
-        "variables": {k: amputee[k] for k in sc.names},
-        "start": {k: amp_base.get(k) for k in sc.names},
-        "wall_time_s": time.perf_counter() - t0,
+    gains = {
+        k: v
+        for k, v in normal.items()
+        if k.startswith(("controller.K[", "controller.C[")) and not k.endswith("[3]")
     }
-    _log("SACH gate: half internal step, longer horizon")
-    stages["sach_gate"] = validity_gate("amputee_right", amputee, settings.gate_stop)
+    amputee = ga_stage("sach", "sach.toml", "amputee_right", {**base_parameters("right"), **gains})
 
     # 5. sensitivity (Fig. 9)
     from pyorchestrate.optimize.scenario import load_scenario

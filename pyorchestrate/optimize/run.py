@@ -20,7 +20,6 @@ from __future__ import annotations
 import csv
 import json
 import math
-import platform
 import shutil
 import sys
 import time
@@ -45,6 +44,7 @@ from pyorchestrate.optimize.objectives import make_task
 from pyorchestrate.optimize.problem import OptimizationProblem
 from pyorchestrate.optimize.runners import EvalResult, Runner, jsonable, make_runner
 from pyorchestrate.optimize.scenario import Scenario, SweepSettings, Variable, load_scenario
+from pyorchestrate.provenance import versions
 
 LOG_FIELDS = [
     "stage",
@@ -100,19 +100,6 @@ def _identity(scenario: Scenario, fingerprint: str) -> dict[str, Any]:
         "lower": scenario.lower.tolist(),
         "upper": scenario.upper.tolist(),
         "start": None if start is None else start.tolist(),
-    }
-
-
-def _versions() -> dict[str, str]:
-    import pymoo
-
-    import pyorchestrate
-
-    return {
-        "python": platform.python_version(),
-        "numpy": np.__version__,
-        "pymoo": pymoo.__version__,
-        "pyorchestrate": pyorchestrate.__version__,
     }
 
 
@@ -552,7 +539,7 @@ def _write_result(out: Path, scenario: Scenario, result: OptimizeResult, state: 
         "generations": len(result.history),
         "fingerprint": state["identity"]["fingerprint"],
         "evaluation_hash": state["identity"]["evaluation_hash"],
-        "versions": _versions(),
+        "versions": versions(),
         "history": [{k: v for k, v in row.items() if not k.startswith("_")} for row in result.history],
     }
     tmp = out / "result.json.tmp"

@@ -10,15 +10,14 @@ from __future__ import annotations
 import base64
 import datetime as _dt
 import html
-import importlib.metadata
 import math
 import os
-import platform
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from pyorchestrate.errors import UserError
+from pyorchestrate.provenance import versions
 
 MIME = {
     ".png": "image/png",
@@ -27,7 +26,6 @@ MIME = {
     ".jpeg": "image/jpeg",
     ".svg": "image/svg+xml",
 }
-VERSION_PACKAGES = ("pyorchestrate", "fmpy", "numpy", "scipy", "matplotlib", "pymoo", "pymoca", "casadi")
 
 _CSS = """
 body{font-family:-apple-system,Segoe UI,Helvetica,Arial,sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;
@@ -148,17 +146,6 @@ def _as_section(s: Section | Mapping) -> Section:
         return Section(**s)
     except TypeError as exc:
         raise UserError(f"report section {s.get('heading', '?')!r}: {exc}") from None
-
-
-def versions() -> dict[str, str]:
-    """Python and the installed versions of the packages the results depend on."""
-    out = {"python": platform.python_version(), "platform": platform.platform()}
-    for name in VERSION_PACKAGES:
-        try:
-            out[name] = importlib.metadata.version(name)
-        except importlib.metadata.PackageNotFoundError:
-            out[name] = "not installed"
-    return out
 
 
 def provenance(summary: Mapping | None = None, seed: int | None = None) -> dict[str, dict]:
