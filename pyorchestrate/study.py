@@ -270,7 +270,9 @@ def reproduce(
     study: dict[str, Any] = {"quick": quick, "seed": seed, "settings": settings.__dict__, "stages": {}}
     stages = study["stages"]
 
-    def ga_stage(stage: str, scenario: str, system: str, base: dict[str, float]) -> dict[str, float]:
+    def ga_stage(
+        stage: str, gate: str, scenario: str, system: str, base: dict[str, float]
+    ) -> dict[str, float]:
         """GA over the scenario's variables from `base`, then its validity gate; the best parameters."""
         t0 = time.perf_counter()
         sc = _scenario(ROOT / "scenarios" / scenario, base, settings, seed, settings.opt_stop)
@@ -280,19 +282,21 @@ def reproduce(
             "start": {k: base.get(k) for k in sc.names},
             "wall_time_s": time.perf_counter() - t0,
         }
-        _log(f"{stage} gate: half internal step, longer horizon")
-        stages[f"{stage}_gate"] = validity_gate(system, best, settings.gate_stop)
+        _log(f"{gate}: half internal step, longer horizon")
+        stages[gate] = validity_gate(system, best, settings.gate_stop)
         return best
 
     # 1-2. normal running gains (Eq. 4)
-    normal = ga_stage("normal_gains", "normal_gains.toml", "normal", base_parameters(None))
+    normal = ga_stage("normal_gains", "normal_gate", "normal_gains.toml", "normal", base_parameters(None))
     # 3-4. SACH coefficients (Eq. 7) with the healthy joints under the optimised gains
     gains = {
         k: v
         for k, v in normal.items()
         if k.startswith(("controller.K[", "controller.C[")) and not k.endswith("[3]")
     }
-    amputee = ga_stage("sach", "sach.toml", "amputee_right", {**base_parameters("right"), **gains})
+    amputee = ga_stage(
+        "sach", "sach_gate", "sach.toml", "amputee_right", {**base_parameters("right"), **gains}
+    )
 
     # 5. sensitivity (Fig. 9)
     from pyorchestrate.optimize.scenario import load_scenario
