@@ -76,7 +76,8 @@ class Ode:
     blocks: list[int] = field(default_factory=list)
 
     def functions(self, ident: str) -> tuple[ca.Function, ...]:
-        """ode(t,x,u,p), out(t,x,u,p), x0(p), and outd(t,x,u,p,du): the outputs' first time derivative."""
+        """ode(t,x,u,p), out(t,x,u,p), x0(p), outd(t,x,u,p,du): the outputs' first time derivative, and
+        jac(t,x,u,p,du): the ODE's Jacobian and time derivative (jacobian_function)."""
         args = [self.t, self.x, self.u, self.p]
         names = ["t", "x", "u", "p"]
         f_ode = ca.Function(ident + "_ode", args, [self.xdot], names, ["xdot"])
@@ -86,7 +87,16 @@ class Ode:
         z = ca.vertcat(self.t, self.x, self.u)
         dy = ca.jtimes(self.y, z, ca.vertcat(1, self.xdot, du)) if self.y.numel() else ca.SX(0, 1)
         f_outd = ca.Function(ident + "_outd", [*args, du], [dy], [*names, "du"], ["dy"])
-        return f_ode, f_out, f_x0, f_outd
+        return f_ode, f_out, f_x0, f_outd, self.jacobian_function(ident, du)
+
+    def jacobian_function(self, ident: str, du: ca.SX) -> ca.Function:
+        """jac(t,x,u,p,du) -> (J, ft) for the wrapper's Rosenbrock integrators: J = df/dx dense NX x NX
+        (column-major), ft = df/dt + df/du du (the time derivative of f along interpolated inputs)."""
+        f = _nan_safe_sqrt(self.xdot, [self.t, self.x, self.u, self.p])
+        jac = ca.densify(ca.jacobian(f, self.x)) if self.x.numel() else ca.SX(0, 0)
+        ft = ca.jtimes(f, ca.vertcat(self.t, self.u), ca.vertcat(1, du))
+        args = [self.t, self.x, self.u, self.p, du]
+        return ca.Function(ident + "_jac", args, [jac, ft], ["t", "x", "u", "p", "du"], ["J", "ft"])
 
     def output_dependencies(self) -> tuple[list[list[int]], list[list[int]]]:
         """For every output (algebraic, then state outputs): the states and inputs it depends on."""
@@ -103,6 +113,35 @@ class Ode:
             for i in range(n)
         ]
         return on_x, on_u
+
+
+def _nan_safe_sqrt(expr: ca.SX, syms: list[ca.SX]) -> ca.SX:
+    """expr rebuilt with every sqrt(a) as if_else(a > 0, sqrt(a), 0): the same values where a >= 0, but
+    derivatives without 0 * inf = NaN at a = 0 (e.g. d(pen*sqrt(pen))/dy of a contact point off the
+    ground, where d sqrt(pen) = 0/0). Only for differentiating; expr itself is emitted unchanged."""
+    f = ca.Function("f", syms, [expr])
+    ins = [ca.vertsplit(ca.vec(s)) if s.numel() else [] for s in syms]
+    work: dict[int, ca.SX] = {}
+    out = [ca.SX(0)] * expr.numel()
+    for k in range(f.n_instructions()):
+        op, a, r = f.instruction_id(k), f.instruction_input(k), f.instruction_output(k)
+        if op == ca.OP_INPUT:
+            work[r[0]] = ins[a[0]][a[1]]
+        elif op == ca.OP_OUTPUT:
+            out[r[1]] = work[a[0]]
+        elif op == ca.OP_CONST:
+            work[r[0]] = ca.SX(f.instruction_constant(k))
+        elif op == ca.OP_SQRT:
+            x = work[a[0]]
+            work[r[0]] = ca.if_else(x > 0, ca.sqrt(x), 0)
+        elif len(a) == 1:
+            work[r[0]] = ca.SX.unary(op, work[a[0]])
+        elif len(a) == 2:
+            work[r[0]] = ca.SX.binary(op, work[a[0]], work[a[1]])
+        else:  # an operation this rebuild does not know: differentiate the expression as it is
+            return expr
+    rebuilt = ca.vertcat(*out) if out else ca.SX(0, 1)
+    return ca.reshape(rebuilt, expr.shape)
 
 
 def _sx_like(mx_syms):

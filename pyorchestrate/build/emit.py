@@ -1,7 +1,7 @@
 """Write an ODE as C (CasADi code generation + a generated model_config.h) and its modelDescription.xml.
 
 The value-reference layout is the generic wrapper's (c/fmi2cs.c): states, inputs, algebraic outputs,
-parameters, internalStepSize, der(states). States declared `output` keep their state reference and get
+parameters, internalStepSize, integrator, der(states). States declared `output` keep their state reference and get
 causality="output", initial="exact", so they are one variable that can be given a start value.
 """
 
@@ -42,7 +42,7 @@ def var_names(ode: Ode) -> list[str]:
         + [v.name for v in ode.inputs]
         + [v.name for v in ode.outputs]
         + [v.name for v in ode.parameters]
-        + ["internalStepSize"]
+        + ["internalStepSize", "integrator"]
         + [f"der({v.name})" for v in ode.states]
     )
 
@@ -74,6 +74,7 @@ def write_c(ode: Ode, ident: str, srcdir: Path, guid: str, step: float) -> list[
 #define F_OUT {ident}_out
 #define F_X0 {ident}_x0
 #define F_OUTD {ident}_outd
+#define F_JAC {ident}_jac
 static const double P_DEFAULT[NP > 0 ? NP : 1] = {_carr([v.start for v in ode.parameters])};
 static const double U_DEFAULT[NU > 0 ? NU : 1] = {_carr([v.start for v in ode.inputs])};
 static const char *const STATE_NAMES[NX > 0 ? NX : 1] = {_cstr([v.name for v in ode.states])};
@@ -127,8 +128,16 @@ def model_description(
         "tunable",
         "exact",
         step,
-        "RK4 step inside doStep (the last may be shorter)",
+        "integration step inside doStep (the last may be shorter)",
         "s",
+    )
+    sv(
+        "integrator",
+        "parameter",
+        "tunable",
+        "exact",
+        0.0,
+        "0: classical RK4, 1: ROS2, 2: ROS3, 3: RODAS3 (linearly implicit, for stiff damped modes)",
     )
     der_idx = []
     for k, v in enumerate(ode.states):
