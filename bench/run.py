@@ -1,8 +1,8 @@
 """`make bench`: what the separation into FMUs costs. Prints a table (not a test).
 
 Wall time of 5 strides (3.6 s at the 3 m/s stride time 0.716 s) of the right-leg amputee, every variant with
-the Body's internal RK4 step of the shipped system (systems/amputee_right_body.ssv: 25 µs, where its contact
-forces are converged) and a 1 ms macro step, best of several repeats, one process on one core:
+the same Body integration (the shipped system's, systems/amputee_right_body.ssv, and two RK4 settings) and
+a 1 ms macro step, best of several repeats, one process on one core:
 - monolithic: MonolithicAmputee.fmu alone (same physics in one FMU), doStep only;
 - co-simulation, compiled inner loop (the default), with and without input interpolation;
 - co-simulation, the master's Python loop (PYORCHESTRATE_NATIVE=0);
@@ -49,19 +49,23 @@ def slave(path: Path, name: str) -> tuple[FMU2Slave, dict[str, int]]:
     return s, {v.name: v.valueReference for v in md.modelVariables}
 
 
-def body_step() -> float:
-    """The Body's internal RK4 step in the system (the monolithic run uses the same)."""
-    return float(System.load(SYSTEM).parameters_by_unit()["body"].get("internalStepSize", 1e-4))
+INTEGRATORS = {0: "RK4", 1: "ROS2", 2: "ROS3", 3: "RODAS3"}
 
 
-def monolithic(h_body: float) -> float:
+def body_integration() -> tuple[int, float]:
+    """The Body's integrator and internal step in the shipped system (the monolithic run uses the same)."""
+    p = System.load(SYSTEM).parameters_by_unit()["body"]
+    return int(p.get("integrator", 0)), float(p.get("internalStepSize", 1e-4))
+
+
+def monolithic(integ: int, h_body: float) -> float:
     s, vr = slave(ROOT / "fmus" / "MonolithicAmputee.fmu", "mono")
 
     def run():
         s.reset()
         s.setupExperiment(startTime=0.0)
         s.enterInitializationMode()
-        s.setReal([vr["internalStepSize"]], [h_body])
+        s.setReal([vr["internalStepSize"], vr["integrator"]], [h_body, float(integ)])
         s.exitInitializationMode()
         n = round(STOP / H)
         for k in range(n):
@@ -70,14 +74,10 @@ def monolithic(h_body: float) -> float:
     return best(run)
 
 
-def cosim(native: bool, interpolate: bool, record: bool, h_body: float) -> tuple[float, dict]:
+def cosim(native: bool, interpolate: bool, record: bool, integ: int, h_body: float) -> tuple[float, dict]:
     os.environ["PYORCHESTRATE_NATIVE"] = "1" if native else "0"
-    sim = Simulation(
-        SYSTEM,
-        {"body.internalStepSize": h_body},
-        record=None if record else [],
-        input_derivatives=interpolate,
-    )
+    body = {"body.internalStepSize": h_body, "body.integrator": float(integ)}
+    sim = Simulation(SYSTEM, body, record=None if record else [], input_derivatives=interpolate)
     sim.run(0.1, H)  # instantiate once, as a GA worker does
     out = {}
 
@@ -90,9 +90,10 @@ def cosim(native: bool, interpolate: bool, record: bool, h_body: float) -> tuple
     return t, out["r"].summary
 
 
-def naive(h_body: float) -> float:
+def naive(integ: int, h_body: float) -> float:
     system = System.load(SYSTEM)
     system.set("body.internalStepSize", h_body)
+    system.set("body.integrator", float(integ))
     units = {n: slave(ROOT / "systems" / c.path if not Path(c.path).is_absolute() else Path(c.path), n)
              for n, c in system.components.items()}  # fmt: skip
     conns = system.connection_tuples()
@@ -124,8 +125,8 @@ def naive(h_body: float) -> float:
     return best(run, repeats=2)
 
 
-def table(h_body: float) -> None:
-    t_mono = monolithic(h_body)
+def table(integ: int, h_body: float) -> None:
+    t_mono = monolithic(integ, h_body)
     rows = [("monolithic FMU (MonolithicAmputee.fmu), doStep only", t_mono, None)]
     for label, native, interp, record in (
         ("co-sim, compiled loop, held inputs, metrics only", True, False, False),
@@ -133,14 +134,13 @@ def table(h_body: float) -> None:
         ("co-sim, compiled loop, interpolated inputs, recording all outputs", True, True, True),
         ("co-sim, Python loop, interpolated inputs, metrics only", False, True, False),
     ):
-        t, summary = cosim(native, interp, record, h_body)
+        t, summary = cosim(native, interp, record, integ, h_body)
         rows.append((label, t, summary))
-    t_naive = naive(h_body)
+    t_naive = naive(integ, h_body)
     rows.append(("naive FMPy loop (per-variable get/set by name)", t_naive, None))
     t_default = rows[2][1]
-    print(
-        f"\n5 strides ({STOP} s) of the amputee, 1 ms macro step, body RK4 {h_body * 1e6:g} µs, best of {REPEATS}:"
-    )
+    how = f"body {INTEGRATORS[integ]} at {h_body * 1e6:g} µs"
+    print(f"\n5 strides ({STOP} s) of the amputee, 1 ms macro step, {how}, best of {REPEATS}:")
     print(f"{'variant':68s} {'wall [s]':>9s} {'x mono':>7s} {'real-time x':>11s}")
     for label, t, _ in rows:
         print(f"{label:68s} {t:9.3f} {t / t_mono:7.2f} {STOP / t:11.1f}")
@@ -152,14 +152,16 @@ def table(h_body: float) -> None:
 
 
 def main() -> None:
-    h_sys = body_step()
+    integ, h = body_integration()
     print(
-        f"Body internal step of the shipped amputee system: {h_sys * 1e6:g} µs (its forces are converged there);"
+        f"Shipped amputee system: Body {INTEGRATORS[integ]} at {h * 1e6:g} µs (forces converged, docs/models.md)."
     )
-    print("100 µs (the Body FMU's default) is shown too: the Python overhead matters more there, but the")
-    print("amputee's contact forces are not converged at that step (docs/gait.md, Stage 3).")
-    for h in sorted({h_sys, 1e-4}):
-        table(h)
+    print("Also shown: RK4 at 25 µs (where RK4's contact forces converge) and RK4 at 100 µs (the Body FMU's")
+    print(
+        "default, where the amputee's contact forces are NOT converged: there only for the overhead ratios)."
+    )
+    for cfg in dict.fromkeys([(integ, h), (0, 2.5e-5), (0, 1e-4)]):
+        table(*cfg)
 
 
 if __name__ == "__main__":

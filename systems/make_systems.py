@@ -83,13 +83,19 @@ def common_wiring(conns: list[SsdConnection], joints: list[int]) -> None:
         wire(conns, "controller", names, "body", names)
 
 
-def tuned(amputation: str | None) -> dict[str, dict[str, float]]:
-    """The gait preset's parameters per unit (pyorchestrate.gait), with the Body's internal step at which
-    its forces are converged for this system (gait.evaluate.default_step: impulse = momentum change)."""
-    from pyorchestrate.gait import gait_parameters
-    from pyorchestrate.gait.evaluate import default_step
+# How the Body integrates in the shipped systems: ROS3 (L-stable Rosenbrock, order 3; wrapper parameter
+# `integrator` = 2) at 0.5 ms. Measured over 8 s against RK4 at 12.5-25 us (numbers in
+# docs/build.md "Stiff integrators" and docs/models.md): largest segment-angle RMS difference 1e-4 deg
+# (normal) / 3e-4 deg (amputee), impulse-momentum error < 3e-5 BW T, 3.5x faster than RK4 at the step
+# where RK4's contact forces converge (RK4 at 100 us is unstable on the light foot's contact mode).
+BODY_INTEGRATION = {"integrator": 2.0, "internalStepSize": 5e-4}
 
-    per: dict[str, dict[str, float]] = {"body": {"internalStepSize": default_step(amputation)}}
+
+def tuned(amputation: str | None) -> dict[str, dict[str, float]]:
+    """The gait preset's parameters per unit (pyorchestrate.gait), with the Body's integration settings."""
+    from pyorchestrate.gait import gait_parameters
+
+    per: dict[str, dict[str, float]] = {"body": dict(BODY_INTEGRATION)}
     for name, value in gait_parameters(3.0, amputation=amputation).items():
         unit, _, var = name.partition(".")
         per.setdefault(unit, {})[var] = float(value)

@@ -158,9 +158,10 @@ def _monolithic_q(mono: str, stop: float, h: float, params: dict[str, float] | N
 )
 @pytest.mark.parametrize(
     "h,derivatives,limit_deg",
-    # the issue's bound is 0.5 deg at 1 ms; measured with the tuned gait (worst segment, normal / amputee):
-    # held 0.16 / 0.18, interpolated 0.15 / 0.02, interpolated at 5 ms 0.16 / 0.04 deg
-    [(1e-3, False, 0.5), (1e-3, True, 0.25), (5e-3, True, 0.25)],
+    # the issue's bound is 0.5 deg at 1 ms; measured with the shipped systems (tuned gait, Body ROS3 at
+    # 0.5 ms), worst segment, normal / amputee: held 0.175 / 0.170, interpolated 0.001 / 0.001,
+    # interpolated at 5 ms 0.023 / 0.024 deg
+    [(1e-3, False, 0.5), (1e-3, True, 0.05), (5e-3, True, 0.1)],
 )
 def test_cosimulation_matches_monolithic_over_five_strides(system, mono, h, derivatives, limit_deg):
     """Impedance channels (+ input interpolation): every segment angle close to the monolithic FMU."""
@@ -171,7 +172,9 @@ def test_cosimulation_matches_monolithic_over_five_strides(system, mono, h, deri
     assert res.summary["status"] == "completed", res.summary
     # the same parameters on the oracle: its components carry the units' names (ankle_sum has none to set)
     params = {f"{u}.{k}": v for u, p in sim.system.parameters_by_unit().items() for k, v in p.items()}
-    params["internalStepSize"] = params.pop("body.internalStepSize", 1e-4)  # the oracle's own RK4 step
+    for name in ("internalStepSize", "integrator"):  # the oracle integrates with the Body's settings
+        if f"body.{name}" in params:
+            params[name] = params.pop(f"body.{name}")
     mono_q = _monolithic_q(mono, stop, h, params)
     assert res.data.shape == mono_q.shape
     rms = np.degrees(np.sqrt(np.mean((res.data[:, 2:] - mono_q[:, 2:]) ** 2, axis=0)))

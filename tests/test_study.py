@@ -53,8 +53,8 @@ def test_reproduce_quick_runs_every_stage(quick_study):
     }
     for gate in ("normal_gate", "sach_gate"):
         g = study["stages"][gate]
-        h, half = g["internal_steps_s"]  # the system's own step (5e-5 s normal, 2.5e-5 s amputee) and half
-        assert half == h / 2 and h <= 5e-5
+        h, half = g["internal_steps_s"]  # the system's own Body step (ROS3 at 0.5 ms) and half of it
+        assert half == h / 2 and h == 5e-4
         assert set(g["summaries"]) == {"default_step", "half_step"}
         assert isinstance(g["passed"], bool) and len(g["segment_rms_difference_deg"]) == 7
     assert [r["factor"] for r in study["stages"]["sensitivity"]["runs"]] == [0.8, 1.0, 1.2]
