@@ -7,11 +7,11 @@ from conftest import FMU_DIR, ROOT, project_fmu
 from pyorchestrate.master import Simulation
 
 
-def _run(stiffness: float) -> dict:
+def _run(stiffness: float, extra: dict[str, float] | None = None) -> dict:
     project_fmu("LinearSpring")
     sim = Simulation(
         ROOT / "systems" / "amputee_right.ssd",
-        {"sach.stiffness": stiffness},
+        {"sach.stiffness": stiffness, **(extra or {})},
         replace={"sach": FMU_DIR / "LinearSpring.fmu"},
         record=[],
     )
@@ -20,7 +20,11 @@ def _run(stiffness: float) -> dict:
 
 
 def test_too_soft_a_foot_loses_the_gait_and_says_so():
-    soft, stiff = _run(150.0), _run(600.0)
+    # the shipped amputee has no vertical residual (docs/gait.md Stage 4): a soft foot there only degrades the
+    # gait (measured 12.5 deg at 150 N m/rad, no fall); with the vertical residual switched on (the earlier
+    # preset's ky 5000 N/m, by 500 N s/m) it holds the hip up while the legs leave the gait
+    # (measured 23 deg). A linear foot needs 1000 N m/rad to keep this gait (3.5 deg; 600: 10 deg, 300: 13.7 deg)
+    soft, stiff = _run(150.0, {"residual.ky": 5000.0, "residual.by": 500.0}), _run(1000.0)
     assert soft["status"] == "completed" and soft["gait_lost"]  # the hip stays up: no fall, but no gait
     assert soft["tracking_rms_deg"]["overall"] > 15.0
     assert stiff["status"] == "completed" and not stiff["gait_lost"]

@@ -71,7 +71,9 @@ def test_amputee_runs(amputee: dict[str, float]) -> None:
     # measured: prosthetic ankle 6.9 deg RMS against the normal ankle over 15 s (was 8.3 with the neutral at 0;
     # target 5 deg, not met by a passive spring: docs/gait.md)
     assert m["ankle_rms_deg"] < 7.8
-    assert m["residual_force_peak_bw"] < 0.8
+    # vertical residual off since Stage 4 (docs/gait.md); forward 75 N = 11.2 % BW over 15 s
+    assert m["residual_peak_N"][1] == 0.0
+    assert m["residual_force_peak_bw"] < 0.15
 
 
 def test_amputee_default_step_is_honest(amputee: dict[str, float]) -> None:

@@ -1,4 +1,6 @@
-"""Regenerate the shipped gait presets: `python -m pyorchestrate.gait.make_presets` (about 20 s).
+"""Regenerate the shipped gait presets: `python -m pyorchestrate.gait.make_presets [NAME_PREFIX ...]` (≈ 40 s).
+
+With arguments only the presets whose file stem starts with one of them are rewritten (e.g. `amputee`).
 
 Each preset holds the learned parameters, the inputs, the FMU hashes it was learned on and the learning
 history, so a changed model is noticed (tests compare the hash) and the numbers can be traced.
@@ -10,6 +12,7 @@ import datetime
 import hashlib
 import json
 import os
+import sys
 
 from pyorchestrate.gait.evaluate import default_step, evaluate, fmu_path
 from pyorchestrate.gait.params import PRESET_DIR, preset_name, start_parameters
@@ -24,18 +27,21 @@ def sha256(path: os.PathLike) -> str:
         return hashlib.sha256(f.read()).hexdigest()
 
 
-def main() -> None:
-    """Learn and write every preset in PRESETS."""
+def main(only: list[str] | None = None) -> None:
+    """Learn and write every preset in PRESETS (or those whose name starts with an entry of `only`)."""
     PRESET_DIR.mkdir(exist_ok=True)
     for speed, mass, height, sex, amp in PRESETS:
         name = preset_name(speed, mass, height, sex, amp)
+        if only and not any(name.startswith(o) for o in only):
+            continue
         p, hist = tune(start_parameters(speed, mass, height, sex, amp), amp, log=print)
         check = evaluate(p, 15.0, amp)
         doc = {
             "name": name,
             "inputs": {"speed": speed, "mass": mass, "height": height, "sex": sex, "amputation": amp},
             "provenance": (
-                "pyorchestrate.gait.tune.tune (learn, then free_vertical for the normal runner) from "
+                "pyorchestrate.gait.tune.tune (learn, then free_vertical for the normal runner, "
+                "soften_vertical for the amputee) from "
                 "pyorchestrate.gait.params.start_parameters "
                 "(Hamner & Delp 2013 3.0 m/s reference, de Leva subject); regenerate with "
                 "python -m pyorchestrate.gait.make_presets"
@@ -60,4 +66,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    main(sys.argv[1:])

@@ -17,7 +17,14 @@ from pyorchestrate.data.anthropometry import subject_parameters
 from pyorchestrate.errors import UserError
 from pyorchestrate.gait.consistent import consistent_hip_height
 from pyorchestrate.gait.reference import data_reference
-from pyorchestrate.gait.tune import AMPUTEE_DESIGN, CONTACT_SINK, DESIGN, ORDER, tune
+from pyorchestrate.gait.tune import (
+    AMPUTEE_DESIGN,
+    AMPUTEE_INTACT_TOE_FRACTION,
+    CONTACT_SINK,
+    DESIGN,
+    ORDER,
+    tune,
+)
 
 PRESET_DIR = Path(__file__).resolve().parent / "presets"
 #: prosthetic ankle of the amputee gait (docs/gait.md, "Stage 3"): SACH spring with a neutral angle theta0
@@ -79,6 +86,7 @@ def start_parameters(
         p["controller.enable[3]"] = 0.0
         p.update(PROSTHESIS)
         p.update(AMPUTEE_DESIGN)
+        p["body.toeX[2]"] = p["body.toeX[2]"] * AMPUTEE_INTACT_TOE_FRACTION  # the intact (left) foot
     return p
 
 

@@ -34,6 +34,15 @@ DESIGN: dict[str, float] = {
 }
 #: the amputee keeps the earlier contact damping: with 1 s/m its vertical residual peak rose 442 -> 517 N
 AMPUTEE_DESIGN: dict[str, float] = {"body.dContact": 2.0}
+#: amputee: the intact (left) foot's toe contact point moves from the toe tip to the metatarsal heads, this
+#: fraction of the subject's toeX (0.195 -> 0.165 m): the data's stance kinematics then need less vertical
+#: assistance (residual peak 439 -> 261 N, docs/gait.md "Stage 4"); the prosthetic foot keeps its toe tip
+#: (0.165 there raised the peak to 446 N)
+AMPUTEE_INTACT_TOE_FRACTION = 0.85
+#: amputee: after `learn()` the vertical residual gains ky (N/m) are lowered step by step, by = ky / 10 s,
+#: with 5 ILC runs at each (`soften_vertical`); a jump straight to a low gain loses the trunk (ky 1000 from
+#: the learned gait: tracking 12.8 deg, HAT moment 654 N m)
+AMPUTEE_KY_STEPS: tuple[float, ...] = (2500.0, 1500.0, 1000.0, 500.0, 0.0)
 #: hip-height reference lowered by the softer contact's extra compression (m)
 CONTACT_SINK = 0.015
 
@@ -161,16 +170,40 @@ def free_vertical(
     return p, history
 
 
+def soften_vertical(
+    p: dict[str, float],
+    amputation: str | None = None,
+    steps: tuple[float, ...] = AMPUTEE_KY_STEPS,
+    iterations: int = 5,
+    log: Callable[[str], None] | None = None,
+) -> tuple[dict[str, float], list[dict[str, Any]]]:
+    """Lower the vertical residual gain through `steps` (by = ky / 10), continuing the ILC at each step.
+
+    The feed-forward learns what the weaker residual no longer supplies, so the joint torques carry more of
+    the body; the residual that remains is the applied force at the last gain (not hidden: it is measured).
+    """
+    p = dict(p)
+    history: list[dict[str, Any]] = []
+    for ky in steps:
+        p["residual.ky"] = float(ky)
+        p["residual.by"] = float(ky) / 10.0
+        p, more = learn(p, amputation, iterations=iterations, log=log)
+        history += more
+    return p, history
+
+
 def tune(
     start: dict[str, float], amputation: str | None = None, log: Callable[[str], None] | None = None
 ) -> tuple[dict[str, float], list[dict[str, Any]]]:
     """The whole tuning: `learn()` (feed-forward ILC), then for the normal runner `free_vertical()`.
 
-    The amputee keeps the vertical residual: without it the learned healthy-joint torques do not carry the
-    prosthetic gait (measured: tracking 7.8 deg, HAT residual moment 709 N m).
+    The amputee keeps a vertical residual, weakened step by step (`soften_vertical`): without it the learned
+    healthy-joint torques do not carry the prosthetic gait (measured: tracking 7.8 deg, HAT moment 709 N m).
     """
     p, history = learn(start, amputation, log=log)
     if amputation is None:
         p, more = free_vertical(p, amputation, log=log)
-        history += more
+    else:
+        p, more = soften_vertical(p, amputation, log=log)
+    history += more
     return p, history
