@@ -52,7 +52,7 @@ from pyorchestrate.fmi import FMIError, Slave
 from pyorchestrate.manipulators import Manipulator
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
-GAIT_LOST_DEG = 15.0  # tracking RMS (Eq. 4, all segments) above which summary["gait_lost"] is set
+GAIT_LOST_DEG = 10.0  # tracking RMS (Eq. 4, all segments) above which summary["gait_lost"] is set
 ConnectionTuple = tuple[str, str, str, str]  # (start unit, start variable, end unit, end variable)
 
 

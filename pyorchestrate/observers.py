@@ -382,10 +382,12 @@ def _body_weight(ctx: ObserverContext, body: str) -> float | None:
 
 class ResidualMetric(Metric):
     """Peak and RMS of the pelvis residual force magnitude |(Fx, Fy)| (N, and in body weights) and of the
-    residual HAT torque (N·m), from what the body actually applied (`resApplied`)."""
+    residual HAT torque (N·m), from what the body actually applied (`resApplied`). The peak is over the
+    whole run (start-up included); `residual_peak_steady_*` is over the strides after the first, the same
+    window as Eq. 4."""
 
-    def __init__(self, body: str = "body"):
-        self.body = body
+    def __init__(self, body: str = "body", controller: str = "controller"):
+        self.body, self.controller = body, controller
         self.available = False
 
     def variables(self, has) -> Sequence[str]:
@@ -397,6 +399,8 @@ class ResidualMetric(Metric):
         self.bw = _body_weight(ctx, self.body)
         self.integral = _Integral(2, ctx.step)
         self.peak_f = self.peak_m = 0.0
+        self.peak_steady: float | None = None
+        self.t_start = _window_start(ctx, self.controller, True, None)
 
     def update(self, t: np.ndarray, block: np.ndarray) -> None:
         sq = np.empty((block.shape[0], 2))
@@ -405,6 +409,9 @@ class ResidualMetric(Metric):
         self.integral.add(sq)
         self.peak_f = max(self.peak_f, float(sq[:, 0].max()))
         self.peak_m = max(self.peak_m, float(np.abs(block[:, 2]).max()))
+        steady = sq[_from(t, self.t_start) :, 0]
+        if steady.size:
+            self.peak_steady = max(self.peak_steady or 0.0, float(steady.max()))
 
     def summary(self) -> dict:
         out: dict = {"body_weight_N": getattr(self, "bw", None)}
@@ -420,6 +427,11 @@ class ResidualMetric(Metric):
             residual_torque_peak_Nm=self.peak_m,
             residual_torque_rms_Nm=math.sqrt(max(ms[1], 0.0)),
         )
+        if self.peak_steady is not None:
+            steady = math.sqrt(self.peak_steady)
+            out.update(
+                residual_peak_steady_N=steady, residual_peak_steady_bw=steady / self.bw if self.bw else None
+            )
         return out
 
 

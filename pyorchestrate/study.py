@@ -182,6 +182,7 @@ def _brief(s: dict) -> dict:
         "ankle_rms_deg": s.get("ankle_rms_deg"),
         "residual_peak_N": s.get("residual_peak_N"),
         "residual_peak_bw": s.get("residual_peak_bw"),
+        "residual_peak_steady_bw": s.get("residual_peak_steady_bw"),
         "residual_rms_N": s.get("residual_rms_N"),
         "grf_peak_bw": s.get("grf_peak_bw"),
         "foot_strike_phase_pct": s.get("foot_strike_phase_pct"),

@@ -29,3 +29,13 @@ def test_too_soft_a_foot_loses_the_gait_and_says_so():
     assert soft["tracking_rms_deg"]["overall"] > 15.0
     assert stiff["status"] == "completed" and not stiff["gait_lost"]
     assert stiff["tracking_rms_deg"]["overall"] < 5.0
+
+
+def test_a_degraded_gait_without_vertical_assist_is_flagged_too():
+    """The shipped amputee (no vertical residual) on a 150 N m/rad linear foot: no fall, but the tracking
+    degrades past GAIT_LOST_DEG (10 deg), which is what gait_lost is for."""
+    from pyorchestrate.master import GAIT_LOST_DEG
+
+    s = _run(150.0)
+    assert s["status"] == "completed"
+    assert s["tracking_rms_deg"]["overall"] > GAIT_LOST_DEG and s["gait_lost"]
