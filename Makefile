@@ -35,6 +35,7 @@ reproduce: fmus
 bench: fmus
 	$(PY) bench/build_bench.py
 	$(PY) bench/run.py
+	$(PY) bench/ga_workers.py
 
 clean:
 	rm -rf fmus/*.fmu build-cache results
