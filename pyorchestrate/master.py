@@ -31,9 +31,9 @@ Input interpolation (`input_derivatives=True`, Gauss-Seidel only; the Simulation
 connection whose source declares maxOutputDerivativeOrder >= 1 and whose destination declares
 canInterpolateInputs, the source's first output derivative is read in the same dependency order
 (fmi2GetRealOutputDerivatives) and handed to the destination (fmi2SetRealInputDerivatives), which then
-interpolates the input linearly inside the step (FMI 2.0 CS, DESIGN §2). Measured on the shipped systems:
-the segment-angle error against the monolithic FMU drops from 0.19° to 0.01° RMS at 1 ms and from 0.94°
-to 0.03° at 5 ms macro steps.
+interpolates the input linearly inside the step (FMI 2.0 CS, DESIGN §2). Measured on the shipped systems
+(tests/test_master_fmu.py): the worst segment-angle RMS error against the monolithic FMU drops from 0.17° to
+0.001° at 1 ms macro steps, and is 0.02° at 5 ms.
 """
 
 from __future__ import annotations
