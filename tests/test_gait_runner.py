@@ -24,19 +24,31 @@ def test_normal_runs_tracks_and_residuals(normal: dict[str, float]) -> None:
     m = evaluate(normal, HORIZON)
     assert not m["fell"]
     assert m["strides"] >= 4
-    # measured over 20 strides: 1.67 deg overall, every segment <= 2.5 deg
-    assert m["tracking_rms_overall_deg"] < 2.0
-    assert max(m["tracking_rms_deg"].values()) < 3.0
-    # vertical residual off (the body carries itself); forward 64 N = 9.3 % BW; HAT 94 N m; vGRF 3.38 BW
+    # measured over these 5 strides (Stage 5 preset): 1.01 deg overall, every segment <= 1.24 deg
+    # (Stage 2: 1.67 / 2.5 deg)
+    assert m["tracking_rms_overall_deg"] < 1.5
+    assert max(m["tracking_rms_deg"].values()) < 2.0
+    # vertical residual off (the body carries itself); forward 58 N = 8.5 % BW; HAT 64 N m (was 94);
+    # vGRF 2.94 BW (was 3.27; data 2.4)
     assert m["residual_peak_N"][1] == 0.0
     assert m["residual_force_peak_bw"] < 0.10
-    assert m["residual_moment_peak_Nm"] < 110
-    assert 2.0 < m["vgrf_peak_bw"] < 3.6
+    assert m["residual_moment_peak_Nm"] < 80
+    assert 2.0 < m["vgrf_peak_bw"] < 3.2
+
+
+def test_normal_feet_land_near_the_data_strike(normal: dict[str, float]) -> None:
+    # where each foot lands in the reference cycle against the data's strike (right 0 %, left 50 %): measured
+    # +3.5 / +3.6 % over 16 s (the Stage-2 preset: +10.1 / +13.2 %, the flight was too high)
+    m = evaluate(normal, 16.0)
+    assert not m["fell"] and m["strides"] >= 20
+    right, left = m["foot_strike_phase_pct"]
+    assert abs(right) < 5.0 and abs(left) < 5.0
 
 
 def test_normal_carries_its_weight_at_half_step(normal: dict[str, float]) -> None:
-    # impulse over whole strides: measured 1.004 at 5e-5 s (1.050 at 1e-4 s: the 1 ms GRF samples there
-    # overstate the force, docs/gait.md)
+    # mean vertical force over whole strides: measured 0.986 BW over these 5 strides (the start transient's
+    # momentum change; impulse error < 1e-6), 0.998 over 16 s at 5e-5 and at 1e-4 s (Stage 5 preset; the
+    # Stage-2 one gave 1.045 at 1e-4 s: its toe-tip contact mode was outside RK4's stability bound)
     m = evaluate(normal, HORIZON, step=5e-5)
     assert abs(m["vertical_force_balance"] - 1.0) < 0.02
     assert m["residual_force_peak_bw"] < 0.11
@@ -54,7 +66,7 @@ def test_same_gait_at_half_the_internal_step(normal: dict[str, float]) -> None:
     b = simulate(normal, HORIZON, step=5e-5)
     assert a.completed and b.completed and len(a.t) == len(b.t)
     rms = np.degrees(np.sqrt(np.mean((a.q()[:, 2:] - b.q()[:, 2:]) ** 2, axis=0)))
-    assert rms.max() < 1.0  # measured 0.10 deg over 15 s
+    assert rms.max() < 0.01  # measured 3e-8 deg over 15 s (Stage 5 preset; 0.10 deg with the toe-tip contact)
     mb = metrics(b, HORIZON)
     assert not mb["fell"]
 

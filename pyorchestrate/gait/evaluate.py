@@ -248,6 +248,13 @@ def metrics(tr: Trajectory, stop_time: float, amputation: str | None = None) -> 
         tw, dur = t[whole], float(t[whole][-1] - t[whole][0])
         dp = float(tr["momentum[2]"][whole][-1] - tr["momentum[2]"][whole][0])
         impulse_error = (float(np.trapezoid(fy[whole], tw)) - bw * dur - dp) / (bw * dur)
+    # where in the reference cycle each foot lands, against the data's strike of that foot (right 0 %, left
+    # 50 %), strikes after the first, wrapped to [-50, 50) % (as the co-simulation's StrideCounter reports)
+    strike_phase = []
+    for key, offset in (("grfR[2]", 0.0), ("grfL[2]", 0.5)):
+        times = strikes(tr[key][t <= end], t[t <= end])[1:]
+        ph = ((omega * times + phase) / (2 * math.pi) - offset + 0.5) % 1.0 - 0.5
+        strike_phase.append(float(100 * np.mean(ph)) if len(ph) else float("nan"))
     out: dict[str, Any] = {
         "stop_time": stop_time,
         "fell": fell,
@@ -265,6 +272,7 @@ def metrics(tr: Trajectory, stop_time: float, amputation: str | None = None) -> 
         "residual_force_rms_bw": float(np.sqrt(np.mean(fres**2)) / bw),
         "residual_peak_pct_peak_grf": float(100 * np.max(fres) / peak_grf),
         "vgrf_peak_bw": float(np.max(vgrf) / bw),
+        "foot_strike_phase_pct": strike_phase,  # [right, left], % of the cycle late (+) against the data
         "body_weight_N": bw,
         "vertical_force_balance": balance,  # 1 = the 1 ms samples carry the weight; off 1: step too coarse
         "impulse_error_bw": impulse_error,  # (sampled vertical impulse - momentum change) / (BW x time)

@@ -40,8 +40,8 @@ def main(only: list[str] | None = None) -> None:
             "name": name,
             "inputs": {"speed": speed, "mass": mass, "height": height, "sex": sex, "amputation": amp},
             "provenance": (
-                "pyorchestrate.gait.tune.tune (learn, then free_vertical for the normal runner, "
-                "soften_vertical for the amputee) from "
+                "pyorchestrate.gait.tune.tune (learn, then soften_vertical and free_vertical for the normal "
+                "runner, soften_vertical for the amputee) from "
                 "pyorchestrate.gait.params.start_parameters "
                 "(Hamner & Delp 2013 3.0 m/s reference, de Leva subject); regenerate with "
                 "python -m pyorchestrate.gait.make_presets"

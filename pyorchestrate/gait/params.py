@@ -2,8 +2,8 @@
 
 `gait_parameters()` returns a shipped preset (pyorchestrate/gait/presets/*.json, made by
 `python -m pyorchestrate.gait.make_presets`) when the subject and speed match one exactly, else it builds
-the start parameters from the data and runs the tuning (`tune.tune`: ILC, then free vertical, ~8 s) once per
-process.
+the start parameters from the data and runs the tuning (`tune.tune`: ILC, vertical residual stepped down,
+free vertical, ~20 s) once per process.
 """
 
 from __future__ import annotations
@@ -22,6 +22,8 @@ from pyorchestrate.gait.tune import (
     AMPUTEE_INTACT_TOE_FRACTION,
     CONTACT_SINK,
     DESIGN,
+    NORMAL_EXTRA_SINK,
+    NORMAL_TOE_FRACTION,
     ORDER,
     tune,
 )
@@ -87,6 +89,10 @@ def start_parameters(
         p.update(PROSTHESIS)
         p.update(AMPUTEE_DESIGN)
         p["body.toeX[2]"] = p["body.toeX[2]"] * AMPUTEE_INTACT_TOE_FRACTION  # the intact (left) foot
+    else:
+        p["body.toeX[1]"] = p["body.toeX[1]"] * NORMAL_TOE_FRACTION
+        p["body.toeX[2]"] = p["body.toeX[2]"] * NORMAL_TOE_FRACTION
+        p["residual.y0"] -= NORMAL_EXTRA_SINK
     return p
 
 

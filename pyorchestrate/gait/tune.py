@@ -7,8 +7,9 @@ mean-cycle (order-6 Fourier fit over strides 2-5) of
   * the HAT residual moment is moved onto the hips (split by the feet's vertical load),
   * the forward-velocity reference takes the run's velocity oscillation (mean kept at the speed),
 so the controller feeds forward what the feedback had to supply and the residual unit stops fighting the
-natural speed oscillation. `free_vertical()` then switches the vertical residual off (normal runner: the body
-carries its own weight, flight is ballistic), weakens the forward one and refits the velocity oscillation.
+natural speed oscillation. `soften_vertical()` then steps the vertical residual gain down to 0 with more ILC
+runs at each step (the body carries its own weight, flight is ballistic), and for the normal runner
+`free_vertical()` weakens the forward residual and refits the velocity oscillation.
 The result is a plain parameter dict (FMU names).
 """
 
@@ -45,6 +46,14 @@ AMPUTEE_INTACT_TOE_FRACTION = 0.85
 AMPUTEE_KY_STEPS: tuple[float, ...] = (2500.0, 1500.0, 1000.0, 500.0, 0.0)
 #: hip-height reference lowered by the softer contact's extra compression (m)
 CONTACT_SINK = 0.015
+#: normal runner: both toe contact points at this fraction of the subject's toe tip (0.195 -> 0.146 m, near
+#: the metatarsal heads) and the hip reference used while learning lowered by NORMAL_EXTRA_SINK (m) more; with
+#: the vertical residual then stepped down (`soften_vertical`) the feet land 3.5 % of the cycle after the
+#: data's strike instead of 10-13 % (docs/gait.md, "Stage 5")
+NORMAL_TOE_FRACTION = 0.75
+NORMAL_EXTRA_SINK = 0.03
+#: normal runner: the vertical residual steps of `soften_vertical` before `free_vertical`
+NORMAL_KY_STEPS: tuple[float, ...] = (2500.0, 1500.0, 1000.0, 500.0, 0.0)
 
 
 def _basis(t: np.ndarray, omega: float) -> np.ndarray:
@@ -195,15 +204,62 @@ def soften_vertical(
 def tune(
     start: dict[str, float], amputation: str | None = None, log: Callable[[str], None] | None = None
 ) -> tuple[dict[str, float], list[dict[str, Any]]]:
-    """The whole tuning: `learn()` (feed-forward ILC), then for the normal runner `free_vertical()`.
+    """The whole tuning: `learn()` (feed-forward ILC), then for the normal runner `soften_vertical()` down to
+    ky = 0 and `free_vertical()` (forward gain 400 N s/m, velocity oscillation refitted). `start` comes from
+    `params.start_parameters`; for the normal runner, where that recipe's CHECK_TIME run is not acceptable
+    (ACCEPT_*), the Stage-2 recipe (toe tip, `learn`, `free_vertical`) is run too and the better one kept.
 
     The amputee keeps a vertical residual, weakened step by step (`soften_vertical`): without it the learned
     healthy-joint torques do not carry the prosthetic gait (measured: tracking 7.8 deg, HAT moment 709 N m).
     """
-    p, history = learn(start, amputation, log=log)
-    if amputation is None:
-        p, more = free_vertical(p, amputation, log=log)
-    else:
+    if amputation is not None:
+        p, history = learn(start, amputation, log=log)
         p, more = soften_vertical(p, amputation, log=log)
-    history += more
+        return p, history + more
+    p, history = learn(start, amputation, log=log)
+    p, more = soften_vertical(p, amputation, steps=NORMAL_KY_STEPS, log=log)
+    p, free = free_vertical(p, amputation, log=log)
+    history += more + free
+    check = _check_run(p, amputation)
+    if _acceptable(check):
+        return p, history
+    # the Stage-5 recipe (toe near the metatarsal heads, lower hip, stepped residual) is tuned on the preset
+    # subject; where it does not hold (e.g. 3.5 m/s: 4.5 deg) the Stage-2 recipe (toe tip, learn, free) is
+    # tried
+    old_start = dict(start)
+    old_start["body.toeX[1]"] = start["body.toeX[1]"] / NORMAL_TOE_FRACTION
+    old_start["body.toeX[2]"] = start["body.toeX[2]"] / NORMAL_TOE_FRACTION
+    old_start["residual.y0"] = start["residual.y0"] + NORMAL_EXTRA_SINK
+    q, old_history = learn(old_start, amputation, log=log)
+    q, old_free = free_vertical(q, amputation, log=log)
+    if _score(_check_run(q, amputation)) < _score(check):
+        return q, old_history + old_free
     return p, history
+
+
+#: length of the run (s) that decides between the recipes: a gait can hold 6 strides and degrade later
+#: (3.5 m/s, Stage-5 recipe: 6 strides fine, 4.5 deg over 16 s)
+CHECK_TIME = 16.0
+#: a tuned normal gait is acceptable when its check run did not fall, tracks within this (deg) ...
+ACCEPT_TRACKING_DEG = 2.0
+#: ... and its residual force peak is within this fraction of BW
+ACCEPT_RESIDUAL_BW = 0.10
+
+
+def _check_run(p: dict[str, float], amputation: str | None) -> dict[str, Any]:
+    """Metrics of a CHECK_TIME run of the tuned parameters."""
+    return metrics(simulate(p, CHECK_TIME, amputation), CHECK_TIME, amputation)
+
+
+def _acceptable(m: dict[str, Any]) -> bool:
+    """Whether a check run meets the normal runner's targets: no fall, tracking, residual within ACCEPT_*."""
+    return (
+        not m["fell"]
+        and m["tracking_rms_overall_deg"] <= ACCEPT_TRACKING_DEG
+        and m["residual_force_peak_bw"] <= ACCEPT_RESIDUAL_BW
+    )
+
+
+def _score(m: dict[str, Any]) -> float:
+    """Lower is better: tracking RMS (deg), a fall counts as infinitely bad."""
+    return math.inf if m["fell"] else float(m["tracking_rms_overall_deg"])
