@@ -94,14 +94,19 @@ def _req(el: etree._Element, attr: str, path: Path) -> str:
     return v
 
 
-def _float(text: str, path: Path, what: str) -> float:
+def parse_value(text: str, where: str) -> float:
+    """A finite float from file or user text, or a one-line UserError naming `where`."""
     try:
         v = float(text)
     except (TypeError, ValueError):
-        raise UserError(f"{path}: {what} = {text!r}, expected a number") from None
+        raise UserError(f"{where}: value {text!r} is not a number") from None
     if not math.isfinite(v):
-        raise UserError(f"{path}: {what} = {text!r}, expected a finite number")
+        raise UserError(f"{where}: value {text!r} is not finite")
     return v
+
+
+def _float(text: str, path: Path, what: str) -> float:
+    return parse_value(text, f"{path}: {what}")
 
 
 # ------------------------------------------------------------------------------------------------ ssv

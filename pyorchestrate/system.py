@@ -22,7 +22,16 @@ from typing import NamedTuple
 
 from pyorchestrate.errors import UserError
 from pyorchestrate.fmi import FmuSlave, Interface, Variable, read_interface
-from pyorchestrate.ssp import Ssd, SsdBinding, SsdComponent, SsdConnection, SsdConnector, read_ssd, write_ssd
+from pyorchestrate.ssp import (
+    Ssd,
+    SsdBinding,
+    SsdComponent,
+    SsdConnection,
+    SsdConnector,
+    parse_value,
+    read_ssd,
+    write_ssd,
+)
 
 SETTABLE = ("parameter", "input")
 
@@ -74,17 +83,6 @@ def split_name(qualified: str, where: str = "") -> tuple[str, str]:
     if not dot or not unit or not var:
         raise UserError(f"{where}'{qualified}': expected unit.variable (e.g. controller.K[1])")
     return unit, var
-
-
-def parse_value(text: str, where: str) -> float:
-    """A finite float from user text, or a one-line UserError."""
-    try:
-        v = float(text)
-    except (TypeError, ValueError):
-        raise UserError(f"{where}: value {text!r} is not a number") from None
-    if not math.isfinite(v):
-        raise UserError(f"{where}: value {text!r} is not finite")
-    return v
 
 
 class System:

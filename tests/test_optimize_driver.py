@@ -16,7 +16,7 @@ import pytest
 
 from pyorchestrate.errors import UserError
 from pyorchestrate.optimize import checkpoint, load_scenario
-from pyorchestrate.optimize.run import optimize, sweep
+from pyorchestrate.optimize.run import LOG_FIELDS, optimize, sweep
 
 OPTIMUM = {"p.a": 0.3, "p.b": -1.2, "p.c": 1.7, "p.d": 0.0}
 
@@ -40,18 +40,7 @@ workers = {workers}
 pattern_max_evals = {pattern}
 """
 
-HIST_KEYS = [
-    "stage",
-    "iteration",
-    "n_eval",
-    "n_fresh",
-    "n_cached",
-    "n_failed",
-    "batch",
-    "best",
-    "stage_best",
-    "mean",
-]
+HIST_KEYS = [k for k in LOG_FIELDS if k not in ("evals_per_s", "wall_s", "elapsed_s")]  # timings differ
 
 
 def write(
