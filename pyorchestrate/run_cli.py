@@ -114,8 +114,9 @@ def _figures_hook():
 
 def prepare(args: argparse.Namespace):
     """Load and check everything the user gave (no simulation yet): returns (Simulation, stop, out)."""
-    from pyorchestrate.master import Simulation, step_count
-    from pyorchestrate.system import System
+    from pyorchestrate.cosim.execution import step_count
+    from pyorchestrate.running import Simulation
+    from pyorchestrate.cosim.system import System
 
     if not (math.isfinite(args.step) and args.step > 0):
         raise UserError(f"--step {args.step}: expected a finite number > 0 (seconds)")
@@ -150,7 +151,7 @@ def prepare(args: argparse.Namespace):
             unit, _, var = name.partition(".")
             if unit not in system.components or var not in system.interface(unit).variables:
                 raise UserError(f"--record {name}: no such unit.variable in {args.system}")
-    from pyorchestrate.manipulators import TimeSeriesInput
+    from pyorchestrate.cosim.manipulators import TimeSeriesInput
 
     inputs = [TimeSeriesInput.from_csv(path) for path in args.input]
     for ts in inputs:

@@ -73,7 +73,7 @@ def base_parameters(amputation: str | None) -> dict[str, float]:
 # ------------------------------------------------------------------------------------------ single runs
 def simulate(system: str, params: dict[str, float], stop: float, step: float = 1e-3, **kwargs):
     """One co-simulation of systems/<system>.ssd with `params`; returns the master's RunResult."""
-    from pyorchestrate.master import Simulation
+    from pyorchestrate.running import Simulation
 
     with Simulation(system_path(system), params, **kwargs) as sim:
         return sim.run(stop, step)
@@ -126,7 +126,7 @@ def validity_gate(system: str, params: dict[str, float], stop: float, base_step:
     """DESIGN §5: re-run at half the internal step over a longer horizon; flag a changed gait, a fall, or
     external impulses that do not match the momentum change (physics the 1 ms samples do not carry)."""
     if base_step is None:  # the system's own step: what the optimiser used
-        from pyorchestrate.system import System
+        from pyorchestrate.cosim.system import System
 
         sys_params = System.load(system_path(system)).parameters_by_unit().get("body", {})
         base_step = float(params.get("body.internalStepSize", sys_params.get("internalStepSize", 1e-4)))
@@ -350,8 +350,8 @@ def reproduce(
 def open_loop(normal_run, amputee_params: dict[str, float], stop: float, out: Path) -> dict:
     """Healthy joints of the amputee driven by the normal run's applied torques (k = b = 0), prosthesis
     passive: what the paper describes. Reported as it happens."""
-    from pyorchestrate.manipulators import TimeSeriesInput
-    from pyorchestrate.master import Simulation
+    from pyorchestrate.cosim.manipulators import TimeSeriesInput
+    from pyorchestrate.running import Simulation
 
     joints = [1, 2, 4, 5, 6]
     t = np.asarray(normal_run.time)

@@ -7,7 +7,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from pyorchestrate.fmi import FmuSlave
+from pyorchestrate.cosim.fmi import FmuSlave
 from pyorchestrate.optimize.objectives import ScenarioTask, register_objective
 
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from pyorchestrate.fmi import MockSlave
+from pyorchestrate.cosim.fmi import MockSlave
 
 
 def source(name: str = "src", slope: float = 1.0) -> MockSlave:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from conftest import FMU_DIR, ROOT, project_fmu
 
-from pyorchestrate.master import Simulation
+from pyorchestrate.running import Simulation
 
 
 def _run(stiffness: float, extra: dict[str, float] | None = None) -> dict:
@@ -34,7 +34,7 @@ def test_too_soft_a_foot_loses_the_gait_and_says_so():
 def test_a_degraded_gait_without_vertical_assist_is_flagged_too():
     """The shipped amputee (no vertical residual) on a 150 N m/rad linear foot: no fall, but the tracking
     degrades past GAIT_LOST_DEG (10 deg), which is what gait_lost is for."""
-    from pyorchestrate.master import GAIT_LOST_DEG
+    from pyorchestrate.running import GAIT_LOST_DEG
 
     s = _run(150.0)
     assert s["status"] == "completed"

@@ -11,9 +11,10 @@ import numpy as np
 import pytest
 
 from pyorchestrate.errors import UserError
-from pyorchestrate.fmi import FMIError, FmuSlave, read_interface, sha256_file
-from pyorchestrate.master import Execution, Simulation
-from pyorchestrate.observers import Recorder
+from pyorchestrate.cosim.fmi import FMIError, FmuSlave, read_interface, sha256_file
+from pyorchestrate.cosim import Execution
+from pyorchestrate.running import Simulation
+from pyorchestrate.cosim import Recorder
 
 ROOT = Path(__file__).resolve().parents[1]
 FMUS = ROOT / "fmus"
@@ -208,8 +209,8 @@ def test_jacobi_agrees_with_fmpys_own_ssp_simulator(test_fmus, tmp_path):
     """The same .ssd run by fmpy.ssp.simulation.simulate_ssp (a Jacobi loop) and by our Jacobi mode."""
     from fmpy.ssp.simulation import simulate_ssp
 
-    from pyorchestrate.ssp import Ssd, SsdComponent, SsdConnection, SsdConnector, pack_ssp, write_ssd
-    from pyorchestrate.system import System
+    from pyorchestrate.cosim.ssp import Ssd, SsdComponent, SsdConnection, SsdConnector, pack_ssp, write_ssd
+    from pyorchestrate.cosim.system import System
 
     for name in ("Clock", "Gain", "Osc"):
         shutil.copy(test_fmus[name], tmp_path / f"{name}.fmu")

@@ -9,19 +9,12 @@ import pytest
 from mock_slaves import delay, gain, integrator, latch_body, pd_controller, source
 
 from pyorchestrate.errors import UserError
-from pyorchestrate.fmi import FMIError, MockSlave
-from pyorchestrate.manipulators import TimeSeriesInput
-from pyorchestrate.master import Execution, Observer, step_count
-from pyorchestrate.observers import (
-    AnkleMetric,
-    FallDetector,
-    GRFMetric,
-    MetricSet,
-    Recorder,
-    ResidualMetric,
-    StrideCounter,
-    TrackingMetric,
-)
+from pyorchestrate.cosim.fmi import FMIError, MockSlave
+from pyorchestrate.cosim.manipulators import TimeSeriesInput
+from pyorchestrate.cosim import Execution, Observer, Recorder, step_count
+from pyorchestrate.running import RunInfo, summarize
+from pyorchestrate.running.observers import FallDetector, TrajectoryObserver
+from pyorchestrate.running.trajectory import body_weight
 
 CHAIN = [("src", "y", "g1", "u"), ("g1", "y", "g2", "u"), ("g2", "y", "d", "u"), ("d", "y", "g3", "u")]
 NAMES = ["src.y", "g1.y", "g2.y", "d.y", "g3.y"]
@@ -214,7 +207,8 @@ def synthetic_body() -> MockSlave:
     """Outputs with known integrals: segment angles 0, hip reference 0.1 rad, residual A sin(2πt), a foot
     contact of 0.1 s every 0.5 s, vertical GRF peak 1500 N; mass parameters give the body weight."""
     outs = [f"q[{i}]" for i in range(1, 10)] + [f"theta[{j}]" for j in range(1, 7)]
-    outs += ["resApplied[1]", "resApplied[2]", "resApplied[3]", "grfR[2]", "grfL[2]", "contactR"]
+    outs += ["resApplied[1]", "resApplied[2]", "resApplied[3]", "grfR[1]", "grfR[2]", "grfL[1]", "grfL[2]"]
+    outs += ["contactR"]
     masses = {"mHAT": 40.0, "mThigh[1]": 10.0, "mThigh[2]": 10.0, "mShank[1]": 3.0, "mShank[2]": 3.0}
     masses.update({"mFoot[1]": 2.0, "mFoot[2]": 2.0, "g": 10.0})
 
@@ -239,12 +233,11 @@ def test_metrics_against_analytic_values():
         output_fn=lambda t, s, u, p: {f"thetaRef[{j}]": (0.1 if j == 1 else 0.0) for j in range(1, 7)},
     )
     res = MockSlave("residual", {}, ["phiRef"], output_fn=lambda t, s, u, p: {"phiRef": 0.0})
-    metrics = [TrackingMetric(), AnkleMetric(3), ResidualMetric(), GRFMetric(), StrideCounter()]
-    mset = MetricSet(metrics, chunk=64)  # several chunks, so block boundaries are exercised
+    obs = TrajectoryObserver()
     Execution({"body": synthetic_body(), "controller": ref, "residual": res}, []).run(
-        2.0, 1e-3, observers=[mset]
+        2.0, 1e-3, observers=[obs]
     )
-    s = mset.summary()
+    s = summarize(obs.trajectory, RunInfo(body_weight_N=body_weight(obs.params.get), prosthetic_joints=(3,)))
     d = math.degrees(0.1)
     tr = s["tracking_rms_deg"]
     for seg in ("thighR", "shankR", "footR"):  # the hip reference propagates down the right leg

@@ -1,4 +1,4 @@
-"""The compiled inner loop (pyorchestrate.native) gives the same co-simulation as the Python loop: the
+"""The compiled inner loop (pyorchestrate.cosim.native) gives the same co-simulation as the Python loop: the
 same recorded values bit for bit, the same metrics to round-off, the same fall time and FMI error."""
 
 from __future__ import annotations
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from conftest import ROOT, project_fmu
 
-from pyorchestrate.master import Simulation
+from pyorchestrate.running import Simulation
 
 
 def _run(system, native, stop, **overrides):

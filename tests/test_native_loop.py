@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from conftest import CSRun
 
-from pyorchestrate.native import OP_GET, OP_REC, OP_SET, OP_STEP, NativeLoop, Op
+from pyorchestrate.cosim.native import OP_GET, OP_REC, OP_SET, OP_STEP, NativeLoop, Op
 
 
 def _pair(test_fmus):

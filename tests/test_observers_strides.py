@@ -5,26 +5,13 @@ from __future__ import annotations
 import numpy as np
 from conftest import ROOT, project_fmu
 
-from pyorchestrate.observers import StrideCounter
 from pyorchestrate.report.results import foot_strikes
+from pyorchestrate.running.contacts import strides
 
 
-class _Ctx:
-    """The part of ObserverContext the stride counter uses: a system without a controller."""
-
-    step = 1e-3
-
-    def has(self, name: str) -> bool:
-        return False
-
-
-def _count(t, contact, chunk=137):
-    sc = StrideCounter()
-    sc.available = True
-    sc.start(_Ctx())
-    for i in range(0, len(t), chunk):  # arbitrary block boundaries
-        sc.update(t[i : i + chunk], contact[i : i + chunk, None].astype(float))
-    return sc.summary()
+def _count(t, contact):
+    st = strides(t, contact.astype(float))
+    return {"strides": st.count, "right_foot_strikes_s": st.right}
 
 
 def test_scuffs_and_bounces_do_not_count():
@@ -43,7 +30,7 @@ def test_scuffs_and_bounces_do_not_count():
 
 def test_master_stride_count_matches_the_figures_detector():
     project_fmu("Body")
-    from pyorchestrate.master import Simulation
+    from pyorchestrate.running import Simulation
 
     sim = Simulation(ROOT / "systems" / "amputee_right.ssd")
     res = sim.run(4.0, 1e-3)

@@ -86,7 +86,7 @@ def test_existing_out_is_refused_then_replaced_atomically_with_force(tmp_path, c
 
 
 def test_failure_during_the_run_leaves_no_partial_directory(tmp_path, capsys, monkeypatch):
-    import pyorchestrate.master as master
+    import pyorchestrate.cosim.simulation as master
 
     def boom(self, *a, **k):
         raise RuntimeError("disk full")

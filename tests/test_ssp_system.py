@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from pyorchestrate.errors import UserError
-from pyorchestrate.ssp import (
+from pyorchestrate.cosim.ssp import (
     Ssd,
     SsdBinding,
     SsdComponent,
@@ -21,7 +21,7 @@ from pyorchestrate.ssp import (
     validate,
     write_ssd,
 )
-from pyorchestrate.system import System
+from pyorchestrate.cosim.system import System
 
 ROOT = Path(__file__).resolve().parents[1]
 SYSTEMS = ROOT / "systems"
@@ -239,7 +239,7 @@ def test_replace_lists_every_mismatch_and_changes_nothing(tmp_path):
 
 @needs_fmus
 def test_replace_with_a_compatible_unit_runs(tmp_path):
-    from pyorchestrate.master import Simulation
+    from pyorchestrate.running import Simulation
 
     s = System.load(SYSTEMS / "amputee_right.ssd")
     ssv = set(s.components["sach"].parameters)

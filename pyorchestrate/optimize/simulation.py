@@ -1,7 +1,7 @@
 """Task specs over the co-simulation master: the seam between the optimiser and the FMU systems.
 
 `SimulationTask` loads the scenario's SSP system in each worker once (`setup()` extracts and instantiates
-the FMUs through `pyorchestrate.master.Simulation`), runs it for every parameter vector (the master resets
+the FMUs through `pyorchestrate.running.Simulation`), runs it for every parameter vector (the master resets
 the FMUs between runs) and turns the run's summary into an objective value with `score(summary)`.
 A study objective is a subclass with a `score()`; `SummaryObjective` ("summary") is the generic one:
 
@@ -84,7 +84,7 @@ class SimulationTask(ScenarioTask):
 
     def load_system(self) -> Any:
         """The SSP system with the `replace` swaps applied (parses files only; no FMU is instantiated)."""
-        from pyorchestrate.system import System
+        from pyorchestrate.cosim.system import System
 
         system = System.load(self.scenario.system)
         for unit, path in self.replace.items():
@@ -103,7 +103,7 @@ class SimulationTask(ScenarioTask):
                 raise UserError(f"{where}: {name}: {exc}") from None
 
     def setup(self) -> None:
-        from pyorchestrate.master import Simulation
+        from pyorchestrate.running import Simulation
 
         self.sim = Simulation(self.load_system(), self.scenario.parameters, record=[], metrics=self.metrics)
         self.sim.slaves()  # extract and instantiate the FMUs now, once per worker

@@ -21,8 +21,8 @@ from pathlib import Path
 from typing import NamedTuple
 
 from pyorchestrate.errors import UserError
-from pyorchestrate.fmi import FmuSlave, Interface, Variable, read_interface
-from pyorchestrate.ssp import (
+from pyorchestrate.cosim.fmi import FmuSlave, Interface, Variable, read_interface
+from pyorchestrate.cosim.ssp import (
     Ssd,
     SsdBinding,
     SsdComponent,
@@ -340,7 +340,7 @@ class System:
 
     def sha256(self) -> dict[str, str]:
         """SHA-256 of each component's FMU file."""
-        from pyorchestrate.fmi import sha256_file
+        from pyorchestrate.cosim.fmi import sha256_file
 
         return {name: sha256_file(c.path) for name, c in self.components.items()}
 

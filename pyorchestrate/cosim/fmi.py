@@ -200,7 +200,15 @@ class Slave:
 
     raw_step: tuple[Callable, object] | None = None  # FmuSlave: (fmi2DoStep, component)
 
-    def _check(self, status: int, function: str) -> None:
+    def native_handle(self) -> tuple[int, Mapping[str, Callable]] | None:
+        """(component pointer, FMI functions by name) for a compiled loop, or None (not an FMU)."""
+        return None
+
+    def value_references(self, names: Sequence[str], *, for_set: bool) -> Sequence[int]:
+        """FMI value references of `names` (checked as exchangeable Reals; settable if `for_set`)."""
+        raise NotImplementedError
+
+    def check_status(self, status: int, function: str) -> None:
         if status:
             raise FMIError(self.name, function, self.time, "", status)
 
@@ -330,7 +338,7 @@ class FmuSlave(Slave):
         log = _LOGS.get(self._log_key) or []
         return log[-1] if log else ""
 
-    def _check(self, status: int, function: str) -> None:
+    def check_status(self, status: int, function: str) -> None:
         if status == 0:
             return
         if status == 1:
@@ -344,7 +352,7 @@ class FmuSlave(Slave):
             status = self._fn[function](self._component, *args)
         except Exception as exc:  # ctypes argument errors, segfault-free failures
             raise FMIError(self.name, function, self.time, str(exc)) from None
-        self._check(status, function)
+        self.check_status(status, function)
 
     # ------------------------------------------------------------------ lifecycle
     def setup(self, start_time: float, parameters: Mapping[str, float]) -> None:
@@ -388,8 +396,11 @@ class FmuSlave(Slave):
     def __reduce__(self):
         raise TypeError(f"FmuSlave '{self.name}' holds an FMU instance and cannot be pickled")
 
+    def native_handle(self) -> tuple[int, Mapping[str, Callable]]:
+        return self._component.value, self._fn
+
     # ------------------------------------------------------------------ data exchange (fast path)
-    def _refs(self, names: Sequence[str], *, for_set: bool) -> ctypes.Array:
+    def value_references(self, names: Sequence[str], *, for_set: bool) -> ctypes.Array:
         refs = []
         for n in names:
             var = self._var(n)
@@ -408,10 +419,10 @@ class FmuSlave(Slave):
     def reader(self, names: Sequence[str], out: np.ndarray) -> Accessor:
         if out.dtype != np.float64 or not out.flags.c_contiguous or out.size != len(names):
             raise ValueError("reader needs a contiguous float64 array of len(names)")
-        vrs = self._refs(names, for_set=False)
+        vrs = self.value_references(names, for_set=False)
         n = ctypes.c_size_t(len(names))
         ptr = out.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
-        fn, comp, check = self._get_fn, self._component, self._check
+        fn, comp, check = self._get_fn, self._component, self.check_status
         keep = out  # the pointer is only valid while the array lives
 
         def read() -> None:
@@ -426,10 +437,10 @@ class FmuSlave(Slave):
     def writer(self, names: Sequence[str], src: np.ndarray) -> Accessor:
         if src.dtype != np.float64 or not src.flags.c_contiguous or src.size != len(names):
             raise ValueError("writer needs a contiguous float64 array of len(names)")
-        vrs = self._refs(names, for_set=True)
+        vrs = self.value_references(names, for_set=True)
         n = ctypes.c_size_t(len(names))
         ptr = src.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
-        fn, comp, check = self._set_fn, self._component, self._check
+        fn, comp, check = self._set_fn, self._component, self.check_status
 
         def write() -> None:
             status = fn(comp, vrs, n, ptr)
@@ -451,11 +462,11 @@ class FmuSlave(Slave):
     def _derivative_accessor(self, names, arr: np.ndarray, function: str, *, for_set: bool) -> Accessor:
         if arr.dtype != np.float64 or not arr.flags.c_contiguous or arr.size != len(names):
             raise ValueError("derivative accessors need a contiguous float64 array of len(names)")
-        vrs = self._refs(names, for_set=for_set)
+        vrs = self.value_references(names, for_set=for_set)
         order = (ctypes.c_int * max(len(names), 1))(*([1] * len(names)))
         n = ctypes.c_size_t(len(names))
         ptr = arr.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
-        fn, comp, check = self._fn[function], self._component, self._check
+        fn, comp, check = self._fn[function], self._component, self.check_status
 
         def call() -> None:
             status = fn(comp, vrs, n, order, ptr)
@@ -469,14 +480,14 @@ class FmuSlave(Slave):
     @property
     def raw_step(self) -> tuple[Callable, ctypes.c_void_p]:
         """(fmi2DoStep, component) for the master's inner loop: call fn(component, t, h, 1), then
-        `_check(status, "fmi2DoStep")` on a non-zero status after setting `time = t`."""
+        `check_status(status, "fmi2DoStep")` on a non-zero status after setting `time = t`."""
         return self._do_step_fn, self._component
 
     def do_step(self, t: float, h: float) -> None:
         self.time = t
         status = self._do_step_fn(self._component, t, h, 1)
         if status:
-            self._check(status, "fmi2DoStep")
+            self.check_status(status, "fmi2DoStep")
         self.time = t + h
 
 

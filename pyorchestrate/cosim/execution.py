@@ -1,0 +1,478 @@
+"""The execution (libcosim's term): slaves + connections + an algorithm, run at a fixed macro step h with
+master time an integer step count n (t = t0 + n·h, never accumulated). Per run:
+
+    for each slave: setup(t0, parameters)           # reset + parameters + initialisation
+    observers: start(context)
+    n = 0
+    loop:
+        manipulators write their inputs for t_n
+        exchange at t_n (the plan's exchange calls, in the algorithm's order)
+        observers: observe(n, t_n, values) -> a stop reason ends the run cleanly here
+        if n == N: stop
+        every slave: do_step(t_n, h), then the reads the plan puts after the step
+        n += 1
+    observers: finish(...); slaves: terminate()
+
+The algorithm (`pyorchestrate.cosim.algorithms`) and the connections give one `Plan`: a list of FMI calls
+per communication point and per step. The same plan is executed by the Python loop here and, when every
+slave is an FMU, no manipulator is used and every observer takes blocks, by the compiled loop
+(`pyorchestrate.cosim.native`), with the same calls in the same order (bit-identical results).
+
+Input interpolation (`input_derivatives=True`, Gauss-Seidel only): for every connection whose source
+declares maxOutputDerivativeOrder >= 1 and whose destination declares canInterpolateInputs, the source's
+first output derivative is read in the same dependency order (fmi2GetRealOutputDerivatives) and handed to
+the destination (fmi2SetRealInputDerivatives), which then interpolates the input linearly inside the step
+(FMI 2.0 CS). Measured on the shipped systems (tests/test_master_fmu.py): the worst segment-angle RMS error
+against the monolithic FMU drops from 0.17° to 0.001° at 1 ms macro steps.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time as _time
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pyorchestrate.cosim.algorithms import Algorithm, ConnectionTuple, algorithm as make_algorithm
+from pyorchestrate.cosim.fmi import FMIError, Slave
+from pyorchestrate.cosim.manipulators import Manipulator
+from pyorchestrate.cosim.native import OP_GET, OP_GETDER, OP_NAMES, OP_REC, OP_SET, OP_SETDER, OP_STEP
+from pyorchestrate.cosim.observer import Observer, ObserverContext
+from pyorchestrate.errors import UserError
+
+
+def step_count(start_time: float, stop_time: float, step: float) -> int:
+    """Number of macro steps to reach stop_time (the last one may end up to one step past it)."""
+    if not (isinstance(step, int | float) and math.isfinite(step) and step > 0):
+        raise UserError(f"step size {step!r}: expected a finite number > 0 (seconds)")
+    if not math.isfinite(stop_time) or stop_time <= start_time:
+        raise UserError(f"stop time {stop_time!r}: expected a finite number > start time {start_time}")
+    if step > stop_time - start_time + 1e-12:
+        raise UserError(
+            f"step size {step!r} s: larger than the run ({stop_time - start_time:g} s); expected a step <= the run"
+        )
+    return max(1, math.ceil((stop_time - start_time) / step - 1e-9))
+
+
+@dataclass
+class ExecutionReport:
+    """How a run ended: steps done, end time, who stopped it and why, or the FMI error."""
+
+    steps: int
+    end_time: float
+    stop_reason: str | None = None
+    stopped_by: str | None = None
+    error: FMIError | None = None
+    wall_time_s: float = 0.0
+
+
+@dataclass
+class Call:
+    """One FMI call of a plan: `kind` (native OP_*) on `unit` for variables `names`; `slots` are the
+    value-vector positions read from (set) or written to (get)."""
+
+    kind: int
+    unit: str
+    names: list[str] = field(default_factory=list)
+    slots: list[int] = field(default_factory=list)
+
+
+@dataclass
+class Plan:
+    """What one run executes: the slot layout and the FMI calls at each communication point (`exchange`)
+    and per step (`advance`: each unit's doStep followed by its reads)."""
+
+    units: list[str]
+    slots: dict[str, int]
+    nslots: int
+    manip_slices: list[slice]
+    exchange: list[Call]
+    advance: list[Call]
+
+
+@dataclass
+class _Unit:
+    inputs: list[str] = field(default_factory=list)  # driven inputs (connected or manipulated)
+    input_src: list[int] = field(default_factory=list)  # their source slots
+    pre: list[str] = field(default_factory=list)  # outputs read after doStep (no feedthrough)
+    post: list[str] = field(default_factory=list)  # feedthrough outputs + extra variables, read after set
+    d_inputs: list[str] = field(default_factory=list)  # inputs interpolated with their source's derivative
+    d_src: list[int] = field(default_factory=list)
+    d_out: bool = False  # some consumer interpolates this unit's outputs: read their derivatives too
+    pre_slots: list[int] = field(default_factory=list)
+    post_slots: list[int] = field(default_factory=list)
+
+
+def make_plan(
+    slaves: Mapping[str, Slave],
+    connections: Sequence[ConnectionTuple],
+    alg: Algorithm,
+    manipulators: Sequence[Manipulator],
+    input_derivatives: bool,
+    extra: Sequence[str],
+) -> Plan:
+    """Slots, per-unit read/write groups and the calls in the algorithm's order."""
+    manip_cols: dict[tuple[str, str], tuple[int, int]] = {}
+    for mi, m in enumerate(manipulators):
+        for ci, tgt in enumerate(m.targets):
+            unit, _, var = tgt.partition(".")
+            if (unit, var) in manip_cols:
+                raise UserError(f"input '{tgt}' is driven by two manipulators")
+            manip_cols[(unit, var)] = (mi, ci)
+    conns = [c for c in connections if (c[2], c[3]) not in manip_cols]
+    units = {name: _Unit() for name in slaves}
+    driven: dict[str, set[str]] = {n: set() for n in units}
+    for _, _, du, dv in conns:
+        driven[du].add(dv)
+    for du, dv in manip_cols:
+        driven[du].add(dv)
+    needed: dict[str, list[str]] = {n: [] for n in units}
+    extra_vars: dict[str, list[str]] = {n: [] for n in units}
+
+    def need(unit: str, var: str) -> None:
+        if var not in needed[unit]:
+            needed[unit].append(var)
+
+    for su, sv, _, _ in conns:
+        need(su, sv)
+    for name in extra:
+        unit, _, var = name.partition(".")
+        s = slaves.get(unit)
+        if s is None or var not in s.interface.variables:
+            raise UserError(f"observed variable '{name}': no such unit or variable")
+        if s.interface.variables[var].causality == "output":
+            need(unit, var)
+        elif (
+            var not in extra_vars[unit]
+            and (unit, var) not in manip_cols
+            and not any(c[2] == unit and c[3] == var for c in conns)
+        ):
+            extra_vars[unit].append(var)
+
+    def is_ft(unit: str, var: str) -> bool:
+        return any(d in driven[unit] for d in slaves[unit].interface.depends_on_inputs(var))
+
+    slots: dict[str, int] = {}
+    k = 0
+    for name, u in units.items():
+        u.pre = [v for v in needed[name] if not is_ft(name, v)]
+        u.post = [v for v in needed[name] if is_ft(name, v)] + extra_vars[name]
+        u.pre_slots = list(range(k, k + len(u.pre)))
+        u.post_slots = list(range(k + len(u.pre), k + len(u.pre) + len(u.post)))
+        k += len(u.pre) + len(u.post)
+        for v, s in zip(u.pre + u.post, u.pre_slots + u.post_slots, strict=True):
+            slots[f"{name}.{v}"] = s
+    manip_slices = []
+    for m in manipulators:
+        manip_slices.append(slice(k, k + len(m.targets)))
+        for ci, tgt in enumerate(m.targets):
+            slots[tgt] = k + ci
+        k += len(m.targets)
+    # driven inputs and their source slots; connected inputs are observable under their own name too
+    for su, sv, du, dv in conns:
+        units[du].inputs.append(dv)
+        units[du].input_src.append(slots[f"{su}.{sv}"])
+        slots.setdefault(f"{du}.{dv}", slots[f"{su}.{sv}"])
+    for (du, dv), (mi, ci) in manip_cols.items():
+        units[du].inputs.append(dv)
+        units[du].input_src.append(manip_slices[mi].start + ci)
+    if input_derivatives and alg.supports_input_derivatives:
+        for su, sv, du, dv in conns:
+            src_itf, dst_itf = slaves[su].interface, slaves[du].interface
+            if src_itf.max_output_derivative_order >= 1 and dst_itf.can_interpolate_inputs:
+                units[du].d_inputs.append(dv)
+                units[du].d_src.append(slots[f"{su}.{sv}"])
+                units[su].d_out = True
+    order = alg.order(list(units), conns, is_ft)
+    gs = alg.reads_in_exchange
+    if gs:
+        # a unit's state outputs need an extra read right after doStep only if a unit visited no later
+        # than itself in the exchange (or itself, through a self-connection) consumes them; otherwise
+        # they are read together with its feedthrough outputs (one FMI call less per step)
+        pos = {name: i for i, name in enumerate(order)}
+        early = {su for su, sv, du, _ in conns if pos[du] <= pos[su] and not is_ft(su, sv)}
+        for name, u in units.items():
+            if u.pre and name not in early:
+                u.post, u.pre = u.pre + u.post, []
+                u.post_slots, u.pre_slots = u.pre_slots + u.post_slots, []
+
+    def reads(name: str, u: _Unit, names: list[str], sl: list[int]) -> list[Call]:
+        out = [Call(OP_GET, name, names, sl)]
+        if u.d_out:
+            out.append(Call(OP_GETDER, name, names, sl))
+        return out
+
+    exchange: list[Call] = []
+    for name in order:
+        u = units[name]
+        if u.inputs:
+            exchange.append(Call(OP_SET, name, list(u.inputs), list(u.input_src)))
+        if u.d_inputs:
+            exchange.append(Call(OP_SETDER, name, list(u.d_inputs), list(u.d_src)))
+        if u.post and gs:
+            exchange += reads(name, u, u.post, u.post_slots)
+    advance: list[Call] = []
+    for name, u in units.items():
+        advance.append(Call(OP_STEP, name))
+        if u.pre:
+            advance += reads(name, u, u.pre, u.pre_slots)
+        if u.post and not gs:
+            advance += reads(name, u, u.post, u.post_slots)
+    return Plan(list(units), slots, k, manip_slices, exchange, advance)
+
+
+class Execution:
+    """Slaves + connections + algorithm (+ manipulators): runs the fixed-step co-simulation loop."""
+
+    def __init__(
+        self,
+        slaves: Mapping[str, Slave],
+        connections: Iterable[ConnectionTuple],
+        *,
+        algorithm: str | Algorithm = "gauss-seidel",
+        manipulators: Sequence[Manipulator] = (),
+        input_derivatives: bool = False,
+        native: bool | None = None,
+    ):
+        """`native`: run the plan in compiled code when possible; None = automatic (default, off when the
+        environment variable PYORCHESTRATE_NATIVE=0), False = always the Python loop."""
+        self.algorithm = make_algorithm(algorithm)
+        self.input_derivatives = input_derivatives and self.algorithm.supports_input_derivatives
+        self.slaves = dict(slaves)
+        self.connections = [tuple(c) for c in connections]
+        self.manipulators = list(manipulators)
+        if native is None:
+            native = os.environ.get("PYORCHESTRATE_NATIVE", "1") != "0"
+        self.native = native
+        self.used_native = False
+        self._check_connections()
+
+    def _check_connections(self) -> None:
+        problems, seen = [], {}
+        for su, sv, du, dv in self.connections:
+            for unit, var, want in ((su, sv, "output"), (du, dv, "input")):
+                s = self.slaves.get(unit)
+                if s is None:
+                    problems.append(f"connection {su}.{sv} -> {du}.{dv}: unknown unit '{unit}'")
+                    continue
+                v = s.interface.variables.get(var)
+                if v is None:
+                    problems.append(f"connection {su}.{sv} -> {du}.{dv}: unit '{unit}' has no variable '{var}'")
+                elif v.causality != want:
+                    problems.append(
+                        f"connection {su}.{sv} -> {du}.{dv}: '{unit}.{var}' is {v.causality}, expected {want}"
+                    )
+            key = (du, dv)
+            if key in seen:
+                problems.append(f"input {du}.{dv} is connected twice (from {seen[key]} and {su}.{sv})")
+            seen[key] = f"{su}.{sv}"
+        for m in self.manipulators:
+            for tgt in m.targets:
+                unit, _, var = tgt.partition(".")
+                s = self.slaves.get(unit)
+                if s is None or var not in s.interface.variables:
+                    problems.append(f"manipulator target '{tgt}': no such variable")
+                elif s.interface.variables[var].causality not in ("input", "parameter"):
+                    problems.append(
+                        f"manipulator target '{tgt}' is {s.interface.variables[var].causality}, expected input"
+                    )
+        if problems:
+            raise UserError("; ".join(problems))
+
+    # ------------------------------------------------------------------------------ compiled loop
+    def _native_loop(self, plan: Plan, values: np.ndarray, dvalues: np.ndarray, observers):
+        """The plan as a compiled program, or None when the Python loop must run it."""
+        if not self.native or self.manipulators or any(o.observe_block is None for o in observers):
+            return None
+        handles = [self.slaves[n].native_handle() for n in plan.units]
+        if any(h is None for h in handles):
+            return None  # mock or foreign slaves
+        try:
+            from pyorchestrate.cosim import native as nat
+        except Exception:
+            return None
+        index = {n: i for i, n in enumerate(plan.units)}
+
+        def op(c: Call) -> nat.Op:
+            vr = list(self.slaves[c.unit].value_references(c.names, for_set=c.kind in (OP_SET, OP_SETDER)))
+            return nat.Op(c.kind, index[c.unit], vr[: len(c.names)], list(c.slots))
+
+        ops = [op(c) for c in plan.exchange] + [nat.Op(OP_REC, -1, [], [])] + [op(c) for c in plan.advance]
+        try:
+            loop = nat.NativeLoop(handles, ops, plan.nslots, list(range(plan.nslots)), buf=values, dbuf=dvalues)
+        except Exception:
+            return None
+        return loop
+
+    def _bind(self, c: Call, values: np.ndarray, dvalues: np.ndarray) -> tuple:
+        """A plan call as (gather source, indices, buffer, fn, args, slave, FMI function name)."""
+        sl = self.slaves[c.unit]
+        fname = OP_NAMES[c.kind]
+        if c.kind in (OP_SET, OP_SETDER):
+            buf = np.zeros(len(c.names))
+            acc = sl.writer(c.names, buf) if c.kind == OP_SET else sl.derivative_writer(c.names, buf)
+            src = values if c.kind == OP_SET else dvalues
+            return (src, np.asarray(c.slots, dtype=np.intp), buf, *_raw(acc), sl, fname)
+        a, b = c.slots[0], c.slots[-1] + 1
+        acc = sl.reader(c.names, values[a:b]) if c.kind == OP_GET else sl.derivative_reader(c.names, dvalues[a:b])
+        return (None, None, None, *_raw(acc), sl, fname)
+
+    # ------------------------------------------------------------------------------------- run
+    def run(
+        self,
+        stop_time: float,
+        step: float,
+        *,
+        start_time: float = 0.0,
+        parameters: Mapping[str, Mapping[str, float]] | None = None,
+        observers: Sequence[Observer] = (),
+        on_error: str = "raise",
+    ) -> ExecutionReport:
+        """Set up every slave, run to stop_time (or until an observer stops it) and terminate the slaves.
+
+        `parameters[unit]` maps variable names to values applied before initialisation. With
+        on_error="stop" an FMIError ends the run and is returned in the report instead of raised.
+        """
+        n_steps = step_count(start_time, stop_time, step)
+        h = float(step)
+        parameters = parameters or {}
+        unknown = [u for u in parameters if u not in self.slaves]
+        if unknown:
+            raise UserError(f"parameters for unknown unit(s): {', '.join(unknown)}")
+        extra: list[str] = []
+        for obs in observers:
+            for v in obs.variables(self._has):
+                if v not in extra:
+                    extra.append(v)
+        plan = make_plan(
+            self.slaves, self.connections, self.algorithm, self.manipulators, self.input_derivatives, extra
+        )
+        values = np.zeros(max(plan.nslots, 1))
+        dvalues = np.zeros_like(values)
+        t0 = float(start_time)
+        wall0 = _time.perf_counter()
+        n = 0
+        report = ExecutionReport(steps=0, end_time=t0)
+        started: list[Observer] = []
+        try:
+            for name in plan.units:
+                self.slaves[name].setup(t0, dict(parameters.get(name, {})))
+            ctx = ObserverContext(self.slaves, self.connections, plan.slots, t0, h, n_steps)
+            for obs in observers:
+                obs.start(ctx)
+                started.append(obs)
+            manips = [(m, values[s]) for m, s in zip(self.manipulators, plan.manip_slices, strict=True)]
+            for m, _ in manips:
+                m.start(t0, h)
+            exchange = [self._bind(c, values, dvalues) for c in plan.exchange]
+            stepping: list[tuple] = []  # (slave, raw doStep or None, reads after the step)
+            for c in plan.advance:
+                if c.kind == OP_STEP:
+                    sl = self.slaves[c.unit]
+                    stepping.append((sl, sl.raw_step, []))
+                else:
+                    stepping[-1][2].append(self._bind(c, values, dvalues)[3:])
+            for _, _, reads in stepping:  # values at t0, as after a step
+                for fn, args, slave, fname in reads:
+                    st = fn(*args)
+                    if st:
+                        slave.check_status(st, fname)
+            take = np.take
+            native = self._native_loop(plan, values, dvalues, observers)
+            self.used_native = native is not None
+            stopped = False
+            if native is not None:
+                chunk = max(1, min(n_steps, int(round(0.25 / h))))
+                while n < n_steps:
+                    m = min(chunk, n_steps - n)
+                    rows, failure = native.run(n, m, h, rec_every=1, t0=t0)
+                    tt, vals = rows[:, 0], rows[:, 1:]
+                    stop = None
+                    for obs in observers:
+                        i = obs.stop_index(n, tt, vals)
+                        if i is not None and (stop is None or i < stop):
+                            stop = i
+                    if stop is not None:
+                        tt, vals = tt[: stop + 1], vals[: stop + 1]
+                    reason = None
+                    for obs in observers:
+                        r = obs.observe_block(n, tt, vals)
+                        if r and reason is None:
+                            reason, report.stopped_by = r, obs.name
+                    if stop is not None:
+                        n += stop
+                        values[: vals.shape[1]] = vals[-1]
+                        report.stop_reason = reason
+                        stopped = True
+                        break
+                    if failure is not None:
+                        n = failure.step
+                        slave = self.slaves[plan.units[failure.op.unit]]
+                        slave.time = t0 + n * h
+                        slave.check_status(failure.status, failure.function)  # raises FMIError
+                    n += m
+            while not stopped:
+                t = t0 + n * h
+                for m, out in manips:
+                    m.apply(n, t, out)
+                for src, idx, buf, fn, args, slave, fname in exchange:
+                    if src is not None:
+                        take(src, idx, out=buf)
+                    st = fn(*args)
+                    if st:
+                        slave.check_status(st, fname)
+                reason = None
+                for obs in observers:
+                    r = obs.observe(n, t, values)
+                    if r and reason is None:
+                        reason, report.stopped_by = r, obs.name
+                if reason is not None or n >= n_steps:
+                    report.stop_reason = reason
+                    break
+                for slave, raw, reads in stepping:
+                    if raw is None:
+                        slave.do_step(t, h)
+                    else:
+                        st = raw[0](raw[1], t, h, 1)
+                        if st:
+                            slave.time = t
+                            slave.check_status(st, "fmi2DoStep")
+                    for fn, args, rslave, fname in reads:
+                        st = fn(*args)
+                        if st:
+                            rslave.check_status(st, fname)
+                n += 1
+        except FMIError as exc:
+            report.error = exc
+        finally:
+            report.steps = n
+            report.end_time = t0 + n * h
+            report.wall_time_s = _time.perf_counter() - wall0
+            for obs in started:
+                try:
+                    obs.finish(n, t0 + n * h, values)
+                except Exception:
+                    if report.error is None:
+                        raise
+            for s in self.slaves.values():
+                try:
+                    s.terminate()
+                except FMIError:
+                    pass
+        if report.error is not None and on_error == "raise":
+            raise report.error
+        return report
+
+    def _has(self, name: str) -> bool:
+        unit, _, var = name.partition(".")
+        s = self.slaves.get(unit)
+        return s is not None and var in s.interface.variables
+
+
+def _raw(accessor) -> tuple:
+    """(function, args) of an accessor: the raw ctypes call for FMU slaves, the closure itself otherwise."""
+    raw = getattr(accessor, "raw", None)
+    return raw if raw is not None else (accessor, ())

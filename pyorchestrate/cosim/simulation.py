@@ -1,0 +1,191 @@
+"""`Simulation`: a system loaded once and run many times, with the observers a caller injects.
+
+The core knows nothing of what is simulated: a domain layer (e.g. `pyorchestrate.running`) passes
+`observers` (a function system → observers, made anew for every run) and adds its own summary keys.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from pyorchestrate.cosim.algorithms import ALGORITHMS
+from pyorchestrate.cosim.execution import Execution
+from pyorchestrate.cosim.fmi import Slave
+from pyorchestrate.cosim.manipulators import Manipulator
+from pyorchestrate.cosim.observer import Observer, Recorder, write_csv
+from pyorchestrate.errors import UserError
+
+ObserverFactory = Callable[[object], Sequence[Observer]]
+
+
+@dataclass
+class RunResult:
+    """One run: `summary` (JSON-ready dict) and the recorded arrays (`time`, `columns`, `data`)."""
+
+    summary: dict
+    time: np.ndarray
+    columns: list[str]
+    data: np.ndarray
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name == "time":
+            return self.time
+        try:
+            return self.data[:, self.columns.index(name)]
+        except ValueError:
+            raise KeyError(name) from None
+
+    def get(self, name: str) -> np.ndarray | None:
+        """The recorded column, or None if it was not recorded."""
+        try:
+            return self[name]
+        except KeyError:
+            return None
+
+    def to_csv(self, path: str | os.PathLike) -> None:
+        """Write time + recorded columns (full precision) to CSV."""
+        write_csv(path, self.time, self.columns, self.data)
+
+
+def every_output(system) -> list[str]:
+    """Every Real output of every unit (what result.csv holds by default)."""
+    names = []
+    for unit in system.components:
+        for v in system.interface(unit).of_causality("output"):
+            if v.type == "Real":
+                names.append(f"{unit}.{v.name}")
+    return names
+
+
+class Simulation:
+    """A system loaded once and run many times: FMUs are extracted and instantiated on the first run and
+    reset between runs. Picklable before and after use (FMU handles are dropped and rebuilt in the
+    receiving process), so a GA can ship it to worker processes.
+
+        sim = Simulation("systems/x.ssd", {"unit.k": 300.0})
+        res = sim.run(stop=5.0, step=1e-3)               # RunResult
+        res2 = sim.run(5.0, 1e-3, overrides={"unit.k": 350.0})
+    """
+
+    def __init__(
+        self,
+        system,
+        overrides: Mapping[str, float] | None = None,
+        *,
+        replace: Mapping[str, str | os.PathLike] | None = None,
+        algorithm: str = "gauss-seidel",
+        record: Sequence[str] | None = None,
+        record_interval: float | None = None,
+        input_derivatives: bool = True,
+        observers: ObserverFactory | None = None,
+    ):
+        from pyorchestrate.cosim.system import System
+
+        self.system = system if isinstance(system, System) else System.load(system)
+        for unit, path in (replace or {}).items():
+            self.system.replace(unit, path)
+        for name, value in (overrides or {}).items():
+            self.system.set(name, value)
+        if algorithm not in ALGORITHMS:
+            raise UserError(f"algorithm '{algorithm}': expected one of {', '.join(ALGORITHMS)}")
+        self.algorithm = algorithm
+        self.record = list(record) if record is not None else None
+        self.record_interval = record_interval
+        self.input_derivatives = input_derivatives
+        self.observer_factory = observers
+        self._slaves: dict[str, Slave] | None = None
+
+    def __getstate__(self):
+        state = dict(self.__dict__)
+        state["_slaves"] = None
+        return state
+
+    def slaves(self) -> dict[str, Slave]:
+        """The instantiated slaves (created on first use)."""
+        if self._slaves is None:
+            self._slaves = self.system.instantiate()
+        return self._slaves
+
+    def observers(self) -> list[Observer]:
+        """The injected observers for one run (new objects each time)."""
+        return list(self.observer_factory(self.system)) if self.observer_factory else []
+
+    def summarize(self, summary: dict, observers: Sequence[Observer]) -> None:
+        """Hook for a domain layer: add keys to `summary` after the observers' own (default: nothing)."""
+
+    def run(
+        self,
+        stop: float = 5.0,
+        step: float = 1e-3,
+        overrides: Mapping[str, float] | None = None,
+        *,
+        manipulators: Sequence[Manipulator] = (),
+        extra_observers: Sequence[Observer] = (),
+        on_error: str = "stop",
+    ) -> RunResult:
+        """Run once with the system's parameters plus `overrides` ("unit.var" -> value, this run only).
+
+        An FMI error ends the run with summary["status"] == "failed" and the message in summary["error"]
+        (on_error="raise" raises FMIError instead); an observer's stop ends it with status "stopped" (or
+        the domain layer's word for it, e.g. "fell").
+        """
+        params = self.system.parameters_by_unit(overrides)
+        slaves = self.slaves()
+        ex = Execution(
+            slaves,
+            self.system.connection_tuples(),
+            algorithm=self.algorithm,
+            manipulators=manipulators,
+            input_derivatives=self.input_derivatives,
+        )
+        record = self.record if self.record is not None else every_output(self.system)
+        interval = self.record_interval if self.record_interval is not None else step
+        recorder = Recorder(record, interval=interval)
+        observers = [*self.observers(), *extra_observers]
+        if recorder.requested:
+            observers.insert(0, recorder)
+        report = ex.run(stop, step, parameters=params, observers=observers, on_error=on_error)
+        summary: dict = {
+            "system": str(self.system.path) if self.system.path else self.system.name,
+            "algorithm": self.algorithm,
+            "input_derivatives": ex.input_derivatives,
+            "step": step,
+            "stop_time": stop,
+            "end_time": report.end_time,
+            "steps": report.steps,
+            "stopped_by": report.stopped_by,
+            "stop_reason": report.stop_reason,
+        }
+        for obs in observers:
+            summary.update(obs.summary())
+        summary["status"] = "failed" if report.error else ("stopped" if report.stop_reason else "completed")
+        summary["error"] = str(report.error) if report.error else None
+        summary["wall_time_s"] = report.wall_time_s
+        summary["realtime_factor"] = report.end_time / report.wall_time_s if report.wall_time_s > 0 else None
+        summary["fmus"] = {
+            name: {"source": str(c.path), "sha256": slaves[name].sha256}
+            for name, c in self.system.components.items()
+        }
+        summary["parameters"] = {f"{u}.{k}": v for u, p in params.items() for k, v in p.items()}
+        dropped = {u: v for u, v in getattr(self.system, "dropped_parameters", {}).items() if v}
+        if dropped:
+            summary["dropped_parameters"] = dropped  # parameter-set values of replaced units, not applied
+        summary["fmi_warnings"] = {n: list(s.warnings[-5:]) for n, s in slaves.items() if s.warnings}
+        self.summarize(summary, observers)
+        return RunResult(summary, recorder.time, recorder.columns, recorder.data)
+
+    def close(self) -> None:
+        """Free every FMU instance (the object stays usable: the next run instantiates again)."""
+        for s in (self._slaves or {}).values():
+            s.close()
+        self._slaves = None
+
+    def __enter__(self) -> Simulation:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

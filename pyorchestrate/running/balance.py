@@ -1,0 +1,61 @@
+"""Impulse balance and joint work: the physics checks of a run.
+
+Over whole strides the vertical impulse of all external forces (both GRFs, the pelvis residual, gravity;
+trapezoid over the samples) must equal the change of the body's vertical momentum; the mismatch per
+body weight × time is 0 for consistent physics sampled finely enough.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+IMPULSE_LIMIT = 0.02  # impulse-momentum mismatch allowed, as a fraction of body weight x time
+
+
+def impulse(
+    t: np.ndarray, fy: np.ndarray, momentum_y: np.ndarray | None, bw: float | None, window
+) -> dict[str, float | None]:
+    """`fy`: the summed vertical external forces except gravity; `window` = (start, end, n) of whole
+    strides. Returns impulse_error_bw and mean_vertical_force_bw (1 for a periodic gait)."""
+    none = {"impulse_error_bw": None, "mean_vertical_force_bw": None}
+    if window is None or not bw:
+        return none
+    a, b, _ = window
+    sel = (t >= a) & (t <= b)
+    tt = t[sel]
+    if tt.size < 2:
+        return none
+    duration = float(tt[-1] - tt[0])
+    f_int = float(np.trapezoid(fy[sel], tt))
+    out: dict[str, float | None] = {"mean_vertical_force_bw": f_int / (bw * duration), "impulse_error_bw": None}
+    if momentum_y is not None:
+        p = momentum_y[sel]
+        out["impulse_error_bw"] = (f_int - bw * duration - float(p[-1] - p[0])) / (bw * duration)
+    return out
+
+
+def joint_work(tau: np.ndarray, theta: np.ndarray) -> tuple[float, float, float]:
+    """(net, absorbed, returned) work (J) of a joint torque over consecutive samples, as ∫ τ dθ with the
+    trapezoid rule in θ. Integrating τ·θ̇ in time instead aliases the fast ankle rattle at a range stop
+    (1 ms samples): a conservative spring then seems to absorb energy; ∫ τ dθ closes to round-off."""
+    tau, theta = np.asarray(tau, dtype=float), np.asarray(theta, dtype=float)
+    if tau.size < 2:
+        return 0.0, 0.0, 0.0
+    dw = 0.5 * (tau[1:] + tau[:-1]) * np.diff(theta)
+    return float(dw.sum()), float(-dw[dw < 0].sum()), float(dw[dw > 0].sum())
+
+
+def ankle_work(t: np.ndarray, tau: np.ndarray, theta: np.ndarray, window) -> dict[str, float | None]:
+    """Energy a (prosthetic) ankle absorbs and returns per stride (J) over the whole strides in `window`."""
+    none = {"net_J_per_stride": None, "stored_J_per_stride": None, "returned_J_per_stride": None}
+    if window is None:
+        return none
+    a, b, n = window
+    sel = (t >= a) & (t <= b)
+    net, absorbed, returned = joint_work(tau[sel], theta[sel])
+    return {
+        "net_J_per_stride": net / n,
+        "stored_J_per_stride": absorbed / n,
+        "returned_J_per_stride": returned / n,
+        "strides_used": n,
+    }

@@ -1,0 +1,132 @@
+"""Foot contacts, strikes and strides: the one definition every consumer calls.
+
+A stance is an interval of the foot's contact flag (> 0.5), after dropping touches shorter than
+`MIN_TOUCH_S` (swing-phase toe scuffs) and merging a stance with a bounce that follows it within
+`MERGE_GAP_S`. A foot strike is the start of a stance (not the first sample). A stride of one foot runs
+from one of its strikes to the next. A runner has exactly one contact per foot per stride, alternating
+right/left; a foot that lands twice in one gait cycle (a stutter) or two strikes of one foot without one
+of the other in between are *double contacts*, and they fail the gait.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+#: contact shorter than this (s) is a scuff, not a stance (measured: 7 ms toe taps in swing, amputee FMU)
+MIN_TOUCH_S = 0.02
+#: contact intervals closer than this (s) are one stance (measured: a 50 ms bounce after foot strike)
+MERGE_GAP_S = 0.08
+#: a stride shorter than this fraction of the gait clock's period is a second contact within one cycle
+SHORT_STRIDE_FRACTION = 0.75
+
+
+def contact_intervals(
+    time: np.ndarray, on: np.ndarray, min_touch: float = MIN_TOUCH_S, merge_gap: float = MERGE_GAP_S
+) -> list[tuple[float, float]]:
+    """(start, end) of the intervals where `on` holds, after dropping touches shorter than `min_touch` s
+    and then merging intervals separated by less than `merge_gap` s (a foot bouncing once is one stance).
+
+    An interval still open at the last sample ends there (and is kept, however short); one open at the
+    first sample starts there.
+    """
+    time = np.asarray(time, dtype=float)
+    on = np.asarray(on, dtype=bool)
+    if not on.any():
+        return []
+    edges = np.diff(np.r_[0, on.astype(np.int8), 0])
+    starts, ends = np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0] - 1
+    t_end = float(time[-1])
+    iv = [(float(time[a]), float(time[b])) for a, b in zip(starts, ends, strict=True)]
+    iv = [(a, b) for a, b in iv if b - a >= min_touch or b >= t_end]
+    merged: list[tuple[float, float]] = []
+    for a, b in iv:
+        if merged and a - merged[-1][1] < merge_gap:
+            merged[-1] = (merged[-1][0], b)
+        else:
+            merged.append((a, b))
+    return merged
+
+
+def foot_strikes(time: np.ndarray, contact: np.ndarray) -> np.ndarray:
+    """Foot-strike times (s): the starts of the foot's stances (see contact_intervals); a run that starts
+    in contact has no strike at its first sample."""
+    time = np.asarray(time, dtype=float)
+    iv = contact_intervals(time, np.asarray(contact, dtype=float) > 0.5)
+    return np.asarray([a for a, _ in iv if a > time[0]])
+
+
+@dataclass
+class Strides:
+    """Strike times of both feet and what they say about the gait (one contact per foot per stride)."""
+
+    right: np.ndarray
+    left: np.ndarray
+    stances_right: list[tuple[float, float]] = field(default_factory=list)
+    stances_left: list[tuple[float, float]] = field(default_factory=list)
+    short_strides: int = 0  # strides shorter than SHORT_STRIDE_FRACTION of the clock period
+    non_alternating: int = 0  # consecutive strikes of one foot without a strike of the other between
+    contacts_per_stride: dict[str, float | None] = field(default_factory=dict)
+
+    @property
+    def count(self) -> int:
+        """Completed strides of the right foot (strikes − 1)."""
+        return max(len(self.right) - 1, 0)
+
+    @property
+    def count_left(self) -> int:
+        return max(len(self.left) - 1, 0)
+
+    @property
+    def double_contacts(self) -> int:
+        return self.short_strides + self.non_alternating
+
+    def whole_strides(self, after: float | None = None) -> tuple[float, float, int] | None:
+        """(start, end, n) spanning the complete right strides that begin at or after `after` (default:
+        the strides after the first), or None when there is not one."""
+        s = self.right if after is None else self.right[self.right >= after - 1e-12]
+        if after is None:
+            s = s[1:]
+        if len(s) < 2:
+            return None
+        return float(s[0]), float(s[-1]), len(s) - 1
+
+
+def strides(
+    time: np.ndarray,
+    contact_right: np.ndarray,
+    contact_left: np.ndarray | None = None,
+    clock_period: float | None = None,
+    window_start: float | None = None,
+) -> Strides:
+    """Strikes of both feet, stride counts and double contacts.
+
+    `clock_period` (s, the controller's gait cycle) sets what a too-short stride is; `window_start` (s)
+    leaves the start-up transient out of the double-contact checks and contact rates."""
+    time = np.asarray(time, dtype=float)
+    cr = np.asarray(contact_right, dtype=float) > 0.5
+    sr_iv = contact_intervals(time, cr)
+    right = np.asarray([a for a, _ in sr_iv if a > time[0]])
+    if contact_left is not None:
+        sl_iv = contact_intervals(time, np.asarray(contact_left, dtype=float) > 0.5)
+        left = np.asarray([a for a, _ in sl_iv if a > time[0]])
+    else:
+        sl_iv, left = [], np.zeros(0)
+    t0 = float(time[0]) if window_start is None else float(window_start)
+    out = Strides(right, left, sr_iv, sl_iv)
+    wr, wl = right[right >= t0], left[left >= t0]
+    if clock_period and clock_period > 0:
+        limit = SHORT_STRIDE_FRACTION * clock_period
+        out.short_strides = int(np.sum(np.diff(wr) < limit) + (np.sum(np.diff(wl) < limit) if wl.size else 0))
+        span = float(time[-1]) - t0
+        cycles = span / clock_period
+        if cycles >= 1:
+            out.contacts_per_stride = {
+                "right": len(wr) / cycles,
+                "left": len(wl) / cycles if contact_left is not None else None,
+            }
+    if contact_left is not None and wr.size and wl.size:
+        seq = sorted([(t, 0) for t in wr] + [(t, 1) for t in wl])
+        out.non_alternating = sum(1 for a, b in zip(seq, seq[1:], strict=False) if a[1] == b[1])
+    return out

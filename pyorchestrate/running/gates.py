@@ -1,0 +1,130 @@
+"""Gates: the limits a gait must meet to count as running on its own, each with value, limit and pass.
+
+`verdict()` decides a run's gait verdict from the gates that always apply: no fall, no double contact,
+the legs still on the gait, and no external help (the pelvis residual channels). A runner that is held up
+by the residual unit or stutters is a failed gait wherever it is shown. `data_gates()` adds the gates
+against a data set (tracking, ground-force band, timing), used where a reference with SDs is at hand.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+#: external-help limits (the pelvis residual channels, strides after the first)
+HAT_MOMENT_PEAK_NM = 10.0
+VERTICAL_PEAK_BW = 0.02
+FORWARD_PEAK_BW = 0.05
+FORWARD_MEAN_BW = 0.01
+NET_WORK_J_PER_STRIDE = 2.0
+#: what a gait needs besides
+MIN_STRIDES = 20
+TRACKING_RMS_DEG = 3.0
+
+
+@dataclass(frozen=True)
+class Gate:
+    name: str
+    value: float | None
+    limit: float | str
+    passed: bool
+    group: str  # "fall", "contacts", "external help", "tracking", "ground force", "timing"
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"name": self.name, "value": self.value, "limit": self.limit, "pass": self.passed, "group": self.group}
+
+
+def _get(s: Mapping, *path: str) -> Any:
+    for p in path:
+        if not isinstance(s, Mapping):
+            return None
+        s = s.get(p)  # type: ignore[assignment]
+    return s
+
+
+def _le(name: str, value, limit: float, group: str) -> Gate:
+    ok = value is not None and abs(value) <= limit
+    return Gate(name, None if value is None else float(value), limit, bool(ok), group)
+
+
+def help_gates(s: Mapping) -> list[Gate]:
+    """The residual channels: a runner needs none of them."""
+    res = s.get("residual")
+    if not res:
+        return []
+    return [
+        _le("HAT residual moment peak [N.m]", _get(res, "mz", "peak"), HAT_MOMENT_PEAK_NM, "external help"),
+        _le("vertical residual peak [BW]", _get(res, "fy", "peak_bw"), VERTICAL_PEAK_BW, "external help"),
+        _le("forward residual peak [BW]", _get(res, "fx", "peak_bw"), FORWARD_PEAK_BW, "external help"),
+        _le("forward residual |mean| [BW]", _get(res, "fx", "mean_bw"), FORWARD_MEAN_BW, "external help"),
+        _le("net residual work [J/stride]", res.get("net_work_J_per_stride"), NET_WORK_J_PER_STRIDE, "external help"),
+    ]
+
+
+def basic_gates(s: Mapping) -> list[Gate]:
+    """No fall, one contact per foot per stride (alternating), the legs on the gait."""
+    gates = [Gate("no fall", s.get("fall_time"), "none", not s.get("fell"), "fall")]
+    dc = s.get("double_contacts")
+    if dc is not None:
+        gates.append(Gate("double contacts", float(dc), 0, dc == 0, "contacts"))
+    gates.append(Gate("legs on the gait (tracking <= 10 deg)", _get(s, "tracking_rms_deg", "overall"), 10.0, not s.get("gait_lost"), "tracking"))
+    return gates
+
+
+def verdict(s: Mapping) -> dict[str, Any]:
+    """{"gait_verdict": "passed" | "failed", "gait_failures": [...]} from the gates that always apply."""
+    failed = [g for g in basic_gates(s) + help_gates(s) if not g.passed]
+    return {
+        "gait_verdict": "failed" if failed else "passed",
+        "gait_failures": [f"{g.name}: {g.value if g.value is not None else 'n/a'} (limit {g.limit})" for g in failed],
+    }
+
+
+def all_gates(s: Mapping, data: Mapping | None = None, min_strides: int = MIN_STRIDES) -> list[Gate]:
+    """Every gate of a gait: basic, contacts and strides, tracking both ways, external help, and against
+    `data` (keys as `data_gates`) when given."""
+    gates = basic_gates(s)
+    gates.append(_ge("strides", s.get("strides"), min_strides, "contacts"))
+    for side in ("right", "left"):
+        cps = _get(s, "contacts_per_stride", side)
+        gates.append(Gate(f"contacts per stride, {side}", cps, 1.0, cps is not None and abs(cps - 1.0) <= 0.1, "contacts"))
+    gates.append(_le("tracking RMS, clock-aligned [deg]", _get(s, "tracking_rms_deg", "overall"), TRACKING_RMS_DEG, "tracking"))
+    gates.append(_le("tracking RMS, strike-aligned [deg]", _get(s, "tracking_rms_strike_deg", "overall"), TRACKING_RMS_DEG, "tracking"))
+    gates += help_gates(s)
+    if data:
+        gates += data_gates(s, data)
+    return gates
+
+
+def _ge(name: str, value, limit: float, group: str) -> Gate:
+    ok = value is not None and value >= limit
+    return Gate(name, None if value is None else float(value), limit, bool(ok), group)
+
+
+def _within(name: str, value, mean: float, sd: float, k: float, group: str) -> Gate:
+    ok = value is not None and abs(value - mean) <= k * sd
+    return Gate(name, None if value is None else float(value), f"{mean:.3g} ± {k:g}×{sd:.3g}", bool(ok), group)
+
+
+def data_gates(s: Mapping, data: Mapping) -> list[Gate]:
+    """Against a data set: `data` may hold "vgrf_stance_mean"/"vgrf_stance_sd" (BW, 101 points over
+    stance), "vgrf_peak_mean"/"vgrf_peak_sd", "toe_off_pct_mean"/"toe_off_pct_sd",
+    "stride_time_mean"/"stride_time_sd", and "band_fraction" with "angles_within_1sd" (fractions)."""
+    from pyorchestrate.running.grf import band_fraction
+
+    gates: list[Gate] = []
+    for side in ("right", "left"):
+        st = s.get(f"stance_{side}") or {}
+        if "vgrf_stance_mean" in data and st.get("stance_curve_bw") is not None:
+            frac = band_fraction(st["stance_curve_bw"], data["vgrf_stance_mean"], data["vgrf_stance_sd"], 2.0)
+            gates.append(_ge(f"vGRF inside ±2 SD, {side} [fraction of stance]", frac, 0.8, "ground force"))
+        if "vgrf_peak_mean" in data:
+            gates.append(_within(f"vGRF peak, {side} [BW]", st.get("stance_peak_bw"), data["vgrf_peak_mean"], data["vgrf_peak_sd"], 2.0, "ground force"))
+        if "toe_off_pct_mean" in data:
+            gates.append(_within(f"toe-off, {side} [% of stride]", st.get("toe_off_pct"), data["toe_off_pct_mean"], data["toe_off_pct_sd"], 2.0, "timing"))
+        if "stride_time_mean" in data:
+            gates.append(_within(f"stride time, {side} [s]", st.get("stride_time_s"), data["stride_time_mean"], data["stride_time_sd"], 1.0, "timing"))
+    if "angles_within_1sd" in data:
+        gates.append(_ge("angles inside ±1 SD [fraction of the cycle]", data["angles_within_1sd"], 0.8, "tracking"))
+    return gates

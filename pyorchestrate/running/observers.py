@@ -1,0 +1,119 @@
+"""The running layer's observers for a co-simulation: one that keeps the body's channels for the summary
+and one that stops the run at a fall (both by the definitions in this package)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from pyorchestrate.cosim.observer import Observer, ObserverContext
+from pyorchestrate.running.falls import FallRule
+from pyorchestrate.running.trajectory import Trajectory, channel_names
+
+
+class TrajectoryObserver(Observer):
+    """Keeps every running channel that the system has, at every communication point."""
+
+    name = "running"
+
+    def __init__(self, body: str = "body", controller: str = "controller", hat_ref: str = "residual.phiRef"):
+        self.body, self.controller, self.hat_ref = body, controller, hat_ref
+        self.names: list[str] = []
+        self.trajectory: Trajectory | None = None
+        self.params: dict[str, float] = {}
+
+    def variables(self, has) -> Sequence[str]:
+        groups = channel_names(self.body, self.controller, self.hat_ref)
+        self.names = [n for names in groups.values() if names and all(has(v) for v in names) for n in names]
+        return self.names
+
+    #: parameters read at start (when the system has them): the gait clock and the body's masses
+    PARAMETERS = ("controller.omegaGait", "controller.phase", "residual.vRef")
+
+    def start(self, ctx: ObserverContext) -> None:
+        from pyorchestrate.running.trajectory import BODY_MASSES
+
+        wanted = [*self.PARAMETERS, *(f"{self.body}.{m}" for m in BODY_MASSES), f"{self.body}.g"]
+        wanted = [w.replace("controller.", f"{self.controller}.", 1) for w in wanted]
+        self.params = {w: ctx.get(w) for w in wanted if ctx.has(w)}
+        self.idx = ctx.index(self.names)
+        self._t = np.zeros(ctx.n_steps + 2)
+        self._d = np.zeros((ctx.n_steps + 2, len(self.names)))
+        self._k = 0
+        self.ctx = ctx
+        self.trajectory = None
+
+    def observe(self, n: int, t: float, values: np.ndarray) -> None:
+        k = self._k
+        self._t[k] = t
+        np.take(values, self.idx, out=self._d[k])
+        self._k = k + 1
+        return None
+
+    def observe_block(self, n0: int, t: np.ndarray, rows: np.ndarray) -> None:
+        k, m = self._k, rows.shape[0]
+        self._t[k : k + m] = t
+        self._d[k : k + m] = rows[:, self.idx]
+        self._k = k + m
+
+    def finish(self, n: int, t: float, values: np.ndarray) -> None:
+        tt, d = self._t[: self._k], self._d[: self._k]
+        cols = {name: d[:, j] for j, name in enumerate(self.names)}
+        if f"{self.body}.q[1]" in cols and self._k:
+            self.trajectory = Trajectory.from_columns(tt, cols.get, self.body, self.controller, self.hat_ref)
+
+
+class FallDetector(Observer):
+    """Stops the run at the first sample that is a fall by `FallRule` (`rule`, or its options as keywords);
+    `fell`, `fall_time` and `fall_reason` say what happened."""
+
+    name = "fall"
+
+    def __init__(self, body: str = "body", rule: FallRule | None = None, **rule_options):
+        self.body = body
+        self.rule = rule or FallRule(**rule_options)
+        self.available = False
+        self.fell, self.fall_time, self.fall_reason = False, None, None
+
+    def variables(self, has) -> Sequence[str]:
+        names = [f"{self.body}.q[2]", f"{self.body}.q[3]"]
+        self.available = all(has(v) for v in names)
+        return names if self.available else ()
+
+    def start(self, ctx: ObserverContext) -> None:
+        self.threshold: float | None = None
+        self.fell, self.fall_time, self.fall_reason = False, None, None
+        if self.available:
+            self.iy, self.iphi = (int(i) for i in ctx.index([f"{self.body}.q[2]", f"{self.body}.q[3]"]))
+
+    def _fire(self, t: float, y: float, phi: float) -> str | None:
+        reason = self.rule.reason(y, phi, self.threshold)  # type: ignore[arg-type]
+        if reason:
+            self.fell, self.fall_time, self.fall_reason = True, t, reason
+        return reason
+
+    def observe(self, n: int, t: float, values: np.ndarray) -> str | None:
+        if not self.available:
+            return None
+        y, phi = float(values[self.iy]), float(values[self.iphi])
+        if self.threshold is None:
+            self.threshold = self.rule.threshold(y)
+        return self._fire(t, y, phi)
+
+    def stop_index(self, n0: int, t: np.ndarray, rows: np.ndarray) -> int | None:
+        if not self.available or rows.shape[0] == 0:
+            return None
+        thr = self.threshold if self.threshold is not None else self.rule.threshold(float(rows[0, self.iy]))
+        return self.rule.first(rows[:, self.iy], rows[:, self.iphi], thr)
+
+    def observe_block(self, n0: int, t: np.ndarray, rows: np.ndarray) -> str | None:
+        if not self.available or rows.shape[0] == 0:
+            return None
+        if self.threshold is None:
+            self.threshold = self.rule.threshold(float(rows[0, self.iy]))
+        i = self.rule.first(rows[:, self.iy], rows[:, self.iphi], self.threshold)
+        return None if i is None else self._fire(float(t[i]), float(rows[i, self.iy]), float(rows[i, self.iphi]))
+
+    def summary(self) -> dict:
+        return {"fell": self.fell, "fall_time": self.fall_time, "fall_reason": self.fall_reason}

@@ -1,0 +1,128 @@
+"""One summary of a running trajectory: every gait metric computed by its one definition.
+
+The co-simulation master, the quick evaluator of the monolithic FMUs, the optimiser's objectives, the
+study and the report all read these keys (their labels and units are in `pyorchestrate.running.schema`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from pyorchestrate.running import balance, contacts, grf, residuals, tracking
+from pyorchestrate.running.gates import verdict
+from pyorchestrate.running.trajectory import RunInfo, Trajectory
+
+#: tracking RMS (Eq. 4, all segments) above which the legs have left the gait
+GAIT_LOST_DEG = 10.0
+
+
+def fall(tr: Trajectory, info: RunInfo) -> dict:
+    """fell / fall_time / fall_reason by the run's fall rule."""
+    y, phi = tr.q[:, 1], tr.q[:, 2]
+    thr = info.fall_rule.threshold(float(y[0]))
+    i = info.fall_rule.first(y, phi, thr)
+    if i is None:
+        return {"fell": False, "fall_time": None, "fall_reason": None}
+    return {
+        "fell": True,
+        "fall_time": float(tr.t[i]),
+        "fall_reason": info.fall_rule.reason(float(y[i]), float(phi[i]), thr),
+    }
+
+
+def _strike_phase(strikes: np.ndarray, info: RunInfo, offset: float) -> float | None:
+    """Mean phase (% of the cycle, + late) of the strikes after the first against the data's strike of that
+    foot (right 0 %, left 50 %), wrapped to [-50, 50)."""
+    ph = info.clock_phase(np.asarray(strikes[1:], dtype=float))
+    if ph is None or len(ph) == 0:
+        return None
+    return 100.0 * float(np.mean((ph - offset + 0.5) % 1.0 - 0.5))
+
+
+def summarize(tr: Trajectory, info: RunInfo) -> dict:
+    """Every metric of the running layer for one trajectory (keys: `schema.SUMMARY`)."""
+    t = tr.t
+    out: dict = {}
+    t_start = info.window_start(float(t[0]))
+    out.update(fall(tr, info))
+    # tracking, clock-aligned (Eq. 4)
+    seg = tr.q[:, 2:9]
+    use_hat = info.reference is not None or tr.hat_ref is not None
+    ref = None
+    if info.reference is not None:
+        ref = np.asarray(info.reference(t), dtype=float).reshape(len(t), 7)
+    elif tr.theta_ref is not None:
+        ref = tracking.reference_segments(tr.hat_ref if tr.hat_ref is not None else seg[:, 0], tr.theta_ref)
+    note = None if use_hat else "no HAT reference: HAT left out of Eq. 4"
+    if ref is not None and t.size > 1:
+        tk = tracking.clock_aligned(t, seg, ref, t_start, use_hat)
+        out["tracking_rms_deg"] = tk["tracking_rms_deg"]
+        out["eq4_integral_rad2s"] = tk["eq4_integral_rad2s"]
+        out["metrics_from_s"] = tk["metrics_from_s"]
+        note = "; ".join(n for n in (note, tk["note"]) if n) or None
+    else:
+        out.update(tracking_rms_deg=None, eq4_integral_rad2s=None, metrics_from_s=None)
+        note = note or "no reference angles recorded"
+    out["tracking_note"] = note
+    # contacts and strides
+    st = None
+    if tr.contact_r is not None:
+        st = contacts.strides(t, tr.contact_r, tr.contact_l, info.clock_period_s, t_start)
+        out["strides"] = st.count
+        out["right_foot_strikes_s"] = st.right.tolist()
+        out["foot_strike_phase_pct"] = _strike_phase(st.right, info, 0.0)
+        if tr.contact_l is not None:
+            out["strides_left"] = st.count_left
+            out["foot_strikes_s_left"] = st.left.tolist()
+            out["foot_strike_phase_pct_left"] = _strike_phase(st.left, info, 0.5)
+        out["double_contacts"] = st.double_contacts
+        out["contacts_per_stride"] = st.contacts_per_stride or None
+    else:
+        out.update(strides=None, right_foot_strikes_s=None, double_contacts=None)
+    window = st.whole_strides(t_start) if st is not None else None
+    # tracking, strike-aligned
+    phase = info.clock_phase(t)
+    out["tracking_rms_strike_deg"] = None
+    if ref is not None and st is not None and phase is not None and tr.contact_l is not None:
+        out["tracking_rms_strike_deg"] = tracking.strike_aligned(
+            t, seg, ref, phase, st.right, st.left, t_start, use_hat
+        )
+    # prosthetic ankle (Eq. 7)
+    for j in info.prosthetic_joints:
+        if j in (3, 6) and tr.theta is not None and tr.theta_ref is not None:
+            out.update(tracking.ankle_clock_aligned(t, tr.theta[:, j - 1], tr.theta_ref[:, j - 1], t_start))
+            out["prosthetic_joint"] = tracking.joint_name(j)
+            if tr.tau is not None:
+                out["ankle_work"] = balance.ankle_work(t, tr.tau[:, j - 1], tr.theta[:, j - 1], window)
+            break
+    else:
+        out.update(ankle_rms_deg=None, eq7_integral_rad2s=None)
+    bw = info.body_weight_N
+    # residual channels
+    if tr.res is not None and t.size > 1:
+        out.update(residuals.legacy_sizes(t, tr.res, bw, t_start))
+        out["residual"] = residuals.channels(t, tr.res, tr.qd, bw, window, t_start)
+    else:
+        out.update(body_weight_N=bw, residual_peak_N=None, residual_rms_N=None, residual_peak_bw=None)
+        out["residual"] = None
+    # ground reaction forces
+    if tr.grf_r is not None and tr.grf_l is not None:
+        out.update(grf.peaks(tr.grf_r, tr.grf_l, bw))
+        if st is not None:
+            out["stance_right"] = grf.stance_timing(t, tr.grf_r[:, 1], st.stances_right, st.right, bw, t_start)
+            if tr.contact_l is not None:
+                out["stance_left"] = grf.stance_timing(t, tr.grf_l[:, 1], st.stances_left, st.left, bw, t_start)
+        fy = tr.grf_r[:, 1] + tr.grf_l[:, 1] + (tr.res[:, 1] if tr.res is not None else 0.0)
+        out.update(balance.impulse(t, fy, tr.momentum[:, 1] if tr.momentum is not None else None, bw, window))
+    else:
+        out.update(grf_peak_N=None, grf_peak_bw=None)
+    if tr.qd is not None and window is not None:
+        a, b, _ = window
+        sel = (t >= a) & (t <= b)
+        out["mean_speed_ms"] = float(np.trapezoid(tr.qd[sel, 0], t[sel]) / (b - a))
+    overall = (out.get("tracking_rms_deg") or {}).get("overall")
+    out["gait_lost"] = bool(overall is not None and math.isfinite(overall) and overall > GAIT_LOST_DEG)
+    out.update(verdict(out))
+    return out
