@@ -24,8 +24,8 @@ from fmpy import extract, read_model_description  # noqa: E402
 from fmpy.fmi2 import FMU2Slave  # noqa: E402
 
 from pyorchestrate.cosim import Execution  # noqa: E402
-from pyorchestrate.running import Simulation  # noqa: E402
 from pyorchestrate.cosim.system import System  # noqa: E402
+from pyorchestrate.running import Simulation  # noqa: E402
 
 STOP, H, REPEATS = 3.6, 1e-3, 5
 SYSTEM = ROOT / "systems" / "amputee_right.ssd"

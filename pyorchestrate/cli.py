@@ -15,10 +15,10 @@ from pyorchestrate.errors import UserError
 COMMAND_MODULES = [
     "pyorchestrate.build.cli",
     "pyorchestrate.data.cli",
-    "pyorchestrate.run_cli",
+    "pyorchestrate.running.cli",
     "pyorchestrate.optimize.cli",
     "pyorchestrate.report.cli",
-    "pyorchestrate.study_cli",
+    "pyorchestrate.study.cli",
 ]
 
 

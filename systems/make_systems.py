@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from pyorchestrate.ssp import Ssd, SsdBinding, SsdComponent, SsdConnection, SsdConnector, write_ssd
+from pyorchestrate.cosim.ssp import Ssd, SsdBinding, SsdComponent, SsdConnection, SsdConnector, write_ssd
 
 HERE = Path(__file__).resolve().parent
 

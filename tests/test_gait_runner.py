@@ -23,17 +23,18 @@ def normal() -> dict[str, float]:
 def test_normal_runs_tracks_and_residuals(normal: dict[str, float]) -> None:
     m = evaluate(normal, HORIZON)
     assert not m["fell"]
-    assert m["strides"] >= 4
+    # 4 strikes after the start (the run starts in right stance at t = 0, which is not a strike)
+    assert len(m["right_foot_strikes_s"]) >= 4 and m["double_contacts"] == 0
     # measured over these 5 strides (Stage 5 preset): 1.01 deg overall, every segment <= 1.24 deg
     # (Stage 2: 1.67 / 2.5 deg)
-    assert m["tracking_rms_overall_deg"] < 1.5
+    assert m["tracking_rms_deg"]["overall"] < 1.5
     assert max(m["tracking_rms_deg"].values()) < 2.0
     # vertical residual off (the body carries itself); forward 58 N = 8.5 % BW; HAT 64 N m (was 94);
     # vGRF 2.94 BW (was 3.27; data 2.4)
-    assert m["residual_peak_N"][1] == 0.0
-    assert m["residual_force_peak_bw"] < 0.10
-    assert m["residual_moment_peak_Nm"] < 80
-    assert 2.0 < m["vgrf_peak_bw"] < 3.2
+    assert m["residual"]["fy"]["peak"] == 0.0
+    assert m["residual_peak_steady_bw"] < 0.10
+    assert m["residual"]["mz"]["peak"] < 80
+    assert 2.0 < m["grf_peak_bw"] < 3.2
 
 
 def test_normal_feet_land_near_the_data_strike(normal: dict[str, float]) -> None:
@@ -41,7 +42,7 @@ def test_normal_feet_land_near_the_data_strike(normal: dict[str, float]) -> None
     # +3.5 / +3.6 % over 16 s (the Stage-2 preset: +10.1 / +13.2 %, the flight was too high)
     m = evaluate(normal, 16.0)
     assert not m["fell"] and m["strides"] >= 20
-    right, left = m["foot_strike_phase_pct"]
+    right, left = m["foot_strike_phase_pct"], m["foot_strike_phase_pct_left"]
     assert abs(right) < 5.0 and abs(left) < 5.0
 
 
@@ -50,15 +51,15 @@ def test_normal_carries_its_weight_at_half_step(normal: dict[str, float]) -> Non
     # momentum change; impulse error < 1e-6), 0.998 over 16 s at 5e-5 and at 1e-4 s (Stage 5 preset; the
     # Stage-2 one gave 1.045 at 1e-4 s: its toe-tip contact mode was outside RK4's stability bound)
     m = evaluate(normal, HORIZON, step=5e-5)
-    assert abs(m["vertical_force_balance"] - 1.0) < 0.02
-    assert m["residual_force_peak_bw"] < 0.11
+    assert abs(m["mean_vertical_force_bw"] - 1.0) < 0.02
+    assert m["residual_peak_steady_bw"] < 0.11
 
 
 def test_learning_improves_on_the_start(normal: dict[str, float]) -> None:
     start = evaluate(start_parameters(3.0), HORIZON)
     learned = evaluate(normal, HORIZON)
-    assert learned["tracking_rms_overall_deg"] < start["tracking_rms_overall_deg"] - 1.0
-    assert learned["residual_peak_N"][0] < 0.5 * start["residual_peak_N"][0]
+    assert learned["tracking_rms_deg"]["overall"] < start["tracking_rms_deg"]["overall"] - 1.0
+    assert learned["residual"]["fx"]["peak"] < 0.5 * start["residual"]["fx"]["peak"]
 
 
 def test_same_gait_at_half_the_internal_step(normal: dict[str, float]) -> None:
@@ -84,8 +85,8 @@ def test_amputee_runs(amputee: dict[str, float]) -> None:
     # target 5 deg, not met by a passive spring: docs/gait.md)
     assert m["ankle_rms_deg"] < 7.8
     # vertical residual off since Stage 4 (docs/gait.md); forward 75 N = 11.2 % BW over 15 s
-    assert m["residual_peak_N"][1] == 0.0
-    assert m["residual_force_peak_bw"] < 0.15
+    assert m["residual"]["fy"]["peak"] == 0.0
+    assert m["residual_peak_steady_bw"] < 0.15
 
 
 def test_amputee_default_step_is_honest(amputee: dict[str, float]) -> None:
@@ -97,7 +98,7 @@ def test_amputee_default_step_is_honest(amputee: dict[str, float]) -> None:
     assert default_step("right") <= 2.5e-5
     m = evaluate(amputee, HORIZON, amputation="right")
     assert abs(m["impulse_error_bw"]) < 0.005
-    assert abs(m["vertical_force_balance"] - 1.0) < 0.01
+    assert abs(m["mean_vertical_force_bw"] - 1.0) < 0.01
     coarse = evaluate(amputee, HORIZON, amputation="right", step=1e-4)
     assert coarse["impulse_error_bw"] < -0.1  # the metric sees the artefact it is there to catch
 

@@ -10,11 +10,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pyorchestrate.errors import UserError
+from pyorchestrate.cosim import Execution, Recorder
 from pyorchestrate.cosim.fmi import FMIError, FmuSlave, read_interface, sha256_file
-from pyorchestrate.cosim import Execution
+from pyorchestrate.errors import UserError
 from pyorchestrate.running import Simulation
-from pyorchestrate.cosim import Recorder
 
 ROOT = Path(__file__).resolve().parents[1]
 FMUS = ROOT / "fmus"

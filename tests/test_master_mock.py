@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from mock_slaves import delay, gain, integrator, latch_body, pd_controller, source
 
-from pyorchestrate.errors import UserError
+from pyorchestrate.cosim import Execution, Observer, Recorder, step_count
 from pyorchestrate.cosim.fmi import FMIError, MockSlave
 from pyorchestrate.cosim.manipulators import TimeSeriesInput
-from pyorchestrate.cosim import Execution, Observer, Recorder, step_count
+from pyorchestrate.errors import UserError
 from pyorchestrate.running import RunInfo, summarize
 from pyorchestrate.running.observers import FallDetector, TrajectoryObserver
 from pyorchestrate.running.trajectory import body_weight

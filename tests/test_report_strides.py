@@ -5,13 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pyorchestrate.report.results import (
-    contact_intervals,
-    fold_intervals,
-    fold_strides,
-    foot_strikes,
-    stance_intervals,
-)
+from pyorchestrate.report.results import fold_intervals, fold_strides, stance_intervals
+from pyorchestrate.running.contacts import contact_intervals, foot_strikes
 
 T = 0.7  # stride period (s)
 DT = 1e-3

@@ -8,7 +8,6 @@ from pathlib import Path
 
 import pytest
 
-from pyorchestrate.errors import UserError
 from pyorchestrate.cosim.ssp import (
     Ssd,
     SsdBinding,
@@ -22,6 +21,7 @@ from pyorchestrate.cosim.ssp import (
     write_ssd,
 )
 from pyorchestrate.cosim.system import System
+from pyorchestrate.errors import UserError
 
 ROOT = Path(__file__).resolve().parents[1]
 SYSTEMS = ROOT / "systems"

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from conftest import ROOT, project_fmu
 
-from pyorchestrate.report.results import joint_work
+from pyorchestrate.running.balance import joint_work
 
 
 def test_joint_work_of_a_spring_is_exact_even_when_sampled_coarsely():

@@ -36,7 +36,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pyorchestrate.cosim.algorithms import Algorithm, ConnectionTuple, algorithm as make_algorithm
+from pyorchestrate.cosim.algorithms import Algorithm, ConnectionTuple
+from pyorchestrate.cosim.algorithms import algorithm as make_algorithm
 from pyorchestrate.cosim.fmi import FMIError, Slave
 from pyorchestrate.cosim.manipulators import Manipulator
 from pyorchestrate.cosim.native import OP_GET, OP_GETDER, OP_NAMES, OP_REC, OP_SET, OP_SETDER, OP_STEP

@@ -20,7 +20,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
 
-from pyorchestrate.errors import UserError
 from pyorchestrate.cosim.fmi import FmuSlave, Interface, Variable, read_interface
 from pyorchestrate.cosim.ssp import (
     Ssd,
@@ -32,6 +31,7 @@ from pyorchestrate.cosim.ssp import (
     read_ssd,
     write_ssd,
 )
+from pyorchestrate.errors import UserError
 
 SETTABLE = ("parameter", "input")
 

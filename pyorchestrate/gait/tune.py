@@ -109,8 +109,8 @@ def learn(
         history.append(m)
         if log:
             log(
-                f"iteration {it}: fell={m['fell']} tracking {m['tracking_rms_overall_deg']:.2f} deg, residual peak "
-                f"{m['residual_peak_N'][0]:.0f}/{m['residual_peak_N'][1]:.0f} N, vGRF {m['vgrf_peak_bw']:.2f} BW"
+                f"iteration {it}: fell={m['fell']} tracking {m['tracking_rms_deg']['overall']:.2f} deg, residual peak "
+                f"{m['residual']['fx']['peak']:.0f}/{m['residual']['fy']['peak']:.0f} N, vGRF {m['grf_peak_bw']:.2f} BW"
             )
         if m["fell"]:
             break
@@ -170,8 +170,8 @@ def free_vertical(
         history.append(m)
         if log:
             log(
-                f"free vertical {it}: fell={m['fell']} tracking {m['tracking_rms_overall_deg']:.2f} deg, "
-                f"residual peak {m['residual_peak_N'][0]:.0f}/{m['residual_peak_N'][1]:.0f} N, mean speed {v[0]:.3f}"
+                f"free vertical {it}: fell={m['fell']} tracking {m['tracking_rms_deg']['overall']:.2f} deg, "
+                f"residual peak {m['residual']['fx']['peak']:.0f}/{m['residual']['fy']['peak']:.0f} N, mean speed {v[0]:.3f}"
             )
         if m["fell"]:
             break
@@ -255,11 +255,11 @@ def _acceptable(m: dict[str, Any]) -> bool:
     """Whether a check run meets the normal runner's targets: no fall, tracking, residual within ACCEPT_*."""
     return (
         not m["fell"]
-        and m["tracking_rms_overall_deg"] <= ACCEPT_TRACKING_DEG
-        and m["residual_force_peak_bw"] <= ACCEPT_RESIDUAL_BW
+        and m["tracking_rms_deg"]["overall"] <= ACCEPT_TRACKING_DEG
+        and m["residual_peak_steady_bw"] <= ACCEPT_RESIDUAL_BW
     )
 
 
 def _score(m: dict[str, Any]) -> float:
     """Lower is better: tracking RMS (deg), a fall counts as infinitely bad."""
-    return math.inf if m["fell"] else float(m["tracking_rms_overall_deg"])
+    return math.inf if m["fell"] else float(m["tracking_rms_deg"]["overall"])

@@ -32,11 +32,11 @@ from pyorchestrate.report.results import (  # noqa: E402
     RunData,
     fold_intervals,
     fold_strides,
-    joint_work,
     load_run,
     reference_curves,
     stance_intervals,
 )
+from pyorchestrate.running.balance import joint_work  # noqa: E402
 
 DEG = 180.0 / math.pi
 DPI = 110
@@ -598,7 +598,7 @@ def fig_prosthetic_ankle(run: RunData, ref: ReferenceCurves, out: Path) -> Path:
 
 def _ankle_work(run: RunData, folder: Folder, side: int) -> float | None:
     """Mean net work (J) the ankle torque does on the foot per stride, ∫ τ dθ over the strides after the
-    first (results.joint_work: exact for a spring, unlike ∫ τ θ̇ dt at the recording rate)."""
+    first (running.balance.joint_work: exact for a spring, unlike ∫ τ θ̇ dt at the recording rate)."""
     j = 3 * side + 3
     tau_name = f"body.tauApplied[{j}]"
     theta_name = next((n for n in (f"body.theta[{j}]", f"body.jointAngle[{j}]") if run.has(n)), None)

@@ -26,12 +26,9 @@ from pyorchestrate.report.kinematics import (
     BodyGeometry,
     fmu_parameter_defaults,
 )
+from pyorchestrate.running.contacts import contact_intervals, foot_strikes
 
 DEFAULT_SPEED = 3.0
-#: contact shorter than this (s) is a scuff, not a stance (measured: 7 ms toe taps in swing, amputee FMU)
-MIN_TOUCH_S = 0.02
-#: contact intervals closer than this (s) are one stance (measured: a 50 ms bounce after foot strike)
-MERGE_GAP_S = 0.08
 #: vertical force (N) defining stance for the stance-GRF figure, as the Hamner & Delp data processing
 STANCE_THRESHOLD_N = 20.0
 #: shortest stance (s) kept; shorter loaded intervals are touches, not steps
@@ -253,41 +250,6 @@ def load_run(result_dir: str | Path) -> RunData:
 # ---------------------------------------------------------------------------------------------- strides
 
 
-def contact_intervals(
-    time: np.ndarray, on: np.ndarray, min_touch: float = MIN_TOUCH_S, merge_gap: float = MERGE_GAP_S
-) -> list[tuple[float, float]]:
-    """(start, end) of the intervals where `on` holds, after dropping touches shorter than `min_touch` s
-    and then merging intervals separated by less than `merge_gap` s (a foot bouncing once is one stance).
-
-    An interval still open at the last sample ends there; one open at the first sample starts there.
-    """
-    on = np.asarray(on, dtype=bool)
-    if not on.any():
-        return []
-    edges = np.diff(np.r_[0, on.astype(np.int8), 0])
-    starts, ends = np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0] - 1
-    iv = [(float(time[a]), float(time[b])) for a, b in zip(starts, ends, strict=True)]
-    iv = [(a, b) for a, b in iv if b - a >= min_touch]
-    merged: list[tuple[float, float]] = []
-    for a, b in iv:
-        if merged and a - merged[-1][1] < merge_gap:
-            merged[-1] = (merged[-1][0], b)
-        else:
-            merged.append((a, b))
-    return merged
-
-
-def foot_strikes(time: np.ndarray, contact: np.ndarray) -> np.ndarray:
-    """Foot-strike times (s): the starts of the foot's stances (contact flag > 0.5, see contact_intervals).
-
-    A run that starts in contact has no strike at its first sample. Unlike a plain rising edge this ignores
-    swing-phase scuffs shorter than MIN_TOUCH_S and a bounce within MERGE_GAP_S of the stance.
-    """
-    time = np.asarray(time, dtype=float)
-    iv = contact_intervals(time, np.asarray(contact) > 0.5)
-    return np.asarray([a for a, _ in iv if a > time[0]])
-
-
 def fold_strides(
     time: np.ndarray,
     y: np.ndarray,
@@ -407,14 +369,3 @@ def reference_curves(speed: float = DEFAULT_SPEED) -> ReferenceCurves:
         stance_sd=ssd,
         notes=notes,
     )
-
-
-def joint_work(tau: np.ndarray, theta: np.ndarray) -> tuple[float, float, float]:
-    """(net, absorbed, returned) work (J) of a joint torque over consecutive samples, as ∫ τ dθ with the
-    trapezoid rule in θ. Integrating τ·θ̇ in time instead aliases the fast ankle rattle at a range stop
-    (1 ms samples): a conservative spring then seems to absorb energy; ∫ τ dθ closes to round-off."""
-    tau, theta = np.asarray(tau, dtype=float), np.asarray(theta, dtype=float)
-    if tau.size < 2:
-        return 0.0, 0.0, 0.0
-    dw = 0.5 * (tau[1:] + tau[:-1]) * np.diff(theta)
-    return float(dw.sum()), float(-dw[dw < 0].sum()), float(dw[dw > 0].sum())

@@ -7,7 +7,8 @@ import math
 from collections.abc import Mapping, Sequence
 
 from pyorchestrate.cosim.observer import Observer
-from pyorchestrate.cosim.simulation import RunResult, Simulation as CoSimulation
+from pyorchestrate.cosim.simulation import RunResult
+from pyorchestrate.cosim.simulation import Simulation as CoSimulation
 from pyorchestrate.errors import UserError
 from pyorchestrate.running.falls import FallRule
 from pyorchestrate.running.observers import FallDetector, TrajectoryObserver

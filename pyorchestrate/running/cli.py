@@ -88,35 +88,11 @@ def _pairs(items: list[str], what: str, example: str) -> list[tuple[str, str]]:
     return out
 
 
-def _finite(x):
-    """JSON-safe copy: non-finite floats become None (JSON has no NaN)."""
-    if isinstance(x, float):
-        return x if math.isfinite(x) else None
-    if isinstance(x, dict):
-        return {str(k): _finite(v) for k, v in x.items()}
-    if isinstance(x, list | tuple):
-        return [_finite(v) for v in x]
-    if hasattr(x, "item"):  # numpy scalars
-        return _finite(x.item())
-    return x
-
-
-def _figures_hook():
-    """pyorchestrate.report.figures.run_figures if that module exists, else None."""
-    try:
-        from pyorchestrate.report.figures import run_figures
-    except ModuleNotFoundError as exc:
-        if exc.name in ("pyorchestrate.report", "pyorchestrate.report.figures"):
-            return None
-        raise
-    return run_figures
-
-
 def prepare(args: argparse.Namespace):
     """Load and check everything the user gave (no simulation yet): returns (Simulation, stop, out)."""
     from pyorchestrate.cosim.execution import step_count
-    from pyorchestrate.running import Simulation
     from pyorchestrate.cosim.system import System
+    from pyorchestrate.running import Simulation
 
     if not (math.isfinite(args.step) and args.step > 0):
         raise UserError(f"--step {args.step}: expected a finite number > 0 (seconds)")
@@ -173,48 +149,9 @@ def prepare(args: argparse.Namespace):
     return sim, stop, out
 
 
-def write_run_dir(
-    result, out: Path, *, figures: bool = True, gif: bool = True, extra: dict | None = None
-) -> dict:
-    """result.csv, summary.json and (unless figures=False) the figures of one run into `out`, written in
-    a temporary folder next to it and moved into place (an existing `out` is replaced only after the new
-    one is complete). Returns the summary as written."""
-    out = Path(out)
-    parent = out.resolve().parent
-    parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=parent))
-    try:
-        result.to_csv(tmp / "result.csv")
-        summary = dict(result.summary)
-        summary.update(extra or {})
-        summary["created"] = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
-        summary["versions"] = versions()
-        summary["figures"] = None
-
-        def write_summary() -> None:
-            with open(tmp / "summary.json", "w") as fh:
-                json.dump(_finite(summary), fh, indent=2)
-                fh.write("\n")
-
-        write_summary()  # the figures hook sees result.csv and summary.json
-        hook = _figures_hook() if figures else None
-        if hook is not None:
-            try:
-                hook(tmp) if gif else hook(tmp, gif=False)
-                figs = [p for p in tmp.rglob("*") if p.suffix in (".png", ".svg", ".gif", ".html")]
-                summary["figures"] = sorted(str(p.relative_to(tmp)) for p in figs)
-            except Exception as exc:  # figures never cost the run its results
-                summary["figures"] = f"failed: {type(exc).__name__}: {exc}"
-                print(f"warning: figures failed: {exc}", file=sys.stderr)
-            write_summary()
-        _move_into_place(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    return summary
-
-
 def run(args: argparse.Namespace) -> int:
+    from pyorchestrate.report.rundir import write_run_dir
+
     sim, stop, out = prepare(args)
     with sim:
         result = sim.run(stop, args.step, manipulators=sim.cli_inputs)
@@ -234,22 +171,6 @@ def run(args: argparse.Namespace) -> int:
         print(f"error: run failed: {summary['error']}", file=sys.stderr)
         return 1
     return 0
-
-
-def _move_into_place(tmp: Path, out: Path) -> None:
-    """Rename tmp to out; an existing out is first renamed aside and removed only after the swap."""
-    if not out.exists():
-        os.replace(tmp, out)
-        return
-    old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.resolve().parent))
-    os.rmdir(old)
-    os.replace(out, old)
-    try:
-        os.replace(tmp, out)
-    except BaseException:
-        os.replace(old, out)  # put the previous result back
-        raise
-    shutil.rmtree(old, ignore_errors=True)
 
 
 def _fmt(x, spec: str = ".3g") -> str:

@@ -26,10 +26,11 @@ from typing import Any
 
 import numpy as np
 
+from pyorchestrate.data.conventions import SEGMENTS
 from pyorchestrate.errors import UserError
+from pyorchestrate.running.balance import IMPULSE_LIMIT
 
-ROOT = Path(__file__).resolve().parent.parent
-SEGMENTS = ["HAT", "thighR", "shankR", "footR", "thighL", "shankL", "footL"]
+ROOT = Path(__file__).resolve().parents[2]
 GATE_LIMIT_DEG = 1.0  # a gait that changes more than this at half the step is flagged
 
 
@@ -81,7 +82,7 @@ def simulate(system: str, params: dict[str, float], stop: float, step: float = 1
 
 def save_run(result, out: Path, figures: bool = True, gif: bool = True, extra: dict | None = None) -> dict:
     """result.csv + summary.json (+ figures) into out (written to a temporary folder, then moved)."""
-    from pyorchestrate.run_cli import write_run_dir
+    from pyorchestrate.report.rundir import write_run_dir
 
     return write_run_dir(result, out, figures=figures, gif=gif, extra=extra)
 
@@ -97,33 +98,14 @@ def segment_rms_difference(a, b) -> dict[str, float]:
     return out
 
 
-IMPULSE_LIMIT = 0.02  # impulse-momentum mismatch allowed, as a fraction of body weight x time
-
-
 def impulse_balance(result) -> dict[str, float | None]:
-    """Vertical impulse of all external forces (GRF, pelvis residual, gravity; trapezoid over the recorded
-    communication points) against the change of the body's vertical momentum, over whole strides after the
-    first. Returns the mismatch as a fraction of body weight x time (0 for consistent physics and samples)."""
+    """The run's impulse check (pyorchestrate.running.balance), as its summary has it."""
     s = result.summary
-    strikes = s.get("right_foot_strikes_s") or []
-    bw = s["residual_peak_N"] / s["residual_peak_bw"] if s.get("residual_peak_bw") else None
-    if len(strikes) < 3 or not bw:
-        return {"impulse_error_bw": None, "mean_vertical_force_bw": None}
-    t = np.asarray(result.time)
-    sel = (t >= strikes[1]) & (t <= strikes[-1])
-    tt = t[sel]
-    fy = sum(np.asarray(result[c])[sel] for c in ("body.grfR[2]", "body.grfL[2]", "body.resApplied[2]"))
-    p = np.asarray(result["body.momentum[2]"])[sel]
-    duration = float(tt[-1] - tt[0])
-    impulse = float(np.trapezoid(fy, tt)) - bw * duration
-    return {
-        "impulse_error_bw": (impulse - float(p[-1] - p[0])) / (bw * duration),
-        "mean_vertical_force_bw": float(np.trapezoid(fy, tt)) / (bw * duration),
-    }
+    return {k: s.get(k) for k in ("impulse_error_bw", "mean_vertical_force_bw")}
 
 
 def validity_gate(system: str, params: dict[str, float], stop: float, base_step: float | None = None) -> dict:
-    """DESIGN §5: re-run at half the internal step over a longer horizon; flag a changed gait, a fall, or
+    """Re-run at half the internal step over a longer horizon; flag a changed gait, a fall, or
     external impulses that do not match the momentum change (physics the 1 ms samples do not carry)."""
     if base_step is None:  # the system's own step: what the optimiser used
         from pyorchestrate.cosim.system import System
@@ -187,34 +169,19 @@ def _brief(s: dict) -> dict:
         "grf_peak_bw": s.get("grf_peak_bw"),
         "foot_strike_phase_pct": s.get("foot_strike_phase_pct"),
         "foot_strike_phase_pct_left": s.get("foot_strike_phase_pct_left"),
+        "tracking_rms_strike_deg": (s.get("tracking_rms_strike_deg") or {}).get("overall"),
+        "residual": s.get("residual"),
+        "double_contacts": s.get("double_contacts"),
+        "gait_verdict": s.get("gait_verdict"),
+        "gait_failures": s.get("gait_failures"),
         "wall_time_s": s.get("wall_time_s"),
     }
 
 
-def ankle_work(result, joint: int = 3) -> dict[str, float | None]:
-    """Energy the prosthetic ankle absorbs and returns per stride (J), ∫ τ dθ over whole strides after the
-    first (pyorchestrate.report.results.joint_work)."""
-    from pyorchestrate.report.results import joint_work
-
+def ankle_work(result) -> dict[str, float | None]:
+    """Energy the prosthetic ankle absorbs and returns per stride (J), as the run's summary has it."""
     none = {"net_J_per_stride": None, "stored_J_per_stride": None, "returned_J_per_stride": None}
-    try:
-        tau = np.asarray(result[f"body.tauApplied[{joint}]"])
-        theta = np.asarray(result[f"body.theta[{joint}]"])
-    except KeyError:
-        return none
-    t = np.asarray(result.time)
-    strikes = result.summary.get("right_foot_strikes_s") or []
-    if len(strikes) < 3:
-        return none
-    sel = (t >= strikes[1]) & (t <= strikes[-1])
-    net, absorbed, returned = joint_work(tau[sel], theta[sel])
-    n = len(strikes) - 2
-    return {
-        "net_J_per_stride": net / n,
-        "stored_J_per_stride": absorbed / n,
-        "returned_J_per_stride": returned / n,
-        "strides_used": n,
-    }
+    return dict(result.summary.get("ankle_work") or none)
 
 
 # ------------------------------------------------------------------------------------------ GA stages

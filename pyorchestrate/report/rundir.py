@@ -1,0 +1,89 @@
+"""The run directory: result.csv, summary.json and the figures of one run, written by every command that
+runs a system (`run`, `sweep`, `demo`, `reproduce`). It is written in a temporary folder next to the
+target and renamed into place, so the target is either the old complete result or the new one."""
+
+from __future__ import annotations
+
+import datetime
+import json
+import math
+import os
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+from pyorchestrate.provenance import versions
+
+
+def finite(x):
+    """JSON-safe copy: non-finite floats become None (JSON has no NaN)."""
+    if isinstance(x, float):
+        return x if math.isfinite(x) else None
+    if isinstance(x, dict):
+        return {str(k): finite(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [finite(v) for v in x]
+    if hasattr(x, "item"):  # numpy scalars
+        return finite(x.item())
+    return x
+
+
+def write_run_dir(
+    result, out: Path, *, figures: bool = True, gif: bool = True, extra: dict | None = None
+) -> dict:
+    """result.csv, summary.json and (unless figures=False) the figures of one run into `out`, written in
+    a temporary folder next to it and moved into place (an existing `out` is replaced only after the new
+    one is complete). Returns the summary as written."""
+    out = Path(out)
+    parent = out.resolve().parent
+    parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=parent))
+    try:
+        result.to_csv(tmp / "result.csv")
+        summary = dict(result.summary)
+        summary.update(extra or {})
+        summary["created"] = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
+        summary["versions"] = versions()
+        summary["figures"] = None
+
+        def write_summary() -> None:
+            with open(tmp / "summary.json", "w") as fh:
+                json.dump(finite(summary), fh, indent=2)
+                fh.write("\n")
+
+        write_summary()  # the figures hook sees result.csv and summary.json
+        if figures:
+            from pyorchestrate.report.figures import run_figures
+
+            try:
+                run_figures(tmp, gif=gif)
+                figs = [p for p in tmp.rglob("*") if p.suffix in (".png", ".svg", ".gif", ".html")]
+                summary["figures"] = sorted(str(p.relative_to(tmp)) for p in figs)
+            except Exception as exc:  # figures never cost the run its results
+                summary["figures"] = f"failed: {type(exc).__name__}: {exc}"
+                print(f"warning: figures failed: {exc}", file=sys.stderr)
+            write_summary()
+        _move_into_place(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return summary
+
+
+def _move_into_place(tmp: Path, out: Path) -> None:
+    """Rename tmp to out; an existing out is first renamed aside and removed only after the swap."""
+    if not out.exists():
+        os.replace(tmp, out)
+        return
+    old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.resolve().parent))
+    os.rmdir(old)
+    os.replace(out, old)
+    try:
+        os.replace(tmp, out)
+    except BaseException:
+        os.replace(old, out)  # put the previous result back
+        raise
+    shutil.rmtree(old, ignore_errors=True)
+
+
