@@ -57,7 +57,7 @@ def write_run_dir(
             from pyorchestrate.report.figures import run_figures
 
             try:
-                run_figures(tmp, gif=gif)
+                run_figures(tmp) if gif else run_figures(tmp, gif=False)
                 figs = [p for p in tmp.rglob("*") if p.suffix in (".png", ".svg", ".gif", ".html")]
                 summary["figures"] = sorted(str(p.relative_to(tmp)) for p in figs)
             except Exception as exc:  # figures never cost the run its results
