@@ -69,11 +69,13 @@ def finish(name: str, description: str, comps: list[tuple[str, str, dict[str, fl
 
 
 def common_wiring(conns: list[SsdConnection], joints: list[int]) -> None:
-    """Body latch, residual loop, body → controller, controller → body for the given joints."""
+    """Body latch, residual loop, body → controller (joints, trunk, foot loads), controller → body for the given joints."""
     wire(conns, "body", vec("q", 9), "body", vec("q0", 9))  # the impedance latch, explicit
     wire(conns, "body", vec("qd", 9), "body", vec("qd0", 9))
     wire(conns, "body", vec("theta", 6), "controller", vec("theta", 6))
     wire(conns, "body", vec("omega", 6), "controller", vec("omega", 6))
+    # trunk angle/rate and the feet's vertical loads: the controller's stance-hip trunk law and gait clock
+    wire(conns, "body", ["q[3]", "qd[3]", "grfR[2]", "grfL[2]"], "controller", ["phiHAT", "phidHAT", "loadR", "loadL"])
     wire(conns, "body", vec("q", 9), "residual", vec("q", 9))
     wire(conns, "body", vec("qd", 9), "residual", vec("qd", 9))
     for ch in ("res0", "kres", "bres"):

@@ -85,7 +85,10 @@ class Ode:
         f_x0 = ca.Function(ident + "_x0", [self.p], [self.x0], ["p"], ["x0"])
         du = ca.SX.sym("du", self.u.shape)
         z = ca.vertcat(self.t, self.x, self.u)
-        dy = ca.jtimes(self.y, z, ca.vertcat(1, self.xdot, du)) if self.y.numel() else ca.SX(0, 1)
+        # nan-safe as for the Jacobian: d(pen*sqrt(pen)) of a contact point off the ground would be 0*inf = NaN in
+        # the output derivatives of contact forces (read by a master that interpolates inputs)
+        y_safe = _nan_safe_sqrt(self.y, [self.t, self.x, self.u, self.p]) if self.y.numel() else self.y
+        dy = ca.jtimes(y_safe, z, ca.vertcat(1, self.xdot, du)) if self.y.numel() else ca.SX(0, 1)
         f_outd = ca.Function(ident + "_outd", [*args, du], [dy], [*names, "du"], ["dy"])
         return f_ode, f_out, f_x0, f_outd, self.jacobian_function(ident, du)
 

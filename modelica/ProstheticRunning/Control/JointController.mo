@@ -1,10 +1,16 @@
 within ProstheticRunning.Control;
-model JointController "PD tracking of order-6 Fourier joint references (Eq. 3), impedance-form channels, per-joint enable"
+model JointController "PD tracking of order-6 Fourier joint references (Eq. 3), impedance-form channels, per-joint enable, optional stance-hip trunk control and phase-locked gait clock"
   // Reference per joint j: thetaRef = a0[j] + sum_n (a[j,n] cos(n psi) + bcoef[j,n] sin(n psi)), psi = omegaGait*time + phase.
   // Channel: tau0 = enable*(K*(thetaRef - theta) + C*(omegaRef - omega) + tauFF), k = enable*K, b = enable*C.
   // The left-leg coefficients are supplied already shifted by half a cycle. Defaults: Hamner & Delp (2013) 3.0 m/s
   // mean running kinematics (stride 0.716 s) fitted to order 6 (docs/models.md); joint 3 (right ankle) is enabled,
   // set enable[3] = 0 to leave it to a prosthesis.
+  // Trunk control (trunkEnable = 1): a loaded foot's hip drops its relative-angle PD and carries instead the trunk
+  // world-angle PD kTrunk*(phiHAT - phiRef) + dTrunk*(phidHAT - phidRef) minus the swing hip's PD part, shared over
+  // the loaded legs; the blend weight is a C1 ramp of the foot's vertical load (0 unloaded, 1 above loadFull).
+  // Gait clock: psi = omegaGait*time + phase + phaseShift, der(phaseShift) pulls psi toward the stance-centre phases
+  // psiStanceR/L while the foot is loaded (gain kPhase, 1/s). trunkEnable = 0 and kPhase = 0 (the defaults) give
+  // exactly the plain PD controller.
   parameter Real K[6](each unit = "N.m/rad") = {1500, 1500, 800, 1500, 1500, 800} "Proportional gains (hipR, kneeR, ankleR, hipL, kneeL, ankleL)";
   parameter Real C[6](each unit = "N.m.s/rad") = {60, 60, 30, 60, 60, 30} "Derivative gains";
   parameter Real enable[6](each unit = "1") = {1, 1, 1, 1, 1, 1} "Per-joint enable (1 = tracked, 0 = channel off)";
@@ -16,21 +22,52 @@ model JointController "PD tracking of order-6 Fourier joint references (Eq. 3), 
   parameter Real ff0[6](each unit = "N.m") = zeros(6) "Feed-forward torque mean per joint";
   parameter Real ffa[6, 6](each unit = "N.m") = zeros(6, 6) "Feed-forward torque cosine coefficients [joint, harmonic]";
   parameter Real ffb[6, 6](each unit = "N.m") = zeros(6, 6) "Feed-forward torque sine coefficients [joint, harmonic]";
+  parameter Real trunkEnable(unit = "1") = 0 "Stance-hip trunk control on (1) or off (0: plain PD on every joint)";
+  parameter Real kTrunk(unit = "N.m/rad") = 0 "Trunk (HAT world angle) stiffness applied through the loaded hips";
+  parameter Real dTrunk(unit = "N.m.s/rad") = 0 "Trunk (HAT world angle) damping applied through the loaded hips";
+  parameter Real phi0(unit = "rad") = 0 "Trunk reference mean (phi_HAT, model convention: forward lean < 0)";
+  parameter Real phia[6](each unit = "rad") = zeros(6) "Trunk reference cosine coefficients [harmonic]";
+  parameter Real phib[6](each unit = "rad") = zeros(6) "Trunk reference sine coefficients [harmonic]";
+  parameter Real loadFull(unit = "N") = 100 "Vertical foot load above which the foot counts fully as stance";
+  parameter Real kPhase(unit = "1/s") = 0 "Phase-locking gain of the gait clock (cycles per second per unit error)";
+  parameter Real psiStanceR(unit = "rad") = 1.2252 "Gait phase psi at the middle of the right stance";
+  parameter Real psiStanceL(unit = "rad") = 4.3668 "Gait phase psi at the middle of the left stance";
   input Real theta[6](each start = 0, each unit = "rad") "Joint angles, model convention";
   input Real omega[6](each start = 0, each unit = "rad/s") "Joint angular velocities, model convention";
+  input Real phiHAT(start = 0, unit = "rad") "HAT (trunk) world angle, Body q[3]";
+  input Real phidHAT(start = 0, unit = "rad/s") "HAT (trunk) world angular velocity, Body qd[3]";
+  input Real loadR(start = 0, unit = "N") "Right-foot vertical ground reaction force, Body grfR[2]";
+  input Real loadL(start = 0, unit = "N") "Left-foot vertical ground reaction force, Body grfL[2]";
   output Real tau0[6](each unit = "N.m") "Channel torque at the communication point";
   output Real k[6](each unit = "N.m/rad") "Channel stiffness";
   output Real b[6](each unit = "N.m.s/rad") "Channel damping";
   output Real thetaRef[6](each unit = "rad") "Reference joint angles";
   output Real omegaRef[6](each unit = "rad/s") "Reference joint angular velocities";
+  output Real phiRef(unit = "rad") "Trunk reference angle phi_HAT";
+  output Real phidRef(unit = "rad/s") "Trunk reference angular velocity";
+  output Real phaseShift(start = 0, fixed = true, unit = "rad") "Gait-clock phase correction (state; 0 when kPhase = 0)";
+  output Real stanceR(unit = "1") "Right-foot stance weight from its load (0..1)";
+  output Real stanceL(unit = "1") "Left-foot stance weight from its load (0..1)";
   Real psi(unit = "rad") "Gait phase";
   Real cosn[6](each unit = "1") "cos(n psi), n = 1..6";
   Real sinn[6](each unit = "1") "sin(n psi), n = 1..6";
   Real tauFF[6](each unit = "N.m") "Feed-forward torque";
+  Real pd[6](each unit = "N.m") "PD part of each joint's law, K (thetaRef - theta) + C (omegaRef - omega)";
+  Real w[6](each unit = "1") "Trunk-law weight per joint (trunkEnable * stance weight on the hips, 0 elsewhere)";
+  Real xR(unit = "1") "Right load fraction clipped to 0..1";
+  Real xL(unit = "1") "Left load fraction clipped to 0..1";
+  Real share(unit = "1") "Normaliser of the trunk torque over the loaded legs, max(1, wR + wL)";
+  Real tauTrunk(unit = "N.m") "Trunk PD torque kTrunk (phiHAT - phiRef) + dTrunk (phidHAT - phidRef)";
+  Real swingPD(unit = "N.m") "PD part of the hips not carrying the trunk law, weighted by (1 - w)";
 protected
   constant Real nh[6] = {1, 2, 3, 4, 5, 6} "Harmonic numbers";
 equation
-  psi = omegaGait * time + phase;
+  xR = min(1, max(0, loadR / loadFull));
+  xL = min(1, max(0, loadL / loadFull));
+  stanceR = xR * xR * (3 - 2 * xR);
+  stanceL = xL * xL * (3 - 2 * xL);
+  der(phaseShift) = -2 * 3.141592653589793 * kPhase * (stanceR * sin(psi - psiStanceR) + stanceL * sin(psi - psiStanceL));
+  psi = omegaGait * time + phase + phaseShift;
   cosn = cos(nh * psi);
   sinn = sin(nh * psi);
   for j in 1:6 loop
@@ -38,8 +75,20 @@ equation
     omegaRef[j] = omegaGait * sum(nh .* (bcoef[j, :] .* cosn - a[j, :] .* sinn));
     tauFF[j] = ff0[j] + sum(ffa[j, :] .* cosn + ffb[j, :] .* sinn);
   end for;
-  tau0 = enable .* (K .* (thetaRef - theta) + C .* (omegaRef - omega) + tauFF);
-  k = enable .* K;
-  b = enable .* C;
+  phiRef = phi0 + sum(phia .* cosn + phib .* sinn);
+  phidRef = omegaGait * sum(nh .* (phib .* cosn - phia .* sinn));
+  pd = K .* (thetaRef - theta) + C .* (omegaRef - omega);
+  w[1] = trunkEnable * stanceR;
+  w[2] = 0;
+  w[3] = 0;
+  w[4] = trunkEnable * stanceL;
+  w[5] = 0;
+  w[6] = 0;
+  share = max(1, w[1] + w[4]);
+  tauTrunk = kTrunk * (phiHAT - phiRef) + dTrunk * (phidHAT - phidRef);
+  swingPD = (1 - w[1]) * pd[1] + (1 - w[4]) * pd[4];
+  tau0 = enable .* ((1 .- w) .* pd + tauFF + w / share * (tauTrunk - swingPD));
+  k = enable .* (1 .- w) .* K;
+  b = enable .* (1 .- w) .* C;
   annotation(experiment(StopTime = 1.0));
 end JointController;

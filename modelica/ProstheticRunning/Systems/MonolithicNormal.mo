@@ -29,6 +29,10 @@ equation
   body.qd0 = body.qd;
   controller.theta = body.theta;
   controller.omega = body.omega;
+  controller.phiHAT = body.q[3];
+  controller.phidHAT = body.qd[3];
+  controller.loadR = body.grfR[2];
+  controller.loadL = body.grfL[2];
   residual.q = body.q;
   residual.qd = body.qd;
   body.res0 = residual.res0;
