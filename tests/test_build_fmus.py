@@ -311,6 +311,33 @@ def test_output_derivatives_match_finite_differences(test_fmus):
     pend.close()
 
 
+def test_output_derivatives_of_a_contact_force_are_finite_off_the_ground(test_fmus):
+    """d/dt of F = k pen^1.5 (1 - d vy) with pen = max(0, -y): 0 in flight (not 0 * inf = NaN from d sqrt(pen)),
+    equal to a finite difference in contact."""
+    run = CSRun(test_fmus("BuildTests.HuntCrossley"))
+    run.start()
+    t, seen = 0.0, {"flight": 0, "contact": 0}
+    for _ in range(200):
+        run.slave.doStep(t, 1e-3)
+        t += 1e-3
+        d = run.slave.getRealOutputDerivatives([run.vr["F"]], [1])[0]
+        assert np.isfinite(d), f"non-finite dF/dt at t={t:.3f}"
+        f0 = run.get(["F"])[0]
+        if f0 == 0.0:
+            assert d == 0.0
+            seen["flight"] += 1
+        elif f0 > 1.0:
+            saved = run.slave.getFMUstate()
+            run.slave.doStep(t, 1e-7)
+            fd = (run.get(["F"])[0] - f0) / 1e-7
+            run.slave.setFMUstate(saved)
+            run.slave.freeFMUstate(saved)
+            assert d == pytest.approx(fd, rel=1e-3, abs=1e-3)
+            seen["contact"] += 1
+    assert seen["flight"] > 10 and seen["contact"] > 10, seen
+    run.close()
+
+
 def test_model_exchange_interface(test_fmus):
     """The same binary as Model Exchange, integrated by FMPy's own CVode, agrees with the CS result."""
     from fmpy import simulate_fmu
