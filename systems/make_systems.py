@@ -75,7 +75,13 @@ def common_wiring(conns: list[SsdConnection], joints: list[int]) -> None:
     wire(conns, "body", vec("theta", 6), "controller", vec("theta", 6))
     wire(conns, "body", vec("omega", 6), "controller", vec("omega", 6))
     # trunk angle/rate and the feet's vertical loads: the controller's stance-hip trunk law and gait clock
-    wire(conns, "body", ["q[3]", "qd[3]", "grfR[2]", "grfL[2]"], "controller", ["phiHAT", "phidHAT", "loadR", "loadL"])
+    wire(
+        conns,
+        "body",
+        ["q[3]", "qd[3]", "grfR[2]", "grfL[2]"],
+        "controller",
+        ["phiHAT", "phidHAT", "loadR", "loadL"],
+    )
     wire(conns, "body", vec("q", 9), "residual", vec("q", 9))
     wire(conns, "body", vec("qd", 9), "residual", vec("qd", 9))
     for ch in ("res0", "kres", "bres"):

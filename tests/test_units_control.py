@@ -115,7 +115,15 @@ def test_trunk_law_acts_only_through_the_loaded_hips() -> None:
     om_g, ph0 = f.start("omegaGait"), f.start("phase")
     outs = expand("tau0", 6) + expand("k", 6) + expand("b", 6) + ["phiRef", "phidRef", "stanceR", "stanceL"]
     # (loadR, loadL): right stance, left stance, double stance, flight, partial loads
-    loads = [(900.0, 0.0), (0.0, 900.0), (700.0, 500.0), (0.0, 0.0), (30.0, 0.0), (60.0, 300.0), (-5.0, 119.0)]
+    loads = [
+        (900.0, 0.0),
+        (0.0, 900.0),
+        (700.0, 500.0),
+        (0.0, 0.0),
+        (30.0, 0.0),
+        (60.0, 300.0),
+        (-5.0, 119.0),
+    ]
     t = 0.0
     for i in range(35):
         dt = rng.uniform(0.001, 0.05)
@@ -124,7 +132,9 @@ def test_trunk_law_acts_only_through_the_loaded_hips() -> None:
         th, om = rng.normal(scale=0.5, size=6), rng.normal(scale=3.0, size=6)
         phi, phid = rng.normal(-0.2, 0.1), rng.normal(scale=1.0)
         lr, ll = loads[i % len(loads)]
-        s.setReal(f.refs(expand("theta", 6) + expand("omega", 6) + TRUNK_INPUTS), [*th, *om, phi, phid, lr, ll])
+        s.setReal(
+            f.refs(expand("theta", 6) + expand("omega", 6) + TRUNK_INPUTS), [*th, *om, phi, phid, lr, ll]
+        )
         o = np.array(s.getReal(f.refs(outs)))
         tau0, k, b, (phi_ref, phid_ref, w_r, w_l) = o[0:6], o[6:12], o[12:18], o[18:22]
         psi = om_g * t + ph0
@@ -146,7 +156,9 @@ def test_trunk_law_acts_only_through_the_loaded_hips() -> None:
         for j in (1, 2, 4, 5):
             assert tau0[j] == pytest.approx(pd[j] + ff[j], rel=1e-12, abs=1e-9)
         if (lr, ll) == (900.0, 0.0):  # right single stance: the whole trunk torque on the right hip
-            assert tau0[0] == pytest.approx(ff[0] + trunk - pd[3], rel=1e-12, abs=1e-9) and k[0] == b[0] == 0.0
+            assert (
+                tau0[0] == pytest.approx(ff[0] + trunk - pd[3], rel=1e-12, abs=1e-9) and k[0] == b[0] == 0.0
+            )
             assert tau0[3] == pytest.approx(pd[3] + ff[3], rel=1e-12, abs=1e-9) and k[3] == K[3]
         if lr <= 0.0 and ll <= 0.0:
             assert tau0 == pytest.approx(pd + ff, rel=1e-12, abs=1e-9) and list(k) == list(K)
@@ -176,13 +188,14 @@ def test_gait_clock_locks_to_the_stance_centres() -> None:
             s.doStep(currentCommunicationPoint=t, communicationStepSize=h)
             shift[i, c] = s.getReal(f.refs(["phaseShift"]))[0]
     last, before = shift[-n_cycle:].mean(0), shift[-2 * n_cycle : -n_cycle].mean(0)
-    for c, (offset, kp) in enumerate(cases[:2]):
+    for c, (offset, _kp) in enumerate(cases[:2]):
         # psi = omegaGait t + phase + phaseShift meets psiStanceR at the true stance centre: phaseShift -> -offset
         assert last[c] == pytest.approx(-offset, abs=0.03), f"offset {offset}: cycle mean {last[c]:.4f}"
         assert abs(last[c] - before[c]) < 3e-3, "not settled"
         assert np.ptp(shift[-n_cycle:, c]) < 0.1, "ripple within a stride"
     assert np.all(shift[:, 2] == 0.0)
     f.cleanup()
+
 
 def test_residual_unit_law_and_off_switch() -> None:
     """PD on hip forward velocity, height and HAT angle toward the Fourier reference; zero gains = zero output."""
