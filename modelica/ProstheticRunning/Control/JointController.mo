@@ -1,7 +1,9 @@
 within ProstheticRunning.Control;
 model JointController "PD tracking of order-6 Fourier joint references (Eq. 3), impedance-form channels, per-joint enable, optional stance-hip trunk control and phase-locked gait clock"
-  // Reference per joint j: thetaRef = a0[j] + sum_n (a[j,n] cos(n psi) + bcoef[j,n] sin(n psi)), psi = omegaGait*time + phase.
-  // Channel: tau0 = enable*(K*(thetaRef - theta) + C*(omegaRef - omega) + tauFF), k = enable*K, b = enable*C.
+  // Reference per joint j: thetaRef = a0[j] + sum_n (a[j,n] cos(n psi) + bcoef[j,n] sin(n psi)),
+  // psi = omegaGait*time + phase + phaseShift (phaseShift = 0 without phase-locking).
+  // Channel: tau0 = enable*((1 - w)*pd + tauFF + w/share*(tauTrunk - swingPD)), k = enable*(1 - w)*K, b = enable*(1 - w)*C,
+  // pd = K*(thetaRef - theta) + C*(omegaRef - omega); w = 0 (plain Eq. 3) except on a loaded hip with trunkEnable = 1.
   // The left-leg coefficients are supplied already shifted by half a cycle. Defaults: Hamner & Delp (2013) 3.0 m/s
   // mean running kinematics (stride 0.716 s) fitted to order 6 (docs/models.md); joint 3 (right ankle) is enabled,
   // set enable[3] = 0 to leave it to a prosthesis.
@@ -28,8 +30,8 @@ model JointController "PD tracking of order-6 Fourier joint references (Eq. 3), 
   parameter Real phi0(unit = "rad") = 0 "Trunk reference mean (phi_HAT, model convention: forward lean < 0)";
   parameter Real phia[6](each unit = "rad") = zeros(6) "Trunk reference cosine coefficients [harmonic]";
   parameter Real phib[6](each unit = "rad") = zeros(6) "Trunk reference sine coefficients [harmonic]";
-  parameter Real loadFull(unit = "N") = 100 "Vertical foot load above which the foot counts fully as stance";
-  parameter Real kPhase(unit = "1/s") = 0 "Phase-locking gain of the gait clock (cycles per second per unit error)";
+  parameter Real loadFull(unit = "N") = 100 "Vertical foot load above which the foot counts fully as stance (> 0)";
+  parameter Real kPhase(unit = "1/s") = 0 "Phase-locking gain of the gait clock (correction in cycles per second per unit stance weight and sin of the phase error)";
   parameter Real psiStanceR(unit = "rad") = 1.2252 "Gait phase psi at the middle of the right stance";
   parameter Real psiStanceL(unit = "rad") = 4.3668 "Gait phase psi at the middle of the left stance";
   input Real theta[6](each start = 0, each unit = "rad") "Joint angles, model convention";
