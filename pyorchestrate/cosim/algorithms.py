@@ -30,7 +30,9 @@ class Algorithm:
     #: input derivatives (interpolated inputs) can be passed on
     supports_input_derivatives = False
 
-    def order(self, units: Sequence[str], conns: Sequence[ConnectionTuple], is_ft: IsFeedthrough) -> list[str]:
+    def order(
+        self, units: Sequence[str], conns: Sequence[ConnectionTuple], is_ft: IsFeedthrough
+    ) -> list[str]:
         """The order in which units set inputs (and read feedthrough outputs) at a communication point."""
         return list(units)
 
@@ -44,7 +46,9 @@ class GaussSeidel(Algorithm):
     reads_in_exchange = True
     supports_input_derivatives = True
 
-    def order(self, units: Sequence[str], conns: Sequence[ConnectionTuple], is_ft: IsFeedthrough) -> list[str]:
+    def order(
+        self, units: Sequence[str], conns: Sequence[ConnectionTuple], is_ft: IsFeedthrough
+    ) -> list[str]:
         """Topological order of the direct-feedthrough graph; an algebraic loop is a UserError."""
         names = list(units)
         edges: dict[str, set[str]] = {n: set() for n in names}
@@ -75,7 +79,10 @@ class GaussSeidel(Algorithm):
             left = [n for n in names if n not in order]
             loop = [via[(a, b)] for a in left for b in edges[a] if b in left]
             raise UserError(
-                "algebraic loop between units " + ", ".join(left) + " through feedthrough outputs: " + "; ".join(loop)
+                "algebraic loop between units "
+                + ", ".join(left)
+                + " through feedthrough outputs: "
+                + "; ".join(loop)
             )
         return order
 

@@ -261,7 +261,9 @@ class Execution:
                     continue
                 v = s.interface.variables.get(var)
                 if v is None:
-                    problems.append(f"connection {su}.{sv} -> {du}.{dv}: unit '{unit}' has no variable '{var}'")
+                    problems.append(
+                        f"connection {su}.{sv} -> {du}.{dv}: unit '{unit}' has no variable '{var}'"
+                    )
                 elif v.causality != want:
                     problems.append(
                         f"connection {su}.{sv} -> {du}.{dv}: '{unit}.{var}' is {v.causality}, expected {want}"
@@ -303,7 +305,9 @@ class Execution:
 
         ops = [op(c) for c in plan.exchange] + [nat.Op(OP_REC, -1, [], [])] + [op(c) for c in plan.advance]
         try:
-            loop = nat.NativeLoop(handles, ops, plan.nslots, list(range(plan.nslots)), buf=values, dbuf=dvalues)
+            loop = nat.NativeLoop(
+                handles, ops, plan.nslots, list(range(plan.nslots)), buf=values, dbuf=dvalues
+            )
         except Exception:
             return None
         return loop
@@ -318,7 +322,11 @@ class Execution:
             src = values if c.kind == OP_SET else dvalues
             return (src, np.asarray(c.slots, dtype=np.intp), buf, *_raw(acc), sl, fname)
         a, b = c.slots[0], c.slots[-1] + 1
-        acc = sl.reader(c.names, values[a:b]) if c.kind == OP_GET else sl.derivative_reader(c.names, dvalues[a:b])
+        acc = (
+            sl.reader(c.names, values[a:b])
+            if c.kind == OP_GET
+            else sl.derivative_reader(c.names, dvalues[a:b])
+        )
         return (None, None, None, *_raw(acc), sl, fname)
 
     # ------------------------------------------------------------------------------------- run

@@ -179,5 +179,3 @@ class Recorder(Observer):
 
     def summary(self) -> dict:
         return {"recorded_samples": int(self.time.size), "record_interval_s": self.every * self.h}
-
-

@@ -157,7 +157,11 @@ def run_info(params: dict[str, float], amputation: str | None) -> RunInfo:
     slave = _slave(fmu_path(amputation))
     omega, phase = (
         float(params.get(k, d))
-        for k, d in zip(("controller.omegaGait", "controller.phase"), slave.get(["controller.omegaGait", "controller.phase"]), strict=True)
+        for k, d in zip(
+            ("controller.omegaGait", "controller.phase"),
+            slave.get(["controller.omegaGait", "controller.phase"]),
+            strict=True,
+        )
     )
     return RunInfo(
         body_weight_N=body_mass(params, amputation) * G,

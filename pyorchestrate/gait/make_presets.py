@@ -53,8 +53,7 @@ def main(only: list[str] | None = None) -> None:
                 amp
             ),  # learned and checked at this RK4 step (evaluate.DEFAULT_STEP)
             "learning": [
-                {k: h[k] for k in ("fell", "tracking_rms_deg", "residual", "grf_peak_bw")}
-                for h in hist
+                {k: h[k] for k in ("fell", "tracking_rms_deg", "residual", "grf_peak_bw")} for h in hist
             ],
             "check_15s": {k: v for k, v in check.items() if k != "strikes_right"},
             "parameters": p,

@@ -85,5 +85,3 @@ def _move_into_place(tmp: Path, out: Path) -> None:
         os.replace(old, out)  # put the previous result back
         raise
     shutil.rmtree(old, ignore_errors=True)
-
-

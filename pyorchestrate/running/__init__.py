@@ -8,4 +8,12 @@ from pyorchestrate.running.simulation import RunResult, Simulation, prosthetic_j
 from pyorchestrate.running.summary import GAIT_LOST_DEG, summarize
 from pyorchestrate.running.trajectory import RunInfo, Trajectory
 
-__all__ = ["GAIT_LOST_DEG", "RunInfo", "RunResult", "Simulation", "Trajectory", "prosthetic_joints", "summarize"]
+__all__ = [
+    "GAIT_LOST_DEG",
+    "RunInfo",
+    "RunResult",
+    "Simulation",
+    "Trajectory",
+    "prosthetic_joints",
+    "summarize",
+]

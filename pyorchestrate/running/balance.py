@@ -27,7 +27,10 @@ def impulse(
         return none
     duration = float(tt[-1] - tt[0])
     f_int = float(np.trapezoid(fy[sel], tt))
-    out: dict[str, float | None] = {"mean_vertical_force_bw": f_int / (bw * duration), "impulse_error_bw": None}
+    out: dict[str, float | None] = {
+        "mean_vertical_force_bw": f_int / (bw * duration),
+        "impulse_error_bw": None,
+    }
     if momentum_y is not None:
         p = momentum_y[sel]
         out["impulse_error_bw"] = (f_int - bw * duration - float(p[-1] - p[0])) / (bw * duration)

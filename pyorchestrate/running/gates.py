@@ -32,7 +32,13 @@ class Gate:
     group: str  # "fall", "contacts", "external help", "tracking", "ground force", "timing"
 
     def as_dict(self) -> dict[str, Any]:
-        return {"name": self.name, "value": self.value, "limit": self.limit, "pass": self.passed, "group": self.group}
+        return {
+            "name": self.name,
+            "value": self.value,
+            "limit": self.limit,
+            "pass": self.passed,
+            "group": self.group,
+        }
 
 
 def _get(s: Mapping, *path: str) -> Any:
@@ -58,7 +64,12 @@ def help_gates(s: Mapping) -> list[Gate]:
         _le("vertical residual peak [BW]", _get(res, "fy", "peak_bw"), VERTICAL_PEAK_BW, "external help"),
         _le("forward residual peak [BW]", _get(res, "fx", "peak_bw"), FORWARD_PEAK_BW, "external help"),
         _le("forward residual |mean| [BW]", _get(res, "fx", "mean_bw"), FORWARD_MEAN_BW, "external help"),
-        _le("net residual work [J/stride]", res.get("net_work_J_per_stride"), NET_WORK_J_PER_STRIDE, "external help"),
+        _le(
+            "net residual work [J/stride]",
+            res.get("net_work_J_per_stride"),
+            NET_WORK_J_PER_STRIDE,
+            "external help",
+        ),
     ]
 
 
@@ -68,7 +79,15 @@ def basic_gates(s: Mapping) -> list[Gate]:
     dc = s.get("double_contacts")
     if dc is not None:
         gates.append(Gate("double contacts", float(dc), 0, dc == 0, "contacts"))
-    gates.append(Gate("legs on the gait (tracking <= 10 deg)", _get(s, "tracking_rms_deg", "overall"), 10.0, not s.get("gait_lost"), "tracking"))
+    gates.append(
+        Gate(
+            "legs on the gait (tracking <= 10 deg)",
+            _get(s, "tracking_rms_deg", "overall"),
+            10.0,
+            not s.get("gait_lost"),
+            "tracking",
+        )
+    )
     return gates
 
 
@@ -77,7 +96,9 @@ def verdict(s: Mapping) -> dict[str, Any]:
     failed = [g for g in basic_gates(s) + help_gates(s) if not g.passed]
     return {
         "gait_verdict": "failed" if failed else "passed",
-        "gait_failures": [f"{g.name}: {g.value if g.value is not None else 'n/a'} (limit {g.limit})" for g in failed],
+        "gait_failures": [
+            f"{g.name}: {g.value if g.value is not None else 'n/a'} (limit {g.limit})" for g in failed
+        ],
     }
 
 
@@ -88,9 +109,31 @@ def all_gates(s: Mapping, data: Mapping | None = None, min_strides: int = MIN_ST
     gates.append(_ge("strides", s.get("strides"), min_strides, "contacts"))
     for side in ("right", "left"):
         cps = _get(s, "contacts_per_stride", side)
-        gates.append(Gate(f"contacts per stride, {side}", cps, 1.0, cps is not None and abs(cps - 1.0) <= 0.1, "contacts"))
-    gates.append(_le("tracking RMS, clock-aligned [deg]", _get(s, "tracking_rms_deg", "overall"), TRACKING_RMS_DEG, "tracking"))
-    gates.append(_le("tracking RMS, strike-aligned [deg]", _get(s, "tracking_rms_strike_deg", "overall"), TRACKING_RMS_DEG, "tracking"))
+        gates.append(
+            Gate(
+                f"contacts per stride, {side}",
+                cps,
+                1.0,
+                cps is not None and abs(cps - 1.0) <= 0.1,
+                "contacts",
+            )
+        )
+    gates.append(
+        _le(
+            "tracking RMS, clock-aligned [deg]",
+            _get(s, "tracking_rms_deg", "overall"),
+            TRACKING_RMS_DEG,
+            "tracking",
+        )
+    )
+    gates.append(
+        _le(
+            "tracking RMS, strike-aligned [deg]",
+            _get(s, "tracking_rms_strike_deg", "overall"),
+            TRACKING_RMS_DEG,
+            "tracking",
+        )
+    )
     gates += help_gates(s)
     if data:
         gates += data_gates(s, data)
@@ -104,7 +147,9 @@ def _ge(name: str, value, limit: float, group: str) -> Gate:
 
 def _within(name: str, value, mean: float, sd: float, k: float, group: str) -> Gate:
     ok = value is not None and abs(value - mean) <= k * sd
-    return Gate(name, None if value is None else float(value), f"{mean:.3g} ± {k:g}×{sd:.3g}", bool(ok), group)
+    return Gate(
+        name, None if value is None else float(value), f"{mean:.3g} ± {k:g}×{sd:.3g}", bool(ok), group
+    )
 
 
 def data_gates(s: Mapping, data: Mapping) -> list[Gate]:
@@ -120,11 +165,40 @@ def data_gates(s: Mapping, data: Mapping) -> list[Gate]:
             frac = band_fraction(st["stance_curve_bw"], data["vgrf_stance_mean"], data["vgrf_stance_sd"], 2.0)
             gates.append(_ge(f"vGRF inside ±2 SD, {side} [fraction of stance]", frac, 0.8, "ground force"))
         if "vgrf_peak_mean" in data:
-            gates.append(_within(f"vGRF peak, {side} [BW]", st.get("stance_peak_bw"), data["vgrf_peak_mean"], data["vgrf_peak_sd"], 2.0, "ground force"))
+            gates.append(
+                _within(
+                    f"vGRF peak, {side} [BW]",
+                    st.get("stance_peak_bw"),
+                    data["vgrf_peak_mean"],
+                    data["vgrf_peak_sd"],
+                    2.0,
+                    "ground force",
+                )
+            )
         if "toe_off_pct_mean" in data:
-            gates.append(_within(f"toe-off, {side} [% of stride]", st.get("toe_off_pct"), data["toe_off_pct_mean"], data["toe_off_pct_sd"], 2.0, "timing"))
+            gates.append(
+                _within(
+                    f"toe-off, {side} [% of stride]",
+                    st.get("toe_off_pct"),
+                    data["toe_off_pct_mean"],
+                    data["toe_off_pct_sd"],
+                    2.0,
+                    "timing",
+                )
+            )
         if "stride_time_mean" in data:
-            gates.append(_within(f"stride time, {side} [s]", st.get("stride_time_s"), data["stride_time_mean"], data["stride_time_sd"], 1.0, "timing"))
+            gates.append(
+                _within(
+                    f"stride time, {side} [s]",
+                    st.get("stride_time_s"),
+                    data["stride_time_mean"],
+                    data["stride_time_sd"],
+                    1.0,
+                    "timing",
+                )
+            )
     if "angles_within_1sd" in data:
-        gates.append(_ge("angles inside ±1 SD [fraction of the cycle]", data["angles_within_1sd"], 0.8, "tracking"))
+        gates.append(
+            _ge("angles inside ±1 SD [fraction of the cycle]", data["angles_within_1sd"], 0.8, "tracking")
+        )
     return gates

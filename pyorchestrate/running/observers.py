@@ -17,8 +17,11 @@ class TrajectoryObserver(Observer):
 
     name = "running"
 
-    def __init__(self, body: str = "body", controller: str = "controller", hat_ref: str = "residual.phiRef"):
-        self.body, self.controller, self.hat_ref = body, controller, hat_ref
+    def __init__(self, body: str = "body", controller: str = "controller", hat_ref: str | None = None):
+        """`hat_ref`: the HAT reference variable; None = the controller's `phiRef` when its trunk law is
+        on (`trunkEnable` = 1), else the residual unit's `phiRef`."""
+        self.body, self.controller, self.hat_ref_option = body, controller, hat_ref
+        self.hat_ref = hat_ref or "residual.phiRef"
         self.names: list[str] = []
         self.trajectory: Trajectory | None = None
         self.params: dict[str, float] = {}
@@ -26,10 +29,13 @@ class TrajectoryObserver(Observer):
     def variables(self, has) -> Sequence[str]:
         groups = channel_names(self.body, self.controller, self.hat_ref)
         self.names = [n for names in groups.values() if names and all(has(v) for v in names) for n in names]
+        own = f"{self.controller}.phiRef"
+        if self.hat_ref_option is None and has(own) and has(f"{self.controller}.trunkEnable"):
+            self.names.append(own)
         return self.names
 
     #: parameters read at start (when the system has them): the gait clock and the body's masses
-    PARAMETERS = ("controller.omegaGait", "controller.phase", "residual.vRef")
+    PARAMETERS = ("controller.omegaGait", "controller.phase", "controller.trunkEnable", "residual.vRef")
 
     def start(self, ctx: ObserverContext) -> None:
         from pyorchestrate.running.trajectory import BODY_MASSES
@@ -60,8 +66,15 @@ class TrajectoryObserver(Observer):
     def finish(self, n: int, t: float, values: np.ndarray) -> None:
         tt, d = self._t[: self._k], self._d[: self._k]
         cols = {name: d[:, j] for j, name in enumerate(self.names)}
+        hat_ref = self.hat_ref
+        if (
+            f"{self.controller}.phiRef" in cols
+            and self.params.get(f"{self.controller}.trunkEnable", 0.0) > 0.5
+        ):
+            hat_ref = f"{self.controller}.phiRef"
+        self.hat_ref_used = hat_ref if hat_ref in cols else None
         if f"{self.body}.q[1]" in cols and self._k:
-            self.trajectory = Trajectory.from_columns(tt, cols.get, self.body, self.controller, self.hat_ref)
+            self.trajectory = Trajectory.from_columns(tt, cols.get, self.body, self.controller, hat_ref)
 
 
 class FallDetector(Observer):
@@ -113,7 +126,9 @@ class FallDetector(Observer):
         if self.threshold is None:
             self.threshold = self.rule.threshold(float(rows[0, self.iy]))
         i = self.rule.first(rows[:, self.iy], rows[:, self.iphi], self.threshold)
-        return None if i is None else self._fire(float(t[i]), float(rows[i, self.iy]), float(rows[i, self.iphi]))
+        return (
+            None if i is None else self._fire(float(t[i]), float(rows[i, self.iy]), float(rows[i, self.iphi]))
+        )
 
     def summary(self) -> dict:
         return {"fell": self.fell, "fall_time": self.fall_time, "fall_reason": self.fall_reason}

@@ -16,17 +16,39 @@ class Key:
 
 
 SUMMARY: dict[str, Key] = {
-    "status": Key("run", "", "how the run ended: completed, fell (stopped by the fall rule), failed (FMI error)"),
-    "gait_verdict": Key("gait", "", "passed, or failed when it fell, stuttered, left the gait or needed external help"),
+    "status": Key(
+        "run", "", "how the run ended: completed, fell (stopped by the fall rule), failed (FMI error)"
+    ),
+    "gait_verdict": Key(
+        "gait", "", "passed, or failed when it fell, stuttered, left the gait or needed external help"
+    ),
     "strides": Key("strides", "", "completed right strides (right strikes − 1)"),
     "strides_left": Key("strides, left", "", "completed left strides"),
-    "double_contacts": Key("double contacts", "", "strides shorter than 3/4 of the gait cycle plus non-alternating strikes"),
-    "tracking_rms_deg.overall": Key("tracking RMS, clock-aligned", "deg", "7 segment angles against the controller's reference at the same time (Eq. 4), strides after the first"),
-    "tracking_rms_strike_deg.overall": Key("tracking RMS, strike-aligned", "deg", "each stride normalised strike to strike against the reference at the same % of the cycle"),
-    "ankle_rms_deg": Key("prosthetic ankle RMS", "deg", "prosthetic ankle against the normal ankle reference (Eq. 7)"),
-    "foot_strike_phase_pct": Key("right strike vs data", "% cycle", "mean phase of right strikes against the data's (+ late)"),
-    "foot_strike_phase_pct_left": Key("left strike vs data", "% cycle", "mean phase of left strikes against the data's 50 % (+ late)"),
-    "residual.fx.peak_bw": Key("forward residual peak", "%BW", "pelvis residual force x, peak |F|, strides after the first"),
+    "double_contacts": Key(
+        "double contacts", "", "strides shorter than 3/4 of the gait cycle plus non-alternating strikes"
+    ),
+    "tracking_rms_deg.overall": Key(
+        "tracking RMS, clock-aligned",
+        "deg",
+        "7 segment angles against the controller's reference at the same time (Eq. 4), strides after the first",
+    ),
+    "tracking_rms_strike_deg.overall": Key(
+        "tracking RMS, strike-aligned",
+        "deg",
+        "each stride normalised strike to strike against the reference at the same % of the cycle",
+    ),
+    "ankle_rms_deg": Key(
+        "prosthetic ankle RMS", "deg", "prosthetic ankle against the normal ankle reference (Eq. 7)"
+    ),
+    "foot_strike_phase_pct": Key(
+        "right strike vs data", "% cycle", "mean phase of right strikes against the data's (+ late)"
+    ),
+    "foot_strike_phase_pct_left": Key(
+        "left strike vs data", "% cycle", "mean phase of left strikes against the data's 50 % (+ late)"
+    ),
+    "residual.fx.peak_bw": Key(
+        "forward residual peak", "%BW", "pelvis residual force x, peak |F|, strides after the first"
+    ),
     "residual.fx.mean_bw": Key("forward residual mean", "%BW", "pelvis residual force x, time mean"),
     "residual.fx.work_J_per_stride": Key("forward residual work", "J/stride", "∫ Fx·ẋ_hip dt per stride"),
     "residual.fy.peak_bw": Key("vertical residual peak", "%BW", "pelvis residual force y, peak |F|"),
@@ -35,14 +57,22 @@ SUMMARY: dict[str, Key] = {
     "residual.mz.peak": Key("HAT residual moment peak", "N.m", "residual moment on the HAT, peak |M|"),
     "residual.mz.mean": Key("HAT residual moment mean", "N.m", "residual moment on the HAT, time mean"),
     "residual.mz.work_J_per_stride": Key("HAT residual moment work", "J/stride", "∫ M·φ̇_HAT dt per stride"),
-    "residual.net_work_J_per_stride": Key("net residual work", "J/stride", "sum of the three channels' work per stride"),
-    "residual_peak_bw": Key("residual force peak (whole run)", "%BW", "resultant |(Fx, Fy)| peak including start-up"),
+    "residual.net_work_J_per_stride": Key(
+        "net residual work", "J/stride", "sum of the three channels' work per stride"
+    ),
+    "residual_peak_bw": Key(
+        "residual force peak (whole run)", "%BW", "resultant |(Fx, Fy)| peak including start-up"
+    ),
     "grf_peak_bw": Key("vGRF peak", "BW", "largest vertical ground force of either foot"),
     "stance_right.stance_time_s": Key("stance time, right", "s", "mean duration of complete right stances"),
     "stance_right.toe_off_pct": Key("toe-off, right", "% stride", "right stance time over stride time"),
-    "stance_right.humps": Key("vGRF humps per stance, right", "", "maxima of the stance's vertical force (a runner: 1)"),
+    "stance_right.humps": Key(
+        "vGRF humps per stance, right", "", "maxima of the stance's vertical force (a runner: 1)"
+    ),
     "stance_left.toe_off_pct": Key("toe-off, left", "% stride", "left stance time over stride time"),
-    "impulse_error_bw": Key("impulse error", "BW·T", "(vertical impulse − momentum change) / (BW × time) over whole strides"),
+    "impulse_error_bw": Key(
+        "impulse error", "BW·T", "(vertical impulse − momentum change) / (BW × time) over whole strides"
+    ),
     "mean_speed_ms": Key("mean speed", "m/s", "mean forward hip velocity over whole strides"),
     "realtime_factor": Key("speed", "× real time", "simulated time over wall time"),
 }

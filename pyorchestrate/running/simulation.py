@@ -56,7 +56,9 @@ class Simulation(CoSimulation):
     start (the metrics window), hat_ref (the HAT reference variable), reference (t → 7 segment angles).
     """
 
-    def __init__(self, system, overrides: Mapping[str, float] | None = None, *, metrics: Mapping | None = None, **kw):
+    def __init__(
+        self, system, overrides: Mapping[str, float] | None = None, *, metrics: Mapping | None = None, **kw
+    ):
         super().__init__(system, overrides, **kw)
         self.metrics = dict(metrics or {})
         unknown = [k for k in self.metrics if k not in FALL_OPTIONS + WINDOW_OPTIONS + TRACKING_OPTIONS]
@@ -65,7 +67,7 @@ class Simulation(CoSimulation):
 
     def observers(self) -> list[Observer]:
         fall = FallRule(**{k: self.metrics[k] for k in FALL_OPTIONS if k in self.metrics})
-        return [TrajectoryObserver(hat_ref=self.metrics.get("hat_ref", "residual.phiRef")), FallDetector(rule=fall)]
+        return [TrajectoryObserver(hat_ref=self.metrics.get("hat_ref")), FallDetector(rule=fall)]
 
     def summarize(self, summary: dict, observers: Sequence[Observer]) -> None:
         traj = next((o for o in observers if isinstance(o, TrajectoryObserver)), None)
@@ -75,7 +77,10 @@ class Simulation(CoSimulation):
             return
         info = run_info(self.system, traj.params, self.metrics)
         summary.update(summarize(traj.trajectory, info))
-        summary["amputation"] = {3: "right", 6: "left"}.get(info.prosthetic_joints[0]) if info.prosthetic_joints else None
+        summary["hat_reference"] = traj.hat_ref_used
+        summary["amputation"] = (
+            {3: "right", 6: "left"}.get(info.prosthetic_joints[0]) if info.prosthetic_joints else None
+        )
         summary["speed"] = traj.params.get("residual.vRef")
         if summary["status"] == "stopped" and summary.get("fell"):
             summary["status"] = "fell"

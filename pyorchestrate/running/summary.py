@@ -111,9 +111,13 @@ def summarize(tr: Trajectory, info: RunInfo) -> dict:
     if tr.grf_r is not None and tr.grf_l is not None:
         out.update(grf.peaks(tr.grf_r, tr.grf_l, bw))
         if st is not None:
-            out["stance_right"] = grf.stance_timing(t, tr.grf_r[:, 1], st.stances_right, st.right, bw, t_start)
+            out["stance_right"] = grf.stance_timing(
+                t, tr.grf_r[:, 1], st.stances_right, st.right, bw, t_start
+            )
             if tr.contact_l is not None:
-                out["stance_left"] = grf.stance_timing(t, tr.grf_l[:, 1], st.stances_left, st.left, bw, t_start)
+                out["stance_left"] = grf.stance_timing(
+                    t, tr.grf_l[:, 1], st.stances_left, st.left, bw, t_start
+                )
         fy = tr.grf_r[:, 1] + tr.grf_l[:, 1] + (tr.res[:, 1] if tr.res is not None else 0.0)
         out.update(balance.impulse(t, fy, tr.momentum[:, 1] if tr.momentum is not None else None, bw, window))
     else:
