@@ -11,17 +11,11 @@ the new one, never a mixture; an existing DIR is only replaced with --force.
 from __future__ import annotations
 
 import argparse
-import datetime
-import json
 import math
-import os
-import shutil
 import sys
-import tempfile
 from pathlib import Path
 
 from pyorchestrate.errors import UserError
-from pyorchestrate.provenance import versions
 
 
 def register(sub: argparse._SubParsersAction) -> None:
