@@ -214,26 +214,6 @@ def write_report(
     return out
 
 
-#: the summary.json numbers shown first in a run report, in this order
-SUMMARY_KEYS = (
-    "status",
-    "strides",
-    "fell",
-    "fall_time",
-    "fall_reason",
-    "tracking_rms_deg",
-    "ankle_rms_deg",
-    "residual_peak_N",
-    "residual_rms_N",
-    "residual_peak_bw",
-    "grf_peak_bw",
-    "end_time",
-    "step",
-    "wall_time_s",
-    "realtime_factor",
-)
-
-
 def run_report(result_dir: str | Path, out_html: str | Path | None = None, *, gif: bool = True) -> Path:
     """Figures (run_figures) and a one-page report of a result directory (default result_dir/report.html)."""
     from pyorchestrate.report.figures import FIGURES, read_index, run_figures
@@ -243,11 +223,15 @@ def run_report(result_dir: str | Path, out_html: str | Path | None = None, *, gi
     run_figures(run.path, gif=gif)
     index = {e["file"]: e for e in read_index(run.path)}
     summary = run.summary
-    metrics = {k: summary[k] for k in SUMMARY_KEYS if k in summary}
-    nested = {k: v for k, v in metrics.items() if isinstance(v, Mapping)}
-    flat = {k: v for k, v in metrics.items() if not isinstance(v, Mapping)}
+    from pyorchestrate.running.schema import rows
+
+    flat = dict(rows(summary))
+    if summary.get("gait_failures"):
+        flat["gait failures"] = "; ".join(summary["gait_failures"])
     tables: list[Table] = [Table("", flat)] if flat else []
-    tables += [Table(k, v) for k, v in nested.items()]
+    for k in ("tracking_rms_deg", "tracking_rms_strike_deg"):
+        if isinstance(summary.get(k), Mapping):
+            tables.append(Table(k.replace("_", " ").replace(" deg", " [deg]"), summary[k]))
     text = (
         f"System {summary.get('system', '?')}, speed {run.speed:g} m/s, "
         f"{'amputation: ' + run.amputation if run.amputation else 'no amputation'}, body mass {run.body_mass:.1f} kg. "

@@ -83,7 +83,8 @@ def _pairs(items: list[str], what: str, example: str) -> list[tuple[str, str]]:
 
 
 def prepare(args: argparse.Namespace):
-    """Load and check everything the user gave (no simulation yet): returns (Simulation, stop, out)."""
+    """Load and check everything the user gave (no simulation yet): returns (Simulation, stop, out,
+    time-series inputs)."""
     from pyorchestrate.cosim.execution import step_count
     from pyorchestrate.cosim.system import System
     from pyorchestrate.running import Simulation
@@ -139,52 +140,59 @@ def prepare(args: argparse.Namespace):
         record_interval=args.record_interval,
         input_derivatives=not args.no_input_derivatives,
     )
-    sim.cli_inputs = inputs
-    return sim, stop, out
+    return sim, stop, out, inputs
 
 
 def run(args: argparse.Namespace) -> int:
     from pyorchestrate.report.rundir import write_run_dir
 
-    sim, stop, out = prepare(args)
+    sim, stop, out, inputs = prepare(args)
     with sim:
-        result = sim.run(stop, args.step, manipulators=sim.cli_inputs)
+        result = sim.run(stop, args.step, manipulators=inputs)
     extra = {
         "command": ["pyorchestrate", "run", *sys.argv[2:]] if sys.argv[1:2] == ["run"] else None,
         "inputs": [str(Path(p).resolve()) for p in args.input],
     }
     summary = write_run_dir(result, out, figures=not args.no_figures, extra=extra)
-    _print_summary(summary, out)
-    if summary.get("gait_lost"):
-        print(
-            f"warning: the legs left the gait (tracking RMS {summary['tracking_rms_deg']['overall']:.1f} deg); "
-            "the metrics describe a broken gait",
-            file=sys.stderr,
-        )
+    print_summary(summary, out)
     if summary["status"] == "failed":
         print(f"error: run failed: {summary['error']}", file=sys.stderr)
         return 1
     return 0
 
 
-def _fmt(x, spec: str = ".3g") -> str:
-    return "n/a" if x is None else format(x, spec)
+#: the summary lines the CLI prints (labels and units from pyorchestrate.running.schema)
+CLI_KEYS = [
+    "strides",
+    "double_contacts",
+    "tracking_rms_deg.overall",
+    "tracking_rms_strike_deg.overall",
+    "ankle_rms_deg",
+    "residual.fx.peak_bw",
+    "residual.fx.mean_bw",
+    "residual.fy.peak_bw",
+    "residual.mz.peak",
+    "residual.net_work_J_per_stride",
+    "grf_peak_bw",
+    "stance_right.toe_off_pct",
+    "stance_right.humps",
+]
 
 
-def _print_summary(s: dict, out: Path) -> None:
-    track = s.get("tracking_rms_deg") or {}
-    lines = [
-        f"{s['system']}: {s['status']} at t={s['end_time']:.3f} s"
-        + (f" (fell: {s['fall_reason']})" if s.get("fell") else ""),
-        f"  strides {_fmt(s.get('strides'), 'd') if s.get('strides') is not None else 'n/a'}, "
-        f"tracking RMS {_fmt(track.get('overall'))} deg"
-        + (
-            f", prosthetic ankle RMS {_fmt(s.get('ankle_rms_deg'))} deg"
-            if s.get("ankle_rms_deg") is not None
-            else ""
-        ),
-        f"  residual peak {_fmt(s.get('residual_peak_N'))} N ({_fmt(100 * s['residual_peak_bw'] if s.get('residual_peak_bw') is not None else None)} % BW), "
-        f"RMS {_fmt(s.get('residual_rms_N'))} N; vGRF peak {_fmt(s.get('grf_peak_bw'))} BW",
-        f"  wall {s['wall_time_s']:.2f} s, {_fmt(s.get('realtime_factor'))}x real time -> {out}/",
-    ]
+def print_summary(s: dict, out: Path | None = None) -> None:
+    """The run's status, gait verdict and main metrics, one labelled value per line."""
+    from pyorchestrate.running.schema import lookup, rows
+
+    head = f"{s['system']}: run {s['status']} at t={s['end_time']:.3f} s" + (
+        f" (fell: {s['fall_reason']})" if s.get("fell") else ""
+    )
+    verdict = s.get("gait_verdict")
+    if verdict == "failed":
+        head += "; gait FAILED: " + "; ".join(s.get("gait_failures") or [])
+    elif verdict:
+        head += "; gait passed"
+    keys = [k for k in CLI_KEYS if lookup(s, k) is not None]
+    lines = [head, *(f"  {label}: {value}" for label, value in rows(s, keys))]
+    rt = s.get("realtime_factor")
+    lines.append(f"  wall {s['wall_time_s']:.2f} s, {rt:.3g}x real time" + (f" -> {out}/" if out else ""))
     print("\n".join(lines))

@@ -7,7 +7,7 @@ import numpy as np
 
 N_POINTS = 101  # 0, 1, ..., 100 % like the reference data
 #: a dip between two maxima deeper than this (BW) makes them two humps
-HUMP_DIP_BW = 0.3
+HUMP_DIP_BW = 0.15
 
 
 def peaks(grf_r: np.ndarray, grf_l: np.ndarray, bw: float | None) -> dict:
