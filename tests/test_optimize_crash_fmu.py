@@ -45,7 +45,7 @@ def crashing_fmu(tmp: Path) -> Path:
     assert text.count(hook) == 1
     src.write_text(text.replace(hook, crash + hook))
     compile_shared(
-        work / "sources", ["fmi2cs.c", "CrashProbe_model.c"], work / "binaries" / "linux64" / "CrashProbe.so"
+        work / "sources", ["fmi2cs.c", "solvers.c", "CrashProbe_model.c"], work / "binaries" / "linux64" / "CrashProbe.so"
     )
     out = tmp / "CrashProbeSegfault.fmu"
     with zipfile.ZipFile(out, "w") as z:

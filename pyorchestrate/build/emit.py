@@ -83,7 +83,7 @@ static const char *const VAR_NAMES[] = {_cstr(var_names(ode))};
 #endif
 """
     (srcdir / "model_config.h").write_text(cfg)
-    return ["fmi2cs.c", ident + "_model.c"]
+    return ["fmi2cs.c", "solvers.c", ident + "_model.c"]
 
 
 def model_description(

@@ -38,8 +38,12 @@ MODEL_CFLAGS = [
 RESIDUAL_LIMIT = 1e-9
 
 
-def wrapper_source() -> Path:
-    return Path(str(resources.files("pyorchestrate.build") / "c" / "fmi2cs.c"))
+#: the generic wrapper: FMI glue (fmi2cs.c) and the integrators it calls (solvers.c, solvers.h)
+WRAPPER_FILES = ("fmi2cs.c", "solvers.c", "solvers.h")
+
+
+def wrapper_source(name: str = "fmi2cs.c") -> Path:
+    return Path(str(resources.files("pyorchestrate.build") / "c" / name))
 
 
 def fmi_headers() -> Path:
@@ -95,7 +99,8 @@ def build_fmu(
         bindir = work / "binaries" / "linux64"
         srcdir.mkdir(parents=True)
         bindir.mkdir(parents=True)
-        shutil.copy(wrapper_source(), srcdir / "fmi2cs.c")
+        for name in WRAPPER_FILES:
+            shutil.copy(wrapper_source(name), srcdir / name)
         c_files = emit.write_c(ode, ident, srcdir, guid, step)
         sources_listed = c_files
         (work / "modelDescription.xml").write_text(

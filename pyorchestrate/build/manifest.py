@@ -64,7 +64,7 @@ def read_manifest(path: Path) -> list[Entry]:
 def _converter_hash() -> str:
     h = hashlib.sha256()
     here = Path(__file__).parent
-    for p in sorted(here.glob("*.py")) + sorted((here / "c").glob("*.c")):
+    for p in sorted(here.glob("*.py")) + sorted((here / "c").glob("*.[ch]")):
         h.update(p.name.encode())
         h.update(p.read_bytes())
     h.update(f"pymoca {pymoca.__version__} casadi {casadi.__version__}".encode())
