@@ -90,7 +90,7 @@ def test_amputee_runs(amputee: dict[str, float]) -> None:
 
 
 def test_amputee_default_step_is_honest(amputee: dict[str, float]) -> None:
-    """DESIGN §5: at the default internal step the sampled external impulse equals the momentum change.
+    """At the default internal step the sampled external impulse equals the momentum change.
 
     At 1e-4 s the light prosthetic foot's contact-damping mode is outside RK4's stability bound and the
     sampled forces miss 25 % of the stride impulse (measured -0.25 BW; 2.5e-5 s: < 1e-5, docs/gait.md).

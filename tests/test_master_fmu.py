@@ -1,5 +1,5 @@
 """FmuSlave and the master on real FMUs: small ones built here with the project builder, and the shipped
-systems against their monolithic oracles (DESIGN §2, issue 5 check 6)."""
+systems against their monolithic oracles."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""A worker whose FMU segfaults on some parameter values does not stop the GA (issue 6): the FMU is built
+"""A worker whose FMU segfaults on some parameter values does not stop the GA: the FMU is built
 for the test by the project's builder, with a crash patched into its (shipped) wrapper source."""
 
 from __future__ import annotations
@@ -45,7 +45,9 @@ def crashing_fmu(tmp: Path) -> Path:
     assert text.count(hook) == 1
     src.write_text(text.replace(hook, crash + hook))
     compile_shared(
-        work / "sources", ["fmi2cs.c", "solvers.c", "CrashProbe_model.c"], work / "binaries" / "linux64" / "CrashProbe.so"
+        work / "sources",
+        ["fmi2cs.c", "solvers.c", "CrashProbe_model.c"],
+        work / "binaries" / "linux64" / "CrashProbe.so",
     )
     out = tmp / "CrashProbeSegfault.fmu"
     with zipfile.ZipFile(out, "w") as z:

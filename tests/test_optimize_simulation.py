@@ -63,7 +63,7 @@ def test_bad_names_and_missing_system_fail_before_any_run(tmp_path: Path) -> Non
     with pytest.raises(UserError, match=r"t\.toml: controller\.Q\[1\]") as err:
         make_task(parse_scenario(bad, tmp_path / "t.toml"))
     assert "\n" not in str(err.value)
-    with pytest.raises(UserError, match="speed: objective 'summary' does not use it"):
+    with pytest.raises(UserError, match="speed: unknown key"):
         make_task(
             parse_scenario(
                 SCEN.replace("stop_time = 0.4", "stop_time = 0.4\nspeed = 3.0"), tmp_path / "t.toml"

@@ -5,14 +5,14 @@ that take the same value (symmetric left/right legs). Every mistake in a file ra
 `UserError` that names the file, the key and what was expected.
 
     name = "normal_gains"
-    system = "../systems/normal_running.ssd"      # relative to this file
+    system = "../systems/normal.ssd"              # relative to this file
     stop_time = 8.0
     step_size = 0.001
 
     [objective]
-    name = "tracking"                             # see pyorchestrate.optimize.objectives
+    name = "summary"                              # see pyorchestrate.optimize.objectives
     penalty = 1.0e6                               # objective value of a failed/crashed evaluation
-    weights = { residual = 1.0e-4, fall = 100.0 }
+    weights = { eq4_integral_rad2s = 1.0, residual_rms_N = 1.0e-3, time_lost_s = 100.0 }
 
     [parameters]                                  # fixed overrides, not optimised
     "residual.by" = 200.0
@@ -53,9 +53,6 @@ _TOP_KEYS = {
     "name",
     "description",
     "system",
-    "subject",
-    "speed",
-    "reference",
     "stop_time",
     "step_size",
     "objective",
@@ -118,9 +115,6 @@ class Scenario:
     path: Path | None = None
     description: str = ""
     system: Path | None = None
-    subject: str | None = None
-    speed: float | None = None
-    reference: str | None = None
     penalty: float = 1.0e6
     weights: dict[str, float] = field(default_factory=dict)
     options: dict[str, Any] = field(default_factory=dict)
@@ -181,9 +175,6 @@ class Scenario:
         """sha256 of everything that changes what one evaluation returns (not the algorithm settings)."""
         doc = {
             "system": str(self.system) if self.system else None,
-            "subject": self.subject,
-            "speed": self.speed,
-            "reference": self.reference,
             "stop_time": self.stop_time,
             "step_size": self.step_size,
             "objective": self.objective,
@@ -302,9 +293,6 @@ def parse_scenario(text: str, path: str | Path = "<scenario>") -> Scenario:
     step_size = ctx.number(doc, "step_size", "", default=1e-3, positive=True)
     if step_size > stop_time:
         raise ctx.fail("step_size", f"expected a step <= stop_time ({stop_time}), got {step_size}")
-    speed = ctx.number(doc, "speed", "", default=None, positive=True)
-    subject = ctx.string(doc, "subject", "", default=None)
-    reference = ctx.string(doc, "reference", "", default=None)
     system_s = ctx.string(doc, "system", "", default=None)
 
     # [objective]
@@ -378,9 +366,6 @@ def parse_scenario(text: str, path: str | Path = "<scenario>") -> Scenario:
         variables=tuple(variables),
         path=real_path,
         description=description,
-        subject=subject,
-        speed=speed,
-        reference=reference,
         penalty=penalty,
         weights=weights,
         options=options,

@@ -48,26 +48,19 @@ def lookup(summary: dict[str, Any], key: str) -> Any:
 class SimulationTask(ScenarioTask):
     """Runs the scenario's system (stop_time, step_size) with the parameter overrides of x.
 
-    Options: `metrics` (passed to the master's default observers, e.g. fall-detection thresholds) and
+    Options: `metrics` (the running layer's metric options, e.g. fall-rule thresholds) and
     `replace` ({unit = "path/to/other.fmu"}, swapped after an interface check). Subclasses implement
     `score(summary) -> float`; the info dict of each evaluation is the run's summary (minus bulky keys).
     """
 
     transient = ("sim",)
     OPTIONS = frozenset({"metrics", "replace"})
-    USES: frozenset[str] = frozenset()  # which of subject / speed / reference a subclass interprets
 
     def __init__(self, scenario: Scenario) -> None:
         super().__init__(scenario)
         where = scenario.path or "<scenario>"
         if scenario.system is None:
             raise UserError(f"{where}: system: objective {scenario.objective!r} needs a system (.ssd file)")
-        for field in ("subject", "speed", "reference"):
-            if getattr(scenario, field) is not None and field not in self.USES:
-                raise UserError(
-                    f"{where}: {field}: objective {scenario.objective!r} does not use it (the system's "
-                    f"parameter sets define subject and reference); remove it"
-                )
         for k in scenario.options:
             if k not in self.OPTIONS:
                 raise UserError(

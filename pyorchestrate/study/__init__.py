@@ -411,7 +411,7 @@ def write_study_report(out: Path, study: dict) -> Path:
         Section("Amputee running (Figs. 5-8, GRF, residuals, torques)", "", figures=figs("runs/amputee")),
         Section(
             "Validity gates",
-            "Each optimised result re-run at half the internal step over a longer horizon (DESIGN §5: a GA "
+            "Each optimised result re-run at half the internal step over a longer horizon (a GA "
             f"exploits integration error). Flagged when the gait changes by more than {GATE_LIMIT_DEG}° RMS "
             "or a run falls.",
             tables=[Table("normal gate", _gate_row(st["normal_gate"])), Table("SACH gate", _gate_row(st["sach_gate"]))],
