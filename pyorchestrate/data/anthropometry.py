@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import csv
 import io
+import os
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from pyorchestrate.data.gaitdata import dataset_path
 from pyorchestrate.errors import UserError
@@ -284,3 +286,17 @@ def subject_parameters(
 def segment_mass_sum(params: dict[str, float]) -> float:
     """Σ of all segment masses in a Body parameter set (kg)."""
     return params["mHAT"] + sum(params[f"{s}[{i}]"] for s in ("mThigh", "mShank", "mFoot") for i in (1, 2))
+
+
+def load_subject_file(path: str | os.PathLike) -> SubjectParameters:
+    """The subject of a `pyorchestrate subject` JSON file (mass, height, sex, amputation)."""
+    import json
+
+    p = Path(path)
+    try:
+        obj = json.loads(p.read_text(encoding="utf-8"))
+        return subject_parameters(float(obj["mass"]), float(obj["height"]), str(obj["sex"]), obj.get("amputation"))
+    except FileNotFoundError:
+        raise UserError(f"{p}: subject file not found") from None
+    except (json.JSONDecodeError, KeyError, TypeError, ValueError, AttributeError) as exc:
+        raise UserError(f"{p}: not a `pyorchestrate subject` JSON file (mass, height, sex): {exc}") from None

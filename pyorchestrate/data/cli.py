@@ -28,21 +28,6 @@ def write_json_atomic(path: Path, obj: object) -> None:
         raise
 
 
-def _load_subject_file(path: str):
-    from pyorchestrate.data.anthropometry import subject_parameters
-
-    p = Path(path)
-    try:
-        obj = json.loads(p.read_text(encoding="utf-8"))
-        return subject_parameters(
-            float(obj["mass"]), float(obj["height"]), str(obj["sex"]), obj.get("amputation")
-        )
-    except FileNotFoundError:
-        raise UserError(f"{p}: subject file not found") from None
-    except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
-        raise UserError(f"{p}: not a `pyorchestrate subject` JSON file (mass, height, sex): {exc}") from None
-
-
 def cmd_reference(args: argparse.Namespace) -> int:
     """Fit the reference at one speed, write DIR/reference.json and the fit plots."""
     from pyorchestrate.data.plots import plot_fits
@@ -50,7 +35,9 @@ def cmd_reference(args: argparse.Namespace) -> int:
 
     if not 1 <= args.order <= FMU_ORDER:
         raise UserError(f"--order {args.order}: expected 1-{FMU_ORDER} (the JointController FMU's harmonics)")
-    subject = _load_subject_file(args.subject) if args.subject else None
+    from pyorchestrate.data.anthropometry import load_subject_file
+
+    subject = load_subject_file(args.subject) if args.subject else None
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise UserError(f"--out {out}: exists and is not a directory")

@@ -1,0 +1,144 @@
+"""The runner's SSP systems: which units, how they are wired (docs/interfaces.md), and their parameter
+sets. `pyorchestrate gait` and the shipped systems (systems/make_systems.py) write them through here.
+
+A normal runner: body, controller (all six joints, stance-hip trunk law and gait clock), residual unit
+(gains 0: a measured diagnostic, not a support). A right below-knee amputee: the controller drives the five
+healthy joints (enable[3] = 0); the SACH spring and the range lock sum on the right ankle channel.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from pathlib import Path
+
+from pyorchestrate.cosim.ssp import Ssd, SsdBinding, SsdComponent, SsdConnection, SsdConnector, write_ssd
+from pyorchestrate.errors import UserError
+
+#: how the Body integrates: ROS3 (L-stable Rosenbrock, order 3; wrapper parameter `integrator` = 2) at
+#: 0.5 ms (converged against RK4 at 12.5-25 us: docs/build.md "Stiff integrators", docs/models.md)
+BODY_INTEGRATION = {"integrator": 2.0, "internalStepSize": 5e-4}
+#: the residual unit measures only: every gain 0
+RESIDUAL_OFF = {"kx": 0.0, "bx": 0.0, "ky": 0.0, "by": 0.0, "kphi": 0.0, "bphi": 0.0}
+UNIT_FMUS = {
+    "body": "Body",
+    "controller": "JointController",
+    "residual": "ResidualUnit",
+    "sach": "SACHSpring",
+    "lock": "LockUnit",
+    "ankle_sum": "ChannelSum2",
+}
+
+
+def _vec(name: str, n: int) -> list[str]:
+    return [f"{name}[{i}]" for i in range(1, n + 1)]
+
+
+def _wire(conns: list[SsdConnection], a: str, outs: list[str], b: str, ins: list[str]) -> None:
+    if len(outs) != len(ins):
+        raise ValueError(f"wiring {a} -> {b}: {len(outs)} outputs for {len(ins)} inputs")
+    conns.extend(SsdConnection(a, o, b, i) for o, i in zip(outs, ins, strict=True))
+
+
+def _common_wiring(conns: list[SsdConnection], joints: list[int]) -> None:
+    """Body latch, residual loop, body → controller (joints, trunk, foot loads), controller → body."""
+    _wire(conns, "body", _vec("q", 9), "body", _vec("q0", 9))  # the impedance latch, explicit
+    _wire(conns, "body", _vec("qd", 9), "body", _vec("qd0", 9))
+    _wire(conns, "body", _vec("theta", 6), "controller", _vec("theta", 6))
+    _wire(conns, "body", _vec("omega", 6), "controller", _vec("omega", 6))
+    # trunk angle/rate and the feet's vertical loads: the controller's stance-hip trunk law and gait clock
+    _wire(conns, "body", ["q[3]", "qd[3]", "grfR[2]", "grfL[2]"], "controller", ["phiHAT", "phidHAT", "loadR", "loadL"])
+    _wire(conns, "body", _vec("q", 9), "residual", _vec("q", 9))
+    _wire(conns, "body", _vec("qd", 9), "residual", _vec("qd", 9))
+    for ch in ("res0", "kres", "bres"):
+        _wire(conns, "residual", _vec(ch, 3), "body", _vec(ch, 3))
+    for ch in ("tau0", "k", "b"):
+        names = [f"{ch}[{j}]" for j in joints]
+        _wire(conns, "controller", names, "body", names)
+
+
+def by_unit(parameters: Mapping[str, float]) -> dict[str, dict[str, float]]:
+    """{"unit.var": v} → {unit: {var: v}}."""
+    out: dict[str, dict[str, float]] = {}
+    for name, value in parameters.items():
+        unit, _, var = name.partition(".")
+        if not var:
+            raise UserError(f"parameter {name!r}: expected unit.variable")
+        out.setdefault(unit, {})[var] = float(value)
+    return out
+
+
+def runner_system(
+    name: str,
+    parameters: Mapping[str, float],
+    fmu_dir: str,
+    amputation: str | None = None,
+    description: str | None = None,
+    stop_time: float = 16.0,
+) -> Ssd:
+    """The SSP system of a runner with `parameters` ("unit.var" → value), FMUs from `fmu_dir` (relative to
+    the .ssd, e.g. "../fmus")."""
+    if amputation not in (None, "right"):
+        raise UserError(f"amputation {amputation!r}: expected none or 'right'")
+    conns: list[SsdConnection] = []
+    units = ["body", "controller", "residual"]
+    if amputation == "right":
+        _common_wiring(conns, [1, 2, 4, 5, 6])
+        for unit in ("sach", "lock"):
+            _wire(conns, "body", ["theta[3]", "omega[3]"], unit, ["theta", "omega"])
+        _wire(conns, "sach", ["tau0", "k", "b"], "ankle_sum", ["tau0_1", "k_1", "b_1"])
+        _wire(conns, "lock", ["tau0", "k", "b"], "ankle_sum", ["tau0_2", "k_2", "b_2"])
+        _wire(conns, "ankle_sum", ["tau0", "k", "b"], "body", ["tau0[3]", "k[3]", "b[3]"])
+        units += ["sach", "lock", "ankle_sum"]
+    else:
+        _common_wiring(conns, [1, 2, 3, 4, 5, 6])
+    per = by_unit(parameters)
+    unknown = sorted(set(per) - set(units))
+    if unknown:
+        raise UserError(f"system {name}: parameters for unit(s) {', '.join(unknown)} it does not have")
+    if amputation == "right":
+        per.setdefault("controller", {})["enable[3]"] = 0.0
+    components = []
+    for unit in units:
+        kinds: dict[str, str] = {}
+        for c in conns:
+            if c.end_element == unit:
+                kinds.setdefault(c.end_connector, "input")
+            if c.start_element == unit:
+                kinds.setdefault(c.start_connector, "output")
+        values = per.get(unit, {})
+        bindings = [SsdBinding(source=f"{name}_{unit}.ssv", values=values)] if values else []
+        components.append(
+            SsdComponent(
+                name=unit,
+                source=f"{fmu_dir.rstrip('/')}/{UNIT_FMUS[unit]}.fmu",
+                connectors=[SsdConnector(n, k) for k0 in ("input", "output") for n, k in kinds.items() if k == k0],
+                bindings=bindings,
+            )
+        )
+    if description is None:
+        description = (
+            "Right below-knee amputee: prosthetic right shank and foot, SACH spring + range lock on the right "
+            "ankle channel, controller on the five healthy joints, residual unit measuring only"
+            if amputation
+            else "Runner: 7-segment body, joint controller with stance-hip trunk control and a phase-locked "
+            "gait clock, residual unit measuring only"
+        )
+    return Ssd(name, components, conns, start_time=0.0, stop_time=stop_time, description=description)
+
+
+def write_runner_system(
+    out_dir: str | os.PathLike,
+    name: str,
+    parameters: Mapping[str, float],
+    fmu_dir: str | os.PathLike,
+    amputation: str | None = None,
+    stop_time: float = 16.0,
+) -> Path:
+    """Write out_dir/<name>.ssd and its .ssv parameter sets; FMUs referenced relative to the .ssd."""
+    out = Path(out_dir)
+    rel = os.path.relpath(Path(fmu_dir).resolve(), out.resolve())
+    ssd = runner_system(name, parameters, Path(rel).as_posix(), amputation, stop_time=stop_time)
+    path = out / f"{name}.ssd"
+    write_ssd(ssd, path)
+    return path
