@@ -83,7 +83,9 @@ class BodyModel:
         """Body parameter values in the model's order: `params` (Body names) over the .mo defaults."""
         unknown = sorted(set(params) - set(self.parameter_names))
         if unknown:
-            raise UserError(f"body parameters: unknown name(s) {', '.join(unknown)} (not parameters of {BODY_MODEL})")
+            raise UserError(
+                f"body parameters: unknown name(s) {', '.join(unknown)} (not parameters of {BODY_MODEL})"
+            )
         vals = []
         for n in self.parameter_names:
             v = float(params.get(n, self.defaults[n]))
@@ -152,14 +154,14 @@ def load_body(root: Path = MODELICA_ROOT) -> BodyModel:
     syms = [ode.x, tau, res, ode.p]
     m_mat = ca.reshape(bind_inputs(w("M", NQ * NQ)), NQ, NQ)
     force = causalize._nan_safe_sqrt(bind_inputs(w("Q", NQ) - w("h", NQ)), syms)
-    grf = causalize._nan_safe_sqrt(
-        bind_inputs(ca.vertcat(w("grfR", 2), w("grfL", 2))), syms
-    )
+    grf = causalize._nan_safe_sqrt(bind_inputs(ca.vertcat(w("grfR", 2), w("grfL", 2))), syms)
     contact_y = bind_inputs(w("pcy", 4))
     xdot = bind_inputs(ode.xdot)
     for e in (m_mat, force, grf, contact_y, xdot):
         if ca.depends_on(e, ode.t):
-            raise UserError(f"{BODY_MODEL}: the dynamics depend on time explicitly; the OCP assumes they do not")
+            raise UserError(
+                f"{BODY_MODEL}: the dynamics depend on time explicitly; the OCP assumes they do not"
+            )
     return BodyModel(
         parameter_names=tuple(v.name for v in ode.parameters),
         defaults={v.name: float(v.start) for v in ode.parameters},
@@ -184,7 +186,9 @@ def body_mass(params: Mapping[str, float], model: BodyModel | None = None) -> fl
     return float(sum(full[n] for n in MASS_PARAMETERS))
 
 
-def check_implicit(params: Mapping[str, float], n: int = 50, seed: int = 0, model: BodyModel | None = None) -> float:
+def check_implicit(
+    params: Mapping[str, float], n: int = 50, seed: int = 0, model: BodyModel | None = None
+) -> float:
     """Largest relative difference of qdd = M \\ (Q - h) (implicit form) and the model's xdot over random states.
 
     States are drawn around a standing posture with the hip 0.86-0.94 m high, so some contact points are in the
@@ -196,7 +200,11 @@ def check_implicit(params: Mapping[str, float], n: int = 50, seed: int = 0, mode
     worst = 0.0
     for _ in range(n):
         q = np.r_[0.0, 0.86 + 0.08 * rng.random(), 0.6 * rng.standard_normal(7)]
-        qd, tau, res = 2 * rng.standard_normal(NQ), 50 * rng.standard_normal(NTAU), 50 * rng.standard_normal(NRES)
+        qd, tau, res = (
+            2 * rng.standard_normal(NQ),
+            50 * rng.standard_normal(NTAU),
+            50 * rng.standard_normal(NRES),
+        )
         m_mat, force, _, _ = parts(q, qd, tau, res)
         a_impl = np.linalg.solve(np.array(m_mat), np.array(force).ravel())
         a_expl = np.array(f_xdot(np.r_[q, qd], tau, res)).ravel()[NQ:]
@@ -221,7 +229,9 @@ def passive_ankle_law(prosthesis: Mapping[str, float], root: Path = MODELICA_ROO
     known = {f"{u}.{v.name}" for u, ode in units.items() for v in ode.parameters}
     unknown = sorted(set(prosthesis) - known)
     if unknown:
-        raise UserError(f"prosthesis parameters: unknown name(s) {', '.join(unknown)}; expected {sorted(known)}")
+        raise UserError(
+            f"prosthesis parameters: unknown name(s) {', '.join(unknown)}; expected {sorted(known)}"
+        )
     for unit, ode in units.items():
         pvals = [float(prosthesis.get(f"{unit}.{v.name}", v.start)) for v in ode.parameters]
         iy = [v.name for v in ode.outputs].index("tau0")

@@ -48,7 +48,11 @@ class OcpSettings:
     w_grf: float = 1.0  # on mean over the GRF curves of ((F / BW - ref) / SD)^2
     w_effort: float = 1e-2  # on sum over joints of (tau / m)^2, (N.m/kg)^2
     w_torque_rate: float = 1e-4  # on sum over joints of (dtau/dt / m)^2, ((N.m/kg)/s)^2
-    w_residual: tuple[float, ...] = (1e2, 1e4, 1e6)  # continuation stages on (res / BW)^2 (moment / (BW * 1 m))
+    w_residual: tuple[float, ...] = (
+        1e2,
+        1e4,
+        1e6,
+    )  # continuation stages on (res / BW)^2 (moment / (BW * 1 m))
     w_acceleration: float = 1e-3  # on sum over the leg segments of (qdd / 1000 rad/s^2)^2
     amputee_foot_weight: float = 0.05  # factor on the right-foot angle term in amputation mode
     scale_q: float = 1.0
@@ -78,7 +82,9 @@ def _as_cycle(reference: GaitCycle | Reference) -> GaitCycle:
         return reference.cycle
     if isinstance(reference, GaitCycle):
         return reference
-    raise UserError(f"reference: expected a GaitCycle or Reference from pyorchestrate.data, got {type(reference).__name__}")
+    raise UserError(
+        f"reference: expected a GaitCycle or Reference from pyorchestrate.data, got {type(reference).__name__}"
+    )
 
 
 def _check_inputs(speed: float, stride_time: float, n: int, amputation: str | None) -> None:
@@ -92,7 +98,9 @@ def _check_inputs(speed: float, stride_time: float, n: int, amputation: str | No
         raise UserError(f"stride OCP: amputation {amputation!r}: expected None or 'right'")
 
 
-def _fourier_smooth(y: np.ndarray, period: float, harmonics: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _fourier_smooth(
+    y: np.ndarray, period: float, harmonics: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Periodic Fourier truncation of node samples (n, m) -> value, d/dt, d2/dt2."""
     c = np.fft.rfft(y, axis=0)
     c[harmonics + 1 :] = 0.0
@@ -138,9 +146,7 @@ def _initial_guess(
     vel[:, 0] += speed
     # inverse dynamics: Q - h is affine in u = [tau; res]: force = force0 + B u
     u_sym = ca.vertcat(model.tau, model.res)
-    b_mat = np.array(
-        ca.Function("b", [], [ca.jacobian(model._bind(model.force, full), u_sym)])()["o0"]
-    )
+    b_mat = np.array(ca.Function("b", [], [ca.jacobian(model._bind(model.force, full), u_sym)])()["o0"])
     u = np.zeros((n, NTAU + NRES))
     free = [j for j in range(NTAU + NRES) if not (ankle_law is not None and j == RIGHT_ANKLE)]
     for k in range(n):
@@ -234,7 +240,9 @@ def solve_stride(
     j_grf = 0
     curves = 0
     for side, (ix, iy) in enumerate(((0, 1), (2, 3))):
-        j_grf += ca.sumsqr((grf[iy, :] / bw - targets.vgrf[:, side][None, :]) / targets.vgrf_sd[:, side][None, :])
+        j_grf += ca.sumsqr(
+            (grf[iy, :] / bw - targets.vgrf[:, side][None, :]) / targets.vgrf_sd[:, side][None, :]
+        )
         curves += 1
         if targets.track_apgrf:
             j_grf += ca.sumsqr(
@@ -247,8 +255,14 @@ def solve_stride(
     j_rate = ca.sumsqr((ca.horzcat(tau_free[:, 1:], tau_free[:, 0]) - tau_free) / (mass * h))
     j_res = ca.sumsqr(res / bw)
     j_acc = ca.sumsqr(qdd[3:, :] / 1000.0)
-    terms = {"angles": s.w_angles * j_ang, "grf": s.w_grf * j_grf, "effort": s.w_effort * j_eff,
-             "torque_rate": rate_on * s.w_torque_rate * j_rate, "residual": w_res * j_res, "acceleration": s.w_acceleration * j_acc}
+    terms = {
+        "angles": s.w_angles * j_ang,
+        "grf": s.w_grf * j_grf,
+        "effort": s.w_effort * j_eff,
+        "torque_rate": rate_on * s.w_torque_rate * j_rate,
+        "residual": w_res * j_res,
+        "acceleration": s.w_acceleration * j_acc,
+    }
     objective = sum(terms.values()) / n
 
     x = ca.vertcat(*[ca.vec(v) for v in (xq, xv, xa, ut, ur)])
@@ -272,16 +286,23 @@ def solve_stride(
             **({"output_file": s.ipopt_output_file, "file_print_level": 5} if s.ipopt_output_file else {}),
         },
     }
-    solver = ca.nlpsol("stride", "ipopt", {"x": x, "p": ca.vertcat(w_res, rate_on), "f": objective, "g": gg}, opts)
+    solver = ca.nlpsol(
+        "stride", "ipopt", {"x": x, "p": ca.vertcat(w_res, rate_on), "f": objective, "g": gg}, opts
+    )
     f_terms = ca.Function("terms", [x, w_res, rate_on], [ca.vertcat(*[v / n for v in terms.values()])])
     f_out = ca.Function("out", [x], [q, qd, qdd, tau, res, grf, defect])
     build_s = time.perf_counter() - t_build
 
     g_q, g_v, g_a, g_t, g_r = _initial_guess(model, full, targets, speed, stride_time, s, law)
-    x0 = np.concatenate([
-        (g_q / s.scale_q).ravel(), (g_v / s.scale_qd).ravel(), (g_a / s.scale_qdd).ravel(),
-        (g_t / s.scale_tau).ravel(), (g_r / s.scale_res).ravel(),
-    ])  # row-major (n, m) ravel == column-major vec of (m, n)
+    x0 = np.concatenate(
+        [
+            (g_q / s.scale_q).ravel(),
+            (g_v / s.scale_qd).ravel(),
+            (g_a / s.scale_qdd).ravel(),
+            (g_t / s.scale_tau).ravel(),
+            (g_r / s.scale_res).ravel(),
+        ]
+    )  # row-major (n, m) ravel == column-major vec of (m, n)
     x0[: NQ * n] = np.clip(x0[: NQ * n], lbx[: NQ * n] + 1e-6, ubx[: NQ * n] - 1e-6)
     lam_g = np.zeros(gg.numel())
     stages = []
@@ -293,9 +314,16 @@ def solve_stride(
         on = 1.0 if si > 0 or len(s.w_residual) == 1 else 0.0
         out = solver(x0=x0, p=[wr, on], lbx=lbx, ubx=ubx, lbg=0, ubg=0, lam_g0=lam_g)
         st = solver.stats()
-        stages.append({"w_residual": wr, "status": st["return_status"], "success": bool(st["success"]),
-                       "iterations": int(st["iter_count"]), "wall_s": time.perf_counter() - t1,
-                       "objective": float(out["f"])})
+        stages.append(
+            {
+                "w_residual": wr,
+                "status": st["return_status"],
+                "success": bool(st["success"]),
+                "iterations": int(st["iter_count"]),
+                "wall_s": time.perf_counter() - t1,
+                "objective": float(out["f"]),
+            }
+        )
         x0, lam_g = np.array(out["x"]).ravel(), np.array(out["lam_g"]).ravel()
     solve_s = time.perf_counter() - t_solve
     vals = [np.array(v) for v in f_out(x0)]
@@ -354,4 +382,3 @@ def default_settings(**changes: float | str | Sequence[float] | None) -> OcpSett
     if "w_residual" in changes:
         base["w_residual"] = tuple(base["w_residual"])
     return OcpSettings(**base)
-

@@ -24,7 +24,12 @@ APGRF_SD_FLOOR_BW = 0.03
 #: vertical force (N) above which a foot counts as in contact (the data's toe-off threshold)
 CONTACT_THRESHOLD_N = 20.0
 #: data SD keys of the model segment angles (phi_HAT from the trunk lean)
-_SD_KEYS = {"phi_HAT": "trunk_lean", "phi_thigh": "thigh_angle", "phi_shank": "shank_angle", "phi_foot": "foot_angle"}
+_SD_KEYS = {
+    "phi_HAT": "trunk_lean",
+    "phi_thigh": "thigh_angle",
+    "phi_shank": "shank_angle",
+    "phi_foot": "foot_angle",
+}
 
 
 @dataclass(frozen=True)
@@ -43,7 +48,9 @@ class Targets:
 
     def as_arrays(self) -> dict[str, np.ndarray]:
         """The arrays, for storing with a solution."""
-        return {k: getattr(self, k) for k in ("pct", "angles", "angle_sd", "vgrf", "vgrf_sd", "apgrf", "apgrf_sd")}
+        return {
+            k: getattr(self, k) for k in ("pct", "angles", "angle_sd", "vgrf", "vgrf_sd", "apgrf", "apgrf_sd")
+        }
 
 
 def periodic_interp(pct_data: np.ndarray, y: np.ndarray, pct: np.ndarray) -> np.ndarray:
@@ -55,15 +62,21 @@ def periodic_interp(pct_data: np.ndarray, y: np.ndarray, pct: np.ndarray) -> np.
 def _require(cycle: GaitCycle) -> list[str]:
     notes = []
     if "trunk_lean" not in cycle.mean:
-        raise UserError(f"{cycle.source}: the reference has no trunk_lean_deg column (needed for the HAT angle)")
+        raise UserError(
+            f"{cycle.source}: the reference has no trunk_lean_deg column (needed for the HAT angle)"
+        )
     if not (all(k in cycle.mean for k in SEGMENT_SET) or all(k in cycle.mean for k in JOINT_SET)):
         raise UserError(
             f"{cycle.source}: the reference needs thigh/shank/foot_angle_deg or hip/knee/ankle joint angle columns"
         )
     if "vgrf" not in cycle.mean:
         if not SPEED_RANGE[0] <= cycle.speed <= SPEED_RANGE[1]:
-            raise UserError(f"{cycle.source}: no vgrf_bw column and speed {cycle.speed:g} m/s is outside the shipped data")
-        notes.append(f"{cycle.source} has no vgrf_bw: the shipped vertical GRF shape at {cycle.speed:g} m/s is tracked")
+            raise UserError(
+                f"{cycle.source}: no vgrf_bw column and speed {cycle.speed:g} m/s is outside the shipped data"
+            )
+        notes.append(
+            f"{cycle.source} has no vgrf_bw: the shipped vertical GRF shape at {cycle.speed:g} m/s is tracked"
+        )
     return notes
 
 
@@ -74,7 +87,9 @@ def tracking_targets(cycle: GaitCycle, n: int) -> Targets:
     seg = cycle.model_segments_deg()
     floor = ANGLE_SD_FLOOR_DEG
     cols, sds = [], []
-    for key, shift in [("phi_HAT", 0.0)] + [(k, s) for s in (0.0, 50.0) for k in ("phi_thigh", "phi_shank", "phi_foot")]:
+    for key, shift in [("phi_HAT", 0.0)] + [
+        (k, s) for s in (0.0, 50.0) for k in ("phi_thigh", "phi_shank", "phi_foot")
+    ]:
         cols.append(periodic_interp(cycle.pct, seg[key], pct + shift))
         sd_key = _SD_KEYS[key]
         if key != "phi_HAT" and not cycle.uses_segments:
