@@ -1,0 +1,132 @@
+"""The periodic stride OCP on a small case (N = 40, 3.0 m/s, 70 kg / 1.75 m male, kContact 3e5).
+
+Asserts: IPOPT success; dynamics defects <= 1e-6 N / N.m; residual peaks <= 1 % BW and <= 2 N.m; periodicity
+(wrap-around defect) small; one vGRF peak per foot, within the data's +-2 SD (SD floored at 0.1 BW);
+interval re-integration error bounded; the Fourier export reproduces the solution's joint angles (RMS <= 1.5
+deg each, max <= 1 deg at hips, knees and trunk, <= 5 deg at the ankles) and the initial state; .npz round
+trip; a failed IPOPT raises; bad inputs raise a one-line UserError. The amputee mode solves with the right
+ankle torque equal to the SACH + lock law.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from pyorchestrate.data.anthropometry import subject_parameters
+from pyorchestrate.data.reference import interpolate_cycle
+from pyorchestrate.errors import UserError
+from pyorchestrate.gait.params import PROSTHESIS
+from pyorchestrate.ocp.check import validate
+from pyorchestrate.ocp.export import controller_export, series_from_parameters
+from pyorchestrate.ocp.model import DEFAULT_CONTACT, passive_ankle_law
+from pyorchestrate.ocp.problem import OcpSolveError, default_settings, solve_stride
+from pyorchestrate.ocp.solution import StrideSolution
+
+N = 40
+BODY = dict(subject_parameters(70.0, 1.75, "male").parameters, **DEFAULT_CONTACT)
+
+
+@pytest.fixture(scope="module")
+def cycle():
+    return interpolate_cycle(3.0)
+
+
+@pytest.fixture(scope="module")
+def solved(cycle):
+    sol = solve_stride(BODY, cycle, n=N)
+    return sol, validate(sol)
+
+
+def test_converges_and_is_consistent(solved):
+    sol, v = solved
+    assert sol.success and v.ok, v.status
+    assert v.max_defect_force_N <= 1e-6 and v.max_defect_moment_Nm <= 1e-6
+    assert max(v.residual_peak_pct_bw) <= 1.0
+    assert v.residual_peak_moment_Nm <= 2.0
+    assert v.periodicity_error <= 1e-8
+    assert v.max_qdd_vs_model_xdot <= 1e-5
+    assert v.interval_error_median_deg <= 0.5 and v.interval_error_max_deg <= 10.0
+
+
+def test_vgrf_single_peak_within_data(solved):
+    _, v = solved
+    assert v.vgrf_peak_count == (1, 1)
+    for peak in v.vgrf_peak_bw:
+        assert abs(peak - v.data_vgrf_peak_bw) <= 2 * v.data_vgrf_peak_sd_bw
+    assert abs(v.right_toe_off_pct - v.data_toe_off_pct) <= 5.0
+    assert max(v.tracking_rms_deg[k] for k in ("HAT", "hipR", "kneeR", "hipL", "kneeL")) <= 2.0
+
+
+def test_fourier_export_reproduces_solution(solved):
+    sol, _ = solved
+    exp = controller_export(sol)
+    p = exp.parameters
+    assert p["controller.omegaGait"] == pytest.approx(2 * np.pi / sol.stride_time)
+    for j in range(1, 7):
+        err = np.rad2deg(series_from_parameters(p, "controller.a", j).value(sol.t) - sol.theta[:, j - 1])
+        assert np.sqrt(np.mean(err**2)) <= 1.5
+        assert np.abs(err).max() <= (5.0 if j in (3, 6) else 1.0)
+    err_hat = series_from_parameters(p, "controller.phi", None).value(sol.t) - sol.q[:, 2]
+    assert np.rad2deg(np.abs(err_hat).max()) <= 1.0
+    ff = series_from_parameters(p, "controller.ff", 2).value(sol.t)
+    assert np.sqrt(np.mean((ff - sol.tau[:, 1]) ** 2)) <= 0.1 * np.abs(sol.tau[:, 1]).max()
+    assert p["body.q[1]"] == 0.0
+    np.testing.assert_allclose([p[f"body.q[{i}]"] for i in range(2, 10)], sol.q[0, 1:])
+    np.testing.assert_allclose([p[f"body.qd[{i}]"] for i in range(1, 10)], sol.qd[0])
+    assert len(p) == 6 * 13 * 2 + 2 + 13 + 18
+
+
+def test_npz_round_trip(solved, tmp_path):
+    sol, _ = solved
+    back = StrideSolution.from_npz(sol.to_npz(tmp_path / "s.npz"))
+    for f in dataclasses.fields(StrideSolution):
+        a, b = getattr(sol, f.name), getattr(back, f.name)
+        if isinstance(a, np.ndarray):
+            np.testing.assert_array_equal(a, b)
+        elif f.name == "targets":
+            assert a.keys() == b.keys()
+        elif f.name != "diagnostics":
+            assert a == b, f.name
+
+
+def test_ipopt_failure_is_an_error(cycle):
+    with pytest.raises(OcpSolveError, match="did not converge") as e:
+        solve_stride(BODY, cycle, n=N, settings=default_settings(max_iter=3, w_residual=(1e2,)))
+    assert e.value.solution.success is False
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"speed": 0.0}, "speed"),
+        ({"speed": -3.0}, "speed"),
+        ({"n": 5}, "N = 5"),
+        ({"amputation": "left"}, "amputation"),
+    ],
+)
+def test_bad_inputs(cycle, kwargs, match):
+    with pytest.raises(UserError, match=match) as e:
+        solve_stride(BODY, cycle, **kwargs)
+    assert "\n" not in str(e.value)
+
+
+def test_reference_missing_column(cycle):
+    bad = dataclasses.replace(cycle, mean={k: v for k, v in cycle.mean.items() if k != "trunk_lean"})
+    with pytest.raises(UserError, match="trunk_lean_deg") as e:
+        solve_stride(BODY, bad, n=N)
+    assert "\n" not in str(e.value)
+
+
+def test_amputee_right_ankle_follows_passive_law(cycle):
+    body = dict(subject_parameters(70.0, 1.75, "male", amputation="right").parameters, **DEFAULT_CONTACT)
+    sol = solve_stride(body, cycle, n=N, amputation="right", prosthesis=PROSTHESIS)
+    v = validate(sol)
+    assert v.ok and max(v.residual_peak_pct_bw) <= 1.0 and v.residual_peak_moment_Nm <= 2.0
+    law = passive_ankle_law(PROSTHESIS)
+    np.testing.assert_allclose(
+        sol.tau[:, 2], np.array(law(sol.theta[:, 2], sol.omega[:, 2])).ravel(), atol=1e-5
+    )
+    assert v.vgrf_peak_count == (1, 1)
