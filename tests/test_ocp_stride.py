@@ -130,3 +130,18 @@ def test_amputee_right_ankle_follows_passive_law(cycle):
         sol.tau[:, 2], np.array(law(sol.theta[:, 2], sol.omega[:, 2])).ravel(), atol=1e-5
     )
     assert v.vgrf_peak_count == (1, 1)
+
+
+def test_user_csv_joint_angles_only(tmp_path):
+    """A lab file with joint angles, vGRF and no fore-aft GRF or segment SDs (loaded by the project's loader)."""
+    from test_data_userdata import write_user_file
+
+    from pyorchestrate.data.gaitdata import load_cycle
+
+    path = write_user_file(tmp_path / "lab.csv", header="# speed_ms: 3.3\n# stride_time_s: 0.70\n")
+    cyc = load_cycle(path)
+    sol = solve_stride(BODY, cyc, n=N)
+    v = validate(sol)
+    assert sol.speed == 3.3 and sol.stride_time == 0.70
+    assert v.ok and max(v.residual_peak_pct_bw) <= 1.0 and v.residual_peak_moment_Nm <= 2.0
+    assert any("fore-aft GRF is not tracked" in s for s in sol.diagnostics["notes"])

@@ -161,6 +161,25 @@ def _initial_guess(
     return val, vel, acc, u[:, :NTAU], u[:, NTAU:]
 
 
+def _guess_from(previous: StrideSolution, n: int, speed: float, period: float) -> tuple[np.ndarray, ...]:
+    """A previous solution resampled (periodic, in stride fraction) onto n nodes, x re-based on speed * t."""
+    frac_old = np.arange(previous.n) / previous.n
+    frac = np.arange(n) / n
+
+    def per(y: np.ndarray) -> np.ndarray:
+        return np.stack([np.interp(frac, frac_old, y[:, j], period=1.0) for j in range(y.shape[1])], axis=1)
+
+    q_old = previous.q.copy()
+    q_old[:, 0] -= previous.speed * previous.t
+    q = per(q_old)
+    q[:, 0] += speed * frac * period
+    qd, qdd = per(previous.qd), per(previous.qdd)
+    qd[:, 0] += speed - previous.speed
+    tau = per(previous.tau)
+    res = per(previous.res)
+    return q, qd, qdd, tau, res
+
+
 def solve_stride(
     body: Mapping[str, float],
     reference: GaitCycle | Reference,
@@ -172,6 +191,7 @@ def solve_stride(
     prosthesis: Mapping[str, float] | None = None,
     ankle_law: Callable | None = None,
     settings: OcpSettings | None = None,
+    initial: StrideSolution | None = None,
     raise_on_failure: bool = True,
 ) -> StrideSolution:
     """Solve the periodic tracking OCP for one stride and return the solution (nodes t_k = k T / n).
@@ -181,6 +201,8 @@ def solve_stride(
     from `data.gaitdata.load_cycle`) or a Reference. speed defaults to the cycle's; stride_time to the cycle's
     (or the spatiotemporal table's at a different speed). amputation="right": the right ankle torque is
     `ankle_law(theta, omega)` (a CasADi-callable; default: SACH spring + lock with `prosthesis` parameters).
+    initial: warm start from a previous solution (any N; e.g. the normal stride for the amputee) instead of
+    the data + inverse-dynamics guess.
     Raises OcpSolveError when IPOPT fails (unless raise_on_failure=False: then success is False).
     """
     settings = settings or OcpSettings()
@@ -293,7 +315,10 @@ def solve_stride(
     f_out = ca.Function("out", [x], [q, qd, qdd, tau, res, grf, defect])
     build_s = time.perf_counter() - t_build
 
-    g_q, g_v, g_a, g_t, g_r = _initial_guess(model, full, targets, speed, stride_time, s, law)
+    if initial is not None:
+        g_q, g_v, g_a, g_t, g_r = _guess_from(initial, n, speed, stride_time)
+    else:
+        g_q, g_v, g_a, g_t, g_r = _initial_guess(model, full, targets, speed, stride_time, s, law)
     x0 = np.concatenate(
         [
             (g_q / s.scale_q).ravel(),
@@ -311,7 +336,7 @@ def solve_stride(
         t1 = time.perf_counter()
         # the torque-rate term starts with the second stage: from the inverse-dynamics guess (torque spikes of
         # ~1 kN.m) it otherwise drives IPOPT into a poor local minimum (feet loaded at the wrong time)
-        on = 1.0 if si > 0 or len(s.w_residual) == 1 else 0.0
+        on = 1.0 if si > 0 or len(s.w_residual) == 1 or initial is not None else 0.0
         out = solver(x0=x0, p=[wr, on], lbx=lbx, ubx=ubx, lbg=0, ubg=0, lam_g0=lam_g)
         st = solver.stats()
         stages.append(
