@@ -2,7 +2,8 @@
 
     OMP_NUM_THREADS=1 .venv/bin/python bench/ocp_bench.py                 # the table of docs/ocp.md
     OMP_NUM_THREADS=1 .venv/bin/python bench/ocp_bench.py --case 3.0:70:1.75:male --n 100
-Cases are speed:mass:height:sex[:amputee]. Writes one JSON line per case to --out (default: stdout only).
+Cases are speed:mass:height:sex[:amputee|:amputee-warm] (warm: started from the intact subject's normal
+stride, whose solve time is not counted). Writes one JSON line per case to --out (default: stdout only).
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ DEFAULT_CASES = [
     "3.0:55:1.60:female",
     "3.0:90:1.90:male",
     "3.0:70:1.75:male:amputee",
+    "3.0:70:1.75:male:amputee-warm",
 ]
 
 
@@ -37,12 +39,17 @@ def run_case(case: str, n: int) -> dict:
     """Solve and validate one case; returns the row of the table."""
     parts = case.split(":")
     speed, mass, height, sex = float(parts[0]), float(parts[1]), float(parts[2]), parts[3]
-    amputee = len(parts) > 4 and parts[4] == "amputee"
+    amputee = len(parts) > 4 and parts[4].startswith("amputee")
+    warm = len(parts) > 4 and parts[4] == "amputee-warm"  # warm start from the intact subject's normal stride
     sub = subject_parameters(mass, height, sex, amputation="right" if amputee else None)
     body = dict(sub.parameters, **DEFAULT_CONTACT)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ExtrapolationWarning)
         cycle = interpolate_cycle(speed)
+    initial = None
+    if warm:
+        intact = dict(subject_parameters(mass, height, sex).parameters, **DEFAULT_CONTACT)
+        initial = solve_stride(intact, cycle, n=n)
     t0 = time.perf_counter()
     try:
         sol = solve_stride(
@@ -51,6 +58,7 @@ def run_case(case: str, n: int) -> dict:
             n=n,
             amputation="right" if amputee else None,
             prosthesis=PROSTHESIS if amputee else None,
+            initial=initial,
         )
     except OcpSolveError as e:
         sol = e.solution
@@ -85,7 +93,9 @@ def run_case(case: str, n: int) -> dict:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--case", action="append", help="speed:mass:height:sex[:amputee] (repeatable)")
+    ap.add_argument(
+        "--case", action="append", help="speed:mass:height:sex[:amputee|:amputee-warm] (repeatable)"
+    )
     ap.add_argument("--n", type=int, default=100)
     ap.add_argument("--out", type=Path)
     args = ap.parse_args()
