@@ -2,8 +2,8 @@
 
     OMP_NUM_THREADS=1 .venv/bin/python bench/ocp_bench.py                 # the table of docs/ocp.md
     OMP_NUM_THREADS=1 .venv/bin/python bench/ocp_bench.py --case 3.0:70:1.75:male --n 100
-Cases are speed:mass:height:sex[:amputee|:amputee-warm] (warm: started from the intact subject's normal
-stride, whose solve time is not counted). Writes one JSON line per case to --out (default: stdout only).
+Cases are speed:mass:height:sex[:amputee|:amputee-cold] (amputee: warm-started from the same body's free-ankle
+stride, included in wall_s; cold: from the data + inverse-dynamics guess). Writes one JSON line per case to --out (default: stdout only).
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ sys.path.insert(0, str(ROOT))
 from pyorchestrate.data.anthropometry import subject_parameters  # noqa: E402
 from pyorchestrate.data.reference import ExtrapolationWarning, interpolate_cycle  # noqa: E402
 from pyorchestrate.gait.params import PROSTHESIS  # noqa: E402
-from pyorchestrate.ocp import DEFAULT_CONTACT, OcpSolveError, solve_stride, validate  # noqa: E402
+from pyorchestrate.ocp import DEFAULT_CONTACT, OcpSolveError, default_settings, solve_stride, validate  # noqa: E402
 
 DEFAULT_CASES = [
     "3.0:70:1.75:male",
@@ -31,7 +31,7 @@ DEFAULT_CASES = [
     "3.0:55:1.60:female",
     "3.0:90:1.90:male",
     "3.0:70:1.75:male:amputee",
-    "3.0:70:1.75:male:amputee-warm",
+    "3.0:70:1.75:male:amputee-cold",
 ]
 
 
@@ -40,16 +40,12 @@ def run_case(case: str, n: int) -> dict:
     parts = case.split(":")
     speed, mass, height, sex = float(parts[0]), float(parts[1]), float(parts[2]), parts[3]
     amputee = len(parts) > 4 and parts[4].startswith("amputee")
-    warm = len(parts) > 4 and parts[4] == "amputee-warm"  # warm start from the intact subject's normal stride
+    cold = len(parts) > 4 and parts[4] == "amputee-cold"  # no warm start: data + inverse-dynamics guess
     sub = subject_parameters(mass, height, sex, amputation="right" if amputee else None)
     body = dict(sub.parameters, **DEFAULT_CONTACT)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ExtrapolationWarning)
         cycle = interpolate_cycle(speed)
-    initial = None
-    if warm:
-        intact = dict(subject_parameters(mass, height, sex).parameters, **DEFAULT_CONTACT)
-        initial = solve_stride(intact, cycle, n=n)
     t0 = time.perf_counter()
     try:
         sol = solve_stride(
@@ -58,7 +54,7 @@ def run_case(case: str, n: int) -> dict:
             n=n,
             amputation="right" if amputee else None,
             prosthesis=PROSTHESIS if amputee else None,
-            initial=initial,
+            settings=default_settings(amputee_warm_start=not cold),
         )
     except OcpSolveError as e:
         sol = e.solution
@@ -94,7 +90,7 @@ def run_case(case: str, n: int) -> dict:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument(
-        "--case", action="append", help="speed:mass:height:sex[:amputee|:amputee-warm] (repeatable)"
+        "--case", action="append", help="speed:mass:height:sex[:amputee|:amputee-cold] (repeatable)"
     )
     ap.add_argument("--n", type=int, default=100)
     ap.add_argument("--out", type=Path)

@@ -55,6 +55,7 @@ class OcpSettings:
     )  # continuation stages on (res / BW)^2 (moment / (BW * 1 m))
     w_acceleration: float = 1e-3  # on sum over the leg segments of (qdd / 1000 rad/s^2)^2
     amputee_foot_weight: float = 0.05  # factor on the right-foot angle term in amputation mode
+    amputee_warm_start: bool = True  # amputation mode without `initial`: start from the free-ankle stride
     scale_q: float = 1.0
     scale_qd: float = 5.0
     scale_qdd: float = 50.0
@@ -224,6 +225,15 @@ def solve_stride(
             th_s, om_s = ca.SX.sym("theta"), ca.SX.sym("omega")
             law = ca.Function("ankle_law", [th_s, om_s], [law(th_s, om_s)])
     targets = tracking_targets(cycle, n)
+    warm_note = None
+    if law is not None and initial is None and settings.amputee_warm_start:
+        # the data + inverse-dynamics guess is far from an amputee stride (IPOPT: ~4x the iterations and a
+        # worse local optimum); the same body with a free right ankle is a near, cheap start
+        t_warm = time.perf_counter()
+        initial = solve_stride(body, cycle, speed=speed, stride_time=stride_time, n=n, settings=settings)
+        warm_note = (
+            f"warm start: the same body with a free right ankle ({time.perf_counter() - t_warm:.1f} s)"
+        )
     s = settings
     h = stride_time / n
     t_build = time.perf_counter()
@@ -365,7 +375,7 @@ def solve_stride(
         "n_variables": int(nx),
         "n_constraints": int(gg.numel()),
         "settings": asdict(s),
-        "notes": list(targets.notes) + list(cycle.notes),
+        "notes": list(targets.notes) + list(cycle.notes) + ([warm_note] if warm_note else []),
         "reference_source": cycle.source,
     }
     sol = StrideSolution(
