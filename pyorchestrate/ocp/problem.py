@@ -66,6 +66,7 @@ class OcpSettings:
     hip_height_bounds: tuple[float, float] = (0.45, 1.3)  # fraction of the leg length (thigh + shank + ankle)
     guess_harmonics: int = 12
     tol: float = 1e-6
+    constr_viol_tol: float = 1e-8  # on the scaled rows: dynamics defects <= 1e-6 N / N.m
     max_iter: int = 1000
     ipopt_output_file: str | None = None
 
@@ -310,6 +311,7 @@ def solve_stride(
         "print_time": False,
         "ipopt": {
             "tol": s.tol,
+            "constr_viol_tol": s.constr_viol_tol,
             "max_iter": s.max_iter,
             "mu_strategy": "adaptive",
             "linear_solver": "mumps",
