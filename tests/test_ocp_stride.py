@@ -145,3 +145,37 @@ def test_user_csv_joint_angles_only(tmp_path):
     assert sol.speed == 3.3 and sol.stride_time == 0.70
     assert v.ok and max(v.residual_peak_pct_bw) <= 1.0 and v.residual_peak_moment_Nm <= 2.0
     assert any("fore-aft GRF is not tracked" in s for s in sol.diagnostics["notes"])
+
+
+def test_export_drives_the_joint_controller_fmu(solved):
+    """The exported keys are the JointController FMU's parameters (the trunk ones are for its coming trunk
+    feedback), and the FMU's thetaRef and feed-forward torque (K = C = 0) reproduce the solution."""
+    from make_reference_csvs import Fmu, fmu_path
+
+    if not fmu_path("JointController").exists():
+        pytest.skip("fmus/JointController.fmu is missing: run `make fmus`")
+    sol, _ = solved
+    p = controller_export(sol).parameters
+    f = Fmu("JointController")
+    ctrl = {k.split(".", 1)[1]: v for k, v in p.items() if k.startswith("controller.")}
+    missing = sorted(k for k in ctrl if k not in f.vr)
+    assert all(k.startswith(("phi0", "phia[", "phib[")) for k in missing) and len(missing) == 13
+    ctrl = {k: v for k, v in ctrl.items() if k in f.vr}
+    ctrl.update({f"K[{j}]": 0.0 for j in range(1, 7)} | {f"C[{j}]": 0.0 for j in range(1, 7)})
+    s = f.slave()
+    s.setupExperiment(startTime=0.0)
+    s.setReal(f.refs(ctrl), list(ctrl.values()))
+    s.enterInitializationMode()
+    s.exitInitializationMode()
+    h = sol.stride_time / sol.n
+    names = [f"thetaRef[{j}]" for j in range(1, 7)] + [f"tau0[{j}]" for j in range(1, 7)]
+    out = []
+    for k in range(sol.n):
+        if k:
+            s.doStep(currentCommunicationPoint=(k - 1) * h, communicationStepSize=h)
+        out.append(s.getReal(f.refs(names)))
+    s.terminate()
+    s.freeInstance()
+    out = np.array(out)
+    assert np.rad2deg(np.sqrt(np.mean((out[:, :6] - sol.theta) ** 2, axis=0))).max() <= 1.5
+    assert np.sqrt(np.mean((out[:, 6:] - sol.tau) ** 2, axis=0)).max() <= 0.1 * np.abs(sol.tau).max()

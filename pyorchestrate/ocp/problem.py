@@ -68,6 +68,7 @@ class OcpSettings:
     tol: float = 1e-6
     constr_viol_tol: float = 1e-8  # on the scaled rows: dynamics defects <= 1e-6 N / N.m
     max_iter: int = 1000
+    expand: bool = False  # expand the MX graph to SX before IPOPT
     ipopt_output_file: str | None = None
 
 
@@ -309,6 +310,7 @@ def solve_stride(
     lbx[: NQ * n], ubx[: NQ * n] = lbq.ravel(order="F"), ubq.ravel(order="F")
     opts = {
         "print_time": False,
+        "expand": s.expand,
         "ipopt": {
             "tol": s.tol,
             "constr_viol_tol": s.constr_viol_tol,
