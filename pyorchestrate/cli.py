@@ -16,6 +16,7 @@ COMMAND_MODULES = [
     "pyorchestrate.build.cli",
     "pyorchestrate.data.cli",
     "pyorchestrate.running.cli",
+    "pyorchestrate.gait.cli",
     "pyorchestrate.optimize.cli",
     "pyorchestrate.report.cli",
     "pyorchestrate.study.cli",

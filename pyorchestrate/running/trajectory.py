@@ -36,6 +36,7 @@ def channel_names(body: str = "body", controller: str = "controller", hat_ref: s
         "res": [b + v for v in _vec("resApplied", 3)],
         "tau": [b + v for v in _vec("tauApplied", 6)],
         "momentum": [b + "momentum[1]", b + "momentum[2]"],
+        "phase_shift": [c + "phaseShift"],
     }
 
 
@@ -56,6 +57,7 @@ class Trajectory:
     res: np.ndarray | None = None
     tau: np.ndarray | None = None
     momentum: np.ndarray | None = None
+    phase_shift: np.ndarray | None = None  # the controller's gait-clock correction (rad), if it has one
 
     @classmethod
     def from_columns(
@@ -74,7 +76,7 @@ class Trajectory:
                 fields[key] = None
             else:
                 arr = np.stack([np.asarray(c, dtype=float) for c in cols], axis=1)
-                fields[key] = arr[:, 0] if key in ("contact_r", "contact_l", "hat_ref") else arr
+                fields[key] = arr[:, 0] if key in ("contact_r", "contact_l", "hat_ref", "phase_shift") else arr
         if fields["q"] is None:
             from pyorchestrate.errors import UserError
 
@@ -105,11 +107,13 @@ class RunInfo:
             return t0 + self.clock_period_s
         return t0
 
-    def clock_phase(self, t: np.ndarray) -> np.ndarray | None:
-        """The reference's gait phase in cycles at t (0 = the data's right foot strike)."""
+    def clock_phase(self, t: np.ndarray, shift: np.ndarray | None = None) -> np.ndarray | None:
+        """The controller's gait phase in cycles at t (0 = the data's right foot strike): ψ / 2π with
+        ψ = ω t + phase (+ the clock's correction `shift`, rad, sampled at t, when it has one)."""
         if not self.clock_period_s:
             return None
-        return t / self.clock_period_s + self.clock_phase_rad / (2 * math.pi)
+        c = t / self.clock_period_s + self.clock_phase_rad / (2 * math.pi)
+        return c if shift is None else c + np.asarray(shift) / (2 * math.pi)
 
 
 def body_weight(get: Callable[[str], float | None], body: str = "body", g: float = 9.81) -> float | None:

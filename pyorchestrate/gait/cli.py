@@ -1,0 +1,60 @@
+"""`pyorchestrate gait`: a dynamically consistent runner for a subject, a speed and gait data."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from pyorchestrate.errors import UserError
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "gait",
+        help="solve a running stride by optimal control and write a runnable system that runs on its own",
+        description=(
+            "Solve one periodic running stride for a subject and speed (tracking optimal control on the Body's "
+            "equations), turn it into the controller's references and feed-forward, write DIR/<name>.ssd "
+            "with its .ssv files, check it over 16 s of closed-loop co-simulation and report every gate in "
+            "DIR/gait.json and DIR/gait.html. Exits 1 when a gate fails (unless --allow-failed-gates)."
+        ),
+    )
+    p.add_argument("--speed", type=float, default=None, help="running speed [m/s] (default: the data file's)")
+    p.add_argument("--mass", type=float, default=70.0, help="body mass [kg] (default 70)")
+    p.add_argument("--height", type=float, default=1.75, help="stature [m] (default 1.75)")
+    p.add_argument("--sex", choices=("male", "female"), default="male")
+    p.add_argument("--subject", metavar="FILE.json", help="a `pyorchestrate subject` file instead of mass/height/sex")
+    p.add_argument("--data", metavar="CYCLE.csv", help="your gait-cycle CSV (docs/data.md) instead of the shipped data")
+    p.add_argument("--amputation", choices=("right",), default=None, help="right below-knee amputee (SACH + lock)")
+    p.add_argument("--name", default=None, help="system name (default: normal / amputee_right)")
+    p.add_argument("--nodes", type=int, default=100, help="collocation nodes per stride (default 100)")
+    p.add_argument("--check-time", type=float, default=16.0, help="closed-loop check run [s] (default 16)")
+    p.add_argument("--out", type=Path, required=True, help="output folder (new or empty; --force replaces)")
+    p.add_argument("--force", action="store_true", help="replace a non-empty --out")
+    p.add_argument("--no-figures", action="store_true", help="skip the figures and gait.html")
+    p.add_argument("--allow-failed-gates", action="store_true", help="exit 0 even when a gate fails")
+    p.set_defaults(func=cmd_gait)
+
+
+def cmd_gait(args: argparse.Namespace) -> int:
+    from pyorchestrate.gait.synthesis import GaitSpec, print_gates, synthesize
+
+    for name in ("speed", "mass", "height", "check_time"):
+        v = getattr(args, name)
+        if v is not None and not (v > 0 and v < float("inf")):
+            raise UserError(f"--{name.replace('_', '-')} {v}: expected a finite number > 0")
+    spec = GaitSpec(
+        speed=args.speed, mass=args.mass, height=args.height, sex=args.sex, subject_file=args.subject,
+        data=args.data, amputation=args.amputation, name=args.name, nodes=args.nodes, check_time=args.check_time,
+    )  # fmt: skip
+    res = synthesize(spec, args.out, force=args.force, figures=not args.no_figures)
+    t = res.report["timing_s"]
+    print(f"{res.system}: {'every gate passed' if res.passed else 'gates FAILED'} "
+          f"(solve {t['solve']:.1f} s, check run {t['check_run']:.1f} s, total {t['total']:.1f} s)")  # fmt: skip
+    print_gates(res.gates)
+    print(f"run it: pyorchestrate run {res.system} --out <dir>")
+    if not res.passed and not args.allow_failed_gates:
+        print("error: a gate failed (see above and gait.json); --allow-failed-gates to accept it", file=sys.stderr)
+        return 1
+    return 0

@@ -1,0 +1,414 @@
+"""Dynamically consistent running for a subject, a speed and gait data (`pyorchestrate gait`).
+
+1. The stride: tracking optimal control on the Body's own equations (`pyorchestrate.ocp`), one periodic
+   stride, joint torques as controls and the residual channels driven to zero.
+2. The controller: the stride's joint angles and torques as the JointController's references and
+   feed-forward, PD around them, the trunk held through the stance hips and a gait clock phase-locked to
+   the foot loads; the Body starts in the stride's state. The residual unit only measures.
+3. The check: 16 s of closed-loop co-simulation through the master; every gate of the running layer
+   (`pyorchestrate.running.gates`) against the data, and the optimal-control solution's own gates.
+4. The output: DIR/<name>.ssd with its .ssv files (runnable with `pyorchestrate run`), DIR/gait.json
+   (what was solved, every gate with value, limit and pass), DIR/stride.npz, DIR/check/ (the check run
+   with its figures) and DIR/gait.html (a page of figures).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pyorchestrate.errors import UserError
+from pyorchestrate.running.gates import Gate, all_gates
+
+ROOT = Path(__file__).resolve().parents[2]
+FMU_DIR = ROOT / "fmus"
+#: PD gains of the controller for a 70 kg, 1.75 m runner (hip, knee, ankle; both legs), scaled by
+#: mass × height for other subjects; the trunk law's gains and the gait clock's phase-locking gain
+K_REF = (750.0, 750.0, 400.0)
+C_REF = (42.0, 42.0, 21.0)
+K_TRUNK_REF, D_TRUNK_REF = 450.0, 40.0
+K_PHASE = 0.2
+#: foot load (BW) at which the controller counts a foot fully in stance
+LOAD_FULL_BW = 0.15
+REF_MASS_HEIGHT = 70.0 * 1.75
+#: the passive right ankle of the amputee (SACH spring + range lock; SI units, docs/models.md)
+DEFAULT_PROSTHESIS = {
+    "sach.acoef": 1040.0,
+    "sach.bcoef": 407.0,
+    "sach.ccoef": 136.0,
+    "sach.d": 0.55,
+    "sach.theta0": -0.087,
+    "lock.E": 20000.0,
+    "lock.thetaDorsi": 0.486,
+    "lock.thetaPlantar": -0.478,
+}
+#: gates of the optimal-control solution itself
+OCP_RESIDUAL_BW = 0.01
+OCP_RESIDUAL_NM = 2.0
+OCP_DEFECT = 1e-6
+#: vertical force (BW) below which the data's foot is off the ground (the 20 N of the data processing)
+STANCE_BW = 20.0 / 686.7
+
+
+@dataclass
+class GaitSpec:
+    """What to synthesise: a subject (mass, height, sex or a subject file), a speed, optional gait data."""
+
+    speed: float | None = None
+    mass: float = 70.0
+    height: float = 1.75
+    sex: str = "male"
+    subject_file: str | None = None
+    data: str | None = None
+    amputation: str | None = None
+    name: str | None = None
+    nodes: int = 100
+    check_time: float = 16.0
+    step: float = 1e-3
+    prosthesis: dict[str, float] = field(default_factory=lambda: dict(DEFAULT_PROSTHESIS))
+
+    def system_name(self) -> str:
+        return self.name or ("amputee_right" if self.amputation else "normal")
+
+
+@dataclass
+class GaitResult:
+    system: Path
+    report: dict[str, Any]
+    gates: list[Gate]
+
+    @property
+    def passed(self) -> bool:
+        return all(g.passed for g in self.gates)
+
+
+def _log(msg: str) -> None:
+    print(f"[{time.strftime('%H:%M:%S')}] {msg}", file=sys.stderr, flush=True)
+
+
+def subject(spec: GaitSpec):
+    """The de Leva subject of the spec (from the subject file if given)."""
+    from pyorchestrate.data.anthropometry import load_subject_file, subject_parameters
+
+    if spec.subject_file:
+        s = load_subject_file(spec.subject_file)
+        if spec.amputation and s.amputation != spec.amputation:
+            s = subject_parameters(s.mass, s.height, s.sex, spec.amputation)
+        return s
+    return subject_parameters(spec.mass, spec.height, spec.sex, spec.amputation)
+
+
+def reference_cycle(spec: GaitSpec):
+    """The gait data to track: the user's cycle CSV, or the shipped data at the speed."""
+    import warnings
+
+    from pyorchestrate.data.gaitdata import load_cycle
+    from pyorchestrate.data.reference import interpolate_cycle
+
+    if spec.data:
+        return load_cycle(spec.data, speed=spec.speed)
+    if spec.speed is None:
+        raise UserError("gait: --speed: expected a running speed in m/s (or --data with a speed_ms header)")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return interpolate_cycle(float(spec.speed))
+
+
+def stance_centre_phase(sol, side: int, load_full: float) -> float:
+    """Gait phase ψ (rad) at which the controller's clock sees the middle of one foot's stance in the
+    stride: the circular mean of ψ = 2π t / T weighted by the controller's stance weight of that foot's
+    load (where its phase-locking is at rest)."""
+    f = (sol.grfR if side == 0 else sol.grfL)[:, 1]
+    x = np.clip(f / load_full, 0.0, 1.0)
+    w = x * x * (3 - 2 * x)
+    ang = 2 * math.pi * sol.t / sol.stride_time
+    return float(np.mod(np.angle(np.sum(w * np.exp(1j * ang))), 2 * math.pi))
+
+
+def strike_time(sol) -> float:
+    """Time (s) in the stride at which the right foot touches down (its vertical force rises from 0, the
+    Body's contact flag), interpolated between the nodes."""
+    f = sol.grfR[:, 1]
+    n = f.size
+    rises = [k for k in range(n) if f[k] > 0 and f[k - 1] <= 0]
+    if not rises:
+        raise UserError("gait: the optimal-control stride has no right foot strike")
+    k = rises[0]
+    h = sol.stride_time / n
+    f1, f2 = f[k], f[(k + 1) % n]
+    back = h * f1 / (f2 - f1) if f2 > f1 else 0.0  # the force rises about linearly after touch-down
+    return float((sol.t[k] - min(back, h)) % sol.stride_time)
+
+
+def retimed(sol, t0: float):
+    """The stride with its clock starting at t0 (the references' phase 0 at the right strike): node times
+    t - t0 (mod T), same samples."""
+    import dataclasses
+
+    return dataclasses.replace(sol, t=np.mod(sol.t - t0, sol.stride_time))
+
+
+def start_state(sol, t0: float) -> dict[str, float]:
+    """body.q[i], body.qd[i] at stride time t0 (periodic linear interpolation; x_hip = 0)."""
+    tt = np.r_[sol.t, sol.stride_time]
+    out: dict[str, float] = {}
+    for name, arr in (("q", sol.q), ("qd", sol.qd)):
+        ext = np.vstack([arr, arr[:1]])
+        if name == "q":
+            ext[-1, 0] = arr[0, 0] + sol.speed * sol.stride_time
+        for i in range(arr.shape[1]):
+            out[f"body.{name}[{i + 1}]"] = float(np.interp(t0, tt, ext[:, i]))
+    out["body.q[1]"] = 0.0
+    return out
+
+
+def controller_parameters(sol, export: Mapping[str, float], mass: float, height: float) -> dict[str, float]:
+    """The exported references and feed-forward with the PD, trunk and gait-clock settings."""
+    p = {k: v for k, v in export.items() if k.startswith("controller.")}
+    s = mass * height / REF_MASS_HEIGHT
+    for leg in (0, 3):
+        for j in range(3):
+            p[f"controller.K[{leg + j + 1}]"] = K_REF[j] * s
+            p[f"controller.C[{leg + j + 1}]"] = C_REF[j] * s
+    p["controller.trunkEnable"] = 1.0
+    p["controller.kTrunk"] = K_TRUNK_REF * s
+    p["controller.dTrunk"] = D_TRUNK_REF * s
+    p["controller.kPhase"] = K_PHASE
+    p["controller.loadFull"] = LOAD_FULL_BW * mass * 9.81
+    p["controller.psiStanceR"] = stance_centre_phase(sol, 0, p["controller.loadFull"])
+    p["controller.psiStanceL"] = stance_centre_phase(sol, 1, p["controller.loadFull"])
+    return p
+
+
+def system_parameters(spec: GaitSpec, sol, export: Mapping[str, float], subj) -> dict[str, float]:
+    """Every parameter of the runner's system: the Body (subject, contact, start state, integration),
+    the controller, the residual unit (measuring only, with the stride's references for its outputs) and
+    the prosthesis."""
+    from pyorchestrate.gait.system import BODY_INTEGRATION, RESIDUAL_OFF
+
+    p: dict[str, float] = {f"body.{k}": float(v) for k, v in sol.body.items() if k not in ("g",)}
+    p.update({k: v for k, v in export.items() if k.startswith("body.")})
+    p.update({f"body.{k}": v for k, v in BODY_INTEGRATION.items()})
+    p.update(controller_parameters(sol, export, sol.mass, subj.height))
+    p.update({f"residual.{k}": v for k, v in RESIDUAL_OFF.items()})
+    p["residual.vRef"] = float(sol.speed)
+    p["residual.omega"] = 2 * math.pi / sol.stride_time
+    p["residual.phase"] = 0.0
+    for k in ("phi0", *(f"phia[{n}]" for n in range(1, 7)), *(f"phib[{n}]" for n in range(1, 7))):
+        p[f"residual.{k}"] = export[f"controller.{k}"]
+    if spec.amputation:
+        p.update(spec.prosthesis)
+    return p
+
+
+def data_targets(cycle, speed: float) -> tuple[dict[str, Any], list[str]]:
+    """The data's vGRF band over stance, its peak, toe-off and stride time with their SDs, for the gates
+    (SDs missing from the data come from the spatiotemporal table at this speed, which is said)."""
+    from pyorchestrate.data.gaitdata import spatiotemporal_table
+    from pyorchestrate.running.grf import N_POINTS
+
+    notes: list[str] = []
+    out: dict[str, Any] = {}
+    table = spatiotemporal_table()
+    sp = float(np.clip(speed, table["speed_ms"].min(), table["speed_ms"].max()))
+
+    def tab(col: str) -> float:
+        return float(np.interp(sp, table["speed_ms"], table[col]))
+
+    out["stride_time_mean"] = float(cycle.stride_time)
+    out["stride_time_sd"] = tab("stride_time_sd")
+    notes.append(f"stride time SD {out['stride_time_sd']:.3f} s from the spatiotemporal table at {sp:g} m/s")
+    vg = cycle.mean.get("vgrf")
+    if vg is None:
+        notes.append("the data have no vertical GRF: no ground-force or toe-off gates against them")
+        return out, notes
+    pct = np.asarray(cycle.pct, dtype=float)
+    on = vg > STANCE_BW
+    off = np.flatnonzero(~on & (pct > 5))
+    toe = float(pct[off[0]]) if off.size else float(pct[-1])
+    out["toe_off_pct_mean"] = toe
+    out["toe_off_pct_sd"] = tab("toe_off_sd")
+    notes.append(f"toe-off SD {out['toe_off_pct_sd']:.2f} % from the spatiotemporal table at {sp:g} m/s")
+    grid = np.linspace(0.0, toe, N_POINTS)
+    out["vgrf_stance_mean"] = np.interp(grid, pct, vg).tolist()
+    sd = cycle.sd.get("vgrf")
+    if sd is None:
+        notes.append("the data have no vGRF SD: no band gate")
+        del out["vgrf_stance_mean"]
+        return out, notes
+    out["vgrf_stance_sd"] = np.interp(grid, pct, sd).tolist()
+    i = int(np.argmax(vg))
+    out["vgrf_peak_mean"], out["vgrf_peak_sd"] = float(vg[i]), float(sd[i])
+    return out, notes
+
+
+def angles_within_sd(result, cycle, strikes: list[float]) -> float | None:
+    """Fraction of the cycle (over the curves the data give an SD for) in which the check run's mean
+    strike-aligned right-leg and trunk segment angles lie within the data's mean ± 1 SD."""
+    from pyorchestrate.data import conventions as cv
+    from pyorchestrate.running.grf import fold
+
+    t = np.asarray(result.time)
+    s = [x for x in strikes if x >= t[0]][1:]  # strides after the first
+    if len(s) < 2:
+        return None
+    curves = {
+        "trunk_lean": -np.degrees(result["body.q[3]"]),
+        "thigh_angle": np.degrees(result["body.q[4]"]),
+        "shank_angle": np.degrees(result["body.q[5]"]),
+        "foot_angle": np.degrees(result["body.q[6]"]),
+    }
+    if not cycle.uses_segments:  # the data give joint angles: compare those
+        th = cv.joints_model_to_anatomical(
+            result["body.theta[1]"], result["body.theta[2]"], result["body.theta[3]"]
+        )
+        curves = {"trunk_lean": curves["trunk_lean"], **dict(zip(("hip_flex", "knee_flex", "ankle_dorsi"), (np.degrees(x) for x in th), strict=True))}
+    inside, total = 0, 0
+    pct = np.asarray(cycle.pct, dtype=float)
+    for k, y in curves.items():
+        if k not in cycle.sd or k not in cycle.mean:
+            continue
+        folded = np.mean([fold(t, y, a, b, pct.size) for a, b in zip(s[:-1], s[1:], strict=True)], axis=0)
+        inside += int(np.sum(np.abs(folded - cycle.mean[k]) <= cycle.sd[k]))
+        total += pct.size
+    return inside / total if total else None
+
+
+def ocp_gates(v) -> list[Gate]:
+    """The optimal-control solution's own gates: residuals, dynamics defects, IPOPT."""
+    res_bw = max(v.residual_peak_pct_bw) / 100.0
+    return [
+        Gate("optimal control: IPOPT converged", None, v.status, bool(v.ok), "optimal control"),
+        Gate("optimal control: residual force peak [BW]", res_bw, OCP_RESIDUAL_BW, res_bw <= OCP_RESIDUAL_BW, "optimal control"),
+        Gate("optimal control: residual moment peak [N.m]", v.residual_peak_moment_Nm, OCP_RESIDUAL_NM, v.residual_peak_moment_Nm <= OCP_RESIDUAL_NM, "optimal control"),
+        Gate("optimal control: dynamics defect [N, N.m]", max(v.max_defect_force_N, v.max_defect_moment_Nm), OCP_DEFECT, max(v.max_defect_force_N, v.max_defect_moment_Nm) <= OCP_DEFECT, "optimal control"),
+    ]  # fmt: skip
+
+
+def _claim(out: Path, force: bool) -> Path:
+    """A fresh staging folder beside `out` (moved into place at the end); `out` must be new, empty, or
+    replaced with force."""
+    if out.exists() and not out.is_dir():
+        raise UserError(f"--out {out}: exists and is not a directory")
+    if out.exists() and any(out.iterdir()) and not force:
+        raise UserError(f"--out {out}: exists and is not empty; choose another directory or pass --force")
+    parent = out.resolve().parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+        return Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=parent))
+    except OSError as exc:
+        raise UserError(f"--out {out}: cannot write there ({exc.strerror})") from None
+
+
+def synthesize(
+    spec: GaitSpec,
+    out: str | os.PathLike,
+    *,
+    force: bool = False,
+    fmu_dir: str | os.PathLike | None = None,
+    figures: bool = True,
+    log: Callable[[str], None] = _log,
+) -> GaitResult:
+    """Solve, write, check (module docstring); returns the system path, gait.json's content and the gates."""
+    from pyorchestrate import ocp
+    from pyorchestrate.gait.system import write_runner_system
+    from pyorchestrate.report.rundir import finite, write_run_dir
+    from pyorchestrate.running import Simulation
+
+    out = Path(out)
+    if spec.amputation not in (None, "right"):
+        raise UserError(f"gait: --amputation {spec.amputation}: expected right (or none)")
+    if spec.check_time <= 0 or spec.nodes < 20:
+        raise UserError("gait: expected a check time > 0 s and at least 20 nodes")
+    fmus = Path(fmu_dir) if fmu_dir is not None else FMU_DIR
+    missing = [n for n in ("Body", "JointController", "ResidualUnit") if not (fmus / f"{n}.fmu").exists()]
+    if missing:
+        raise UserError(f"{fmus}: {', '.join(missing)}.fmu not built (run: pyorchestrate build)")
+    subj = subject(spec)
+    cycle = reference_cycle(spec)
+    speed = float(spec.speed if spec.speed is not None else cycle.speed)
+    stage = _claim(out, force)
+    t_all = time.perf_counter()
+    try:
+        body = dict(subj.parameters, **ocp.DEFAULT_CONTACT)
+        log(f"solving the stride: {subj.mass:g} kg, {subj.height:g} m {subj.sex}, {speed:g} m/s, "
+            f"{cycle.source}{', right below-knee amputee' if spec.amputation else ''}, N = {spec.nodes}")  # fmt: skip
+        prosthesis = {k.split(".", 1)[1]: v for k, v in spec.prosthesis.items()} if spec.amputation else None
+        sol = ocp.solve_stride(
+            body, cycle, speed=speed, n=spec.nodes, amputation=spec.amputation, prosthesis=prosthesis,
+            raise_on_failure=False,
+        )  # fmt: skip
+        val = ocp.validate(sol)
+        log(val.summary().splitlines()[0])
+        sol.to_npz(stage / "stride.npz")
+        # the controller's clock starts at the stride's right foot strike (its references' 0 %)
+        t_strike = strike_time(sol)
+        export = ocp.controller_export(retimed(sol, t_strike))
+        export.parameters.update(start_state(sol, t_strike))
+        params = system_parameters(spec, retimed(sol, t_strike), export.parameters, subj)
+        name = spec.system_name()
+        ssd = write_runner_system(stage, name, params, fmus, spec.amputation, stop_time=spec.check_time)
+        log(f"checking: {spec.check_time:g} s closed loop through the co-simulation master")
+        t_check = time.perf_counter()
+        with Simulation(ssd) as sim:
+            res = sim.run(spec.check_time, spec.step)
+        check_wall = time.perf_counter() - t_check
+        summary = res.summary
+        data, notes = data_targets(cycle, speed)
+        data["angles_within_1sd"] = angles_within_sd(res, cycle, summary.get("right_foot_strikes_s") or [])
+        if data["angles_within_1sd"] is None:
+            del data["angles_within_1sd"]
+        gates = ocp_gates(val) + all_gates(summary, data)
+        write_run_dir(res, stage / "check", figures=figures, gif=False, extra={"gait": True})
+        report = {
+            "system": f"{name}.ssd",
+            "subject": {"mass_kg": subj.mass, "height_m": subj.height, "sex": subj.sex, "amputation": spec.amputation,
+                        "total_mass_kg": sol.mass, "assumptions": list(subj.assumptions)},
+            "speed_ms": speed,
+            "stride_time_s": sol.stride_time,
+            "data": {"source": cycle.source, "file": str(Path(spec.data).resolve()) if spec.data else None,
+                     "notes": list(cycle.notes) + notes},
+            "optimal_control": {**val.to_dict(), "nodes": spec.nodes, "fit_rms": export.fit_rms},
+            "check_run": {k: summary.get(k) for k in (
+                "status", "gait_verdict", "gait_failures", "strides", "strides_left", "double_contacts",
+                "contacts_per_stride", "fell", "fall_reason", "tracking_rms_deg", "tracking_rms_strike_deg",
+                "ankle_rms_deg", "residual", "grf_peak_bw", "stance_right", "stance_left", "impulse_error_bw",
+                "mean_speed_ms", "foot_strike_phase_pct", "foot_strike_phase_pct_left", "wall_time_s")},
+            "gates": [g.as_dict() for g in gates],
+            "passed": all(g.passed for g in gates),
+            "timing_s": {"solve": val.solve_s, "check_run": check_wall, "total": time.perf_counter() - t_all},
+        }  # fmt: skip
+        for st in ("stance_right", "stance_left"):
+            if isinstance(report["check_run"].get(st), dict):
+                report["check_run"][st] = {k: v for k, v in report["check_run"][st].items() if k != "stance_curve_bw"}
+        if figures:
+            from pyorchestrate.gait.figures import gait_page
+
+            gait_page(stage, sol, cycle, data, report)
+        report["timing_s"]["total"] = time.perf_counter() - t_all
+        (stage / "gait.json").write_text(json.dumps(finite(report), indent=2) + "\n", encoding="utf-8")
+        if out.exists():
+            shutil.rmtree(out)
+        os.replace(stage, out)
+    except BaseException:
+        shutil.rmtree(stage, ignore_errors=True)
+        raise
+    return GaitResult(out / f"{name}.ssd", report, gates)
+
+
+def print_gates(gates: list[Gate]) -> None:
+    """One line per gate: pass/FAIL, name, value, limit."""
+    for g in gates:
+        v = "n/a" if g.value is None else f"{g.value:.4g}"
+        print(f"  {'pass' if g.passed else 'FAIL'}  {g.name}: {v} (limit {g.limit})")
