@@ -38,7 +38,7 @@ FMU_DIR = ROOT / "fmus"
 K_REF = (750.0, 750.0, 400.0)
 C_REF = (42.0, 42.0, 21.0)
 K_TRUNK_REF, D_TRUNK_REF = 450.0, 40.0
-K_PHASE = 0.2
+K_PHASE = 0.05
 #: foot load (BW) at which the controller counts a foot fully in stance
 LOAD_FULL_BW = 0.15
 REF_MASS_HEIGHT = 70.0 * 1.75
