@@ -8,7 +8,9 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+import traceback
 
+from pyorchestrate import outdir
 from pyorchestrate.errors import UserError
 
 # subcommand modules, in the order `--help` lists them
@@ -26,6 +28,9 @@ def make_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="pyorchestrate",
         description="Build running-model FMUs from Modelica, co-simulate them, and run GA studies.",
+    )
+    parser.add_argument(
+        "--debug", action="store_true", help="show the Python traceback of a failure (for bug reports)"
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMAND_MODULES:
@@ -45,14 +50,38 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 1
+    outdir.install_signal_handlers()
+    outdir.sweep()  # temporary folders of processes that were killed
     try:
         return int(args.func(args) or 0)
     except UserError as exc:
+        if args.debug:
+            traceback.print_exc()
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
+        print("interrupted (nothing published)", file=sys.stderr)
         return 130
+    except SystemExit as exc:
+        if outdir.interrupted():
+            print("terminated (nothing published)", file=sys.stderr)
+        raise exc
+    except Exception as exc:  # every other failure: one line, the traceback only with --debug
+        if args.debug:
+            traceback.print_exc()
+        hint = "" if args.debug else " (pyorchestrate --debug ... shows the traceback)"
+        print(f"error: {one_line(exc)}{hint}", file=sys.stderr)
+        return 1
+    finally:
+        outdir.cleanup()
+
+
+def one_line(exc: BaseException) -> str:
+    """'Type: first line of the message' (no traceback), e.g. for an unexpected OSError."""
+    if isinstance(exc, OSError) and exc.filename is not None:
+        return f"{exc.filename}: {exc.strerror or type(exc).__name__}"
+    text = str(exc).strip().splitlines()
+    return f"{type(exc).__name__}: {text[0]}" if text else type(exc).__name__
 
 
 if __name__ == "__main__":

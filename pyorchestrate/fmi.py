@@ -23,8 +23,6 @@ import hashlib
 import itertools
 import math
 import os
-import shutil
-import tempfile
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -32,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from pyorchestrate.errors import UserError
+from pyorchestrate.outdir import owned_tempdir, remove_tempdir
 
 _STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 
@@ -69,6 +68,8 @@ class Variable:
     unit: str | None = None
     description: str | None = None
     start: float | None = None
+    min: float | None = None
+    max: float | None = None
 
 
 @dataclass
@@ -101,6 +102,17 @@ class Interface:
         return deps
 
 
+def _bound(value: object) -> float | None:
+    """A modelDescription min/max as a float (None when absent or not a finite number)."""
+    if value is None:
+        return None
+    try:
+        v = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return None
+    return v if math.isfinite(v) else None
+
+
 def read_interface(fmu_path: str | os.PathLike) -> Interface:
     """Read an FMU's modelDescription.xml (no extraction, no instantiation): names, causality, units, deps."""
     import fmpy
@@ -114,8 +126,11 @@ def read_interface(fmu_path: str | os.PathLike) -> Interface:
         raise UserError(
             f"{path}: not a readable FMU ({str(exc).splitlines()[0] if str(exc) else exc})"
         ) from None
-    if md.fmiVersion != "2.0" or md.coSimulation is None:
+    if md.fmiVersion != "2.0":
         raise UserError(f"{path}: expected an FMI 2.0 Co-Simulation FMU, got FMI {md.fmiVersion}")
+    if md.coSimulation is None:
+        kind = "a Model Exchange-only FMU" if md.modelExchange is not None else "no Co-Simulation interface"
+        raise UserError(f"{path}: expected an FMI 2.0 Co-Simulation FMU, got FMI 2.0 with {kind}")
     variables: dict[str, Variable] = {}
     for v in md.modelVariables:
         unit = v.unit or (v.declaredType.unit if v.declaredType is not None else None) or None
@@ -137,6 +152,8 @@ def read_interface(fmu_path: str | os.PathLike) -> Interface:
             unit=unit,
             description=v.description,
             start=start,
+            min=_bound(getattr(v, "min", None)),
+            max=_bound(getattr(v, "max", None)),
         )
     deps: dict[str, tuple[str, ...] | None] = {}
     for u in md.outputs:
@@ -291,7 +308,13 @@ class FmuSlave(Slave):
         self._state = "new"
         self._log_key = next(_log_keys)
         _LOGS[self._log_key] = []
-        self._unzipdir = extract(str(self.path), unzipdir=tempfile.mkdtemp(prefix=f"pyorch_{name}_"))
+        unzipdir = owned_tempdir(name)
+        try:
+            self._unzipdir = extract(str(self.path), unzipdir=str(unzipdir))
+        except Exception as exc:  # e.g. a zip member with an absolute or '..' path
+            remove_tempdir(unzipdir)
+            msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            raise UserError(f"{self.path}: cannot extract the FMU ({msg})") from None
         try:
             self._fmu = FMU2Slave(
                 guid=self.interface.guid,
@@ -300,7 +323,7 @@ class FmuSlave(Slave):
                 instanceName=name,
             )
         except Exception as exc:
-            shutil.rmtree(self._unzipdir, ignore_errors=True)
+            remove_tempdir(self._unzipdir)
             raise UserError(f"{self.path}: cannot load the FMU's binary for this platform ({exc})") from None
         cb = fmi2CallbackFunctions()
         cb.logger = _logger_callback(fmi2CallbackLoggerTYPE)
@@ -377,7 +400,7 @@ class FmuSlave(Slave):
         finally:
             self._state = "closed"
             _LOGS.pop(self._log_key, None)
-            shutil.rmtree(self._unzipdir, ignore_errors=True)
+            remove_tempdir(self._unzipdir)
 
     def __del__(self):
         try:

@@ -20,6 +20,7 @@ import sys
 import tempfile
 from pathlib import Path
 
+from pyorchestrate import outdir
 from pyorchestrate.errors import UserError
 from pyorchestrate.provenance import versions
 
@@ -130,6 +131,7 @@ def prepare(args: argparse.Namespace):
         )
     if out.exists() and not out.is_dir():
         raise UserError(f"--out {out}: exists and is not a directory")
+    outdir.check_writable(out)
     system = System.load(args.system)
     for unit, path in _pairs(args.replace, "--replace", "UNIT=path/to/unit.fmu"):
         system.replace(unit, path)
@@ -144,6 +146,9 @@ def prepare(args: argparse.Namespace):
     system.check()
     stop = args.stop if args.stop is not None else (system.stop_time or 5.0)
     step_count(system.start_time, stop, args.step)  # validates stop/step
+    from pyorchestrate.checks import check_run_span
+
+    check_run_span(system, stop, args.step)
     record = args.record
     if record is not None:
         for name in record:
@@ -179,9 +184,8 @@ def write_run_dir(
     a temporary folder next to it and moved into place (an existing `out` is replaced only after the new
     one is complete). Returns the summary as written."""
     out = Path(out)
-    parent = out.resolve().parent
-    parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=parent))
+    out.resolve().parent.mkdir(parents=True, exist_ok=True)
+    tmp = outdir.publish_tempdir(out)
     try:
         result.to_csv(tmp / "result.csv")
         summary = dict(result.summary)
@@ -203,17 +207,25 @@ def write_run_dir(
                 figs = [p for p in tmp.rglob("*") if p.suffix in (".png", ".svg", ".gif", ".html")]
                 summary["figures"] = sorted(str(p.relative_to(tmp)) for p in figs)
             except Exception as exc:  # figures never cost the run its results
+                outdir.raise_if_interrupted()  # ... but an interrupted run is not published
                 summary["figures"] = f"failed: {type(exc).__name__}: {exc}"
                 print(f"warning: figures failed: {exc}", file=sys.stderr)
             write_summary()
+        outdir.raise_if_interrupted()
+        outdir.apply_umask(tmp)
         _move_into_place(tmp, out)
     except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
+        outdir.remove_tempdir(tmp)
         raise
     return summary
 
 
 def run(args: argparse.Namespace) -> int:
+    with outdir.claimed(args.out, force=args.force):
+        return _run(args)
+
+
+def _run(args: argparse.Namespace) -> int:
     sim, stop, out = prepare(args)
     with sim:
         result = sim.run(stop, args.step, manipulators=sim.cli_inputs)
@@ -240,7 +252,7 @@ def _move_into_place(tmp: Path, out: Path) -> None:
     if not out.exists():
         os.replace(tmp, out)
         return
-    old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.resolve().parent))
+    old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-{os.getpid()}-", dir=out.resolve().parent))
     os.rmdir(old)
     os.replace(out, old)
     try:

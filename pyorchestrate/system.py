@@ -193,8 +193,9 @@ class System:
         for unit in self.components:
             try:
                 self.interface(unit)
-            except UserError as exc:
-                problems.append(str(exc))
+            except UserError as exc:  # the message below is prefixed with the system's path once
+                text = str(exc)
+                problems.append(text.removeprefix(f"{self.path}: ") if self.path else text)
         ok = {u for u in self.components if u in self._interfaces}
         for c in self.connections:
             for unit, var, want in (
@@ -235,6 +236,11 @@ class System:
             return f"'{unit}.{var}' is a constant and cannot be set"
         if not isinstance(value, int | float) or not math.isfinite(value):
             return f"'{unit}.{var}' = {value!r}, expected a finite number"
+        unit_txt = f" {v.unit}" if v.unit else ""
+        if v.min is not None and value < v.min:
+            return f"'{unit}.{var}' = {value:g}, below its minimum {v.min:g}{unit_txt} (FMU {Path(itf.source).name})"
+        if v.max is not None and value > v.max:
+            return f"'{unit}.{var}' = {value:g}, above its maximum {v.max:g}{unit_txt} (FMU {Path(itf.source).name})"
         return None
 
     # ------------------------------------------------------------------------------- editing

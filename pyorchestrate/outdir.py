@@ -1,0 +1,276 @@
+"""Output directories and temporary folders that belong to one process.
+
+- `claim(out, ...)`: take `out` for this process alone. A lock file `.NAME.lock` beside it is created with
+  O_EXCL and holds the owner's pid; a second writer gets a one-line UserError. A lock whose process is
+  gone is taken over. Existing contents are refused unless the caller allows them (`--force`, `--resume`).
+- `check_writable(path)`: a one-line UserError before any work when the folder cannot be written.
+- `owned_tempdir(tag)`: a temporary folder named `pyorch_PID_TAG_*`, removed when this process exits
+  (normally, by an exception, or by SIGTERM/SIGINT once `install_signal_handlers()` ran).
+- `sweep()`: remove `pyorch_PID_*` folders (and `.NAME.tmp-PID-*` publish folders) whose process is gone.
+- `interrupted()`: whether SIGINT/SIGTERM arrived; an interrupted result must not be published.
+"""
+
+from __future__ import annotations
+
+import atexit
+import contextlib
+import errno
+import os
+import re
+import shutil
+import signal
+import sys
+import tempfile
+from collections.abc import Iterable, Iterator
+from pathlib import Path
+
+from pyorchestrate.errors import UserError
+
+TEMP_PREFIX = "pyorch_"
+_OWNED_RE = re.compile(r"^pyorch_(\d+)_")
+_PUBLISH_RE = re.compile(r"^\..+\.(?:tmp|old)-(\d+)-")
+
+_owned: set[Path] = set()
+_locks: set[Path] = set()
+_signal: list[int] = []
+
+
+def pid_alive(pid: int) -> bool:
+    """True if a process with this id exists (a pid of ours or another user's counts as alive)."""
+    if pid <= 0:
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+# ---------------------------------------------------------------------------------------------- temp dirs
+def owned_tempdir(tag: str = "tmp", dir: str | os.PathLike | None = None) -> Path:
+    """A new private temporary folder named after this process, removed when the process exits."""
+    safe = re.sub(r"[^A-Za-z0-9.-]", "-", tag)[:40] or "tmp"
+    path = Path(tempfile.mkdtemp(prefix=f"{TEMP_PREFIX}{os.getpid()}_{safe}_", dir=dir))
+    _owned.add(path)
+    return path
+
+
+def remove_tempdir(path: str | os.PathLike) -> None:
+    """Delete a folder from owned_tempdir() now (and forget it)."""
+    p = Path(path)
+    _owned.discard(p)
+    shutil.rmtree(p, ignore_errors=True)
+
+
+def publish_tempdir(out: Path) -> Path:
+    """A hidden folder beside `out` for writing it before the rename (`.NAME.tmp-PID-*`), owned."""
+    parent = out.resolve().parent
+    path = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-{os.getpid()}-", dir=parent))
+    _owned.add(path)
+    return path
+
+
+def apply_umask(path: Path) -> None:
+    """mkdtemp makes 0700 folders; give a published folder the mode a plain mkdir would have."""
+    umask = os.umask(0)
+    os.umask(umask)
+    with contextlib.suppress(OSError):
+        os.chmod(path, 0o777 & ~umask)
+
+
+def sweep(dirs: Iterable[str | os.PathLike] | None = None) -> list[Path]:
+    """Remove stale temporary folders whose owner process is gone; returns what was removed.
+
+    `dirs` defaults to the system temp folder; folders named with the pid of a live process are kept."""
+    removed: list[Path] = []
+    for d in dirs if dirs is not None else [tempfile.gettempdir()]:
+        try:
+            entries = list(os.scandir(d))
+        except OSError:
+            continue
+        for e in entries:
+            m = _OWNED_RE.match(e.name) or _PUBLISH_RE.match(e.name)
+            if m is None or int(m.group(1)) == os.getpid() or pid_alive(int(m.group(1))):
+                continue
+            try:
+                if not e.is_dir(follow_symlinks=False) or e.stat(follow_symlinks=False).st_uid != os.getuid():
+                    continue
+            except OSError:
+                continue
+            shutil.rmtree(e.path, ignore_errors=True)
+            removed.append(Path(e.path))
+    return removed
+
+
+def sweep_pid(pid: int, dirs: Iterable[str | os.PathLike] | None = None) -> None:
+    """Remove the temporary folders of a process known to be dead (e.g. a killed worker)."""
+    for d in dirs if dirs is not None else [tempfile.gettempdir()]:
+        with contextlib.suppress(OSError):
+            for e in os.scandir(d):
+                if e.name.startswith(f"{TEMP_PREFIX}{pid}_") and e.is_dir(follow_symlinks=False):
+                    shutil.rmtree(e.path, ignore_errors=True)
+
+
+def cleanup() -> None:
+    """Remove every owned temporary folder and release every lock of this process (atexit)."""
+    for p in list(_owned):
+        remove_tempdir(p)
+    for lock in list(_locks):
+        _release(lock)
+
+
+atexit.register(cleanup)
+
+
+# ---------------------------------------------------------------------------------------------- signals
+def _on_signal(signum: int, frame: object) -> None:
+    _signal.append(signum)
+    if signum == signal.SIGINT:
+        raise KeyboardInterrupt
+    raise SystemExit(128 + signum)
+
+
+def install_signal_handlers() -> None:
+    """SIGINT -> KeyboardInterrupt, SIGTERM -> SystemExit(143): finally blocks and atexit clean up."""
+    with contextlib.suppress(ValueError):  # not the main thread
+        signal.signal(signal.SIGTERM, _on_signal)
+        if signal.getsignal(signal.SIGINT) in (signal.default_int_handler, _on_signal):
+            signal.signal(signal.SIGINT, _on_signal)
+
+
+def interrupted() -> bool:
+    """True once SIGINT or SIGTERM has been received by this process."""
+    return bool(_signal)
+
+
+def raise_if_interrupted() -> None:
+    """Called before publishing: an interrupted run is never made to look complete."""
+    if _signal:
+        if _signal[0] == signal.SIGINT:
+            raise KeyboardInterrupt
+        raise SystemExit(128 + _signal[0])
+
+
+# ---------------------------------------------------------------------------------------------- claims
+def check_writable(path: str | os.PathLike, what: str = "--out") -> None:
+    """UserError naming `path` when a file cannot be created in it (or in its nearest existing parent)."""
+    p = Path(path)
+    probe = p if p.is_dir() else next((q for q in p.resolve().parents if q.exists()), Path("/"))
+    if p.exists() and not p.is_dir():
+        probe = p.resolve().parent
+    try:
+        fd, name = tempfile.mkstemp(prefix=".pyorch-write-test-", dir=probe)
+    except OSError as exc:
+        raise UserError(f"{what} {path}: cannot write in {probe} ({exc.strerror or exc})") from None
+    os.close(fd)
+    os.unlink(name)
+
+
+def _lock_path(out: Path) -> Path:
+    out = out.resolve()
+    return out.parent / f".{out.name}.lock"
+
+
+def _release(lock: Path) -> None:
+    _locks.discard(lock)
+    with contextlib.suppress(OSError):
+        if lock.read_text().strip() == str(os.getpid()):
+            lock.unlink()
+
+
+class Claim:
+    """Exclusive hold on an output path until release() (or process exit)."""
+
+    def __init__(self, out: Path, lock: Path) -> None:
+        self.out = out
+        self.lock = lock
+
+    def release(self) -> None:
+        _release(self.lock)
+
+    def __enter__(self) -> Claim:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.release()
+
+
+def claim(
+    out: str | os.PathLike,
+    *,
+    force: bool = False,
+    allow: Iterable[str] = (),
+    what: str = "--out",
+) -> Claim:
+    """Lock `out` for this process. An existing non-empty `out` is refused unless `force`, or unless it
+    holds one of the names in `allow` (e.g. a checkpoint to resume). Raises a one-line UserError."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise UserError(f"{what} {out}: exists and is not a directory")
+    check_writable(out, what)
+    parent = out.resolve().parent
+    parent.mkdir(parents=True, exist_ok=True)
+    lock = _lock_path(out)
+    for _ in range(3):
+        try:
+            fd = os.open(lock, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
+        except FileExistsError:
+            try:
+                owner = int(lock.read_text().strip() or "0")
+            except (OSError, ValueError):
+                owner = 0
+            if owner and owner != os.getpid() and pid_alive(owner):
+                raise UserError(
+                    f"{what} {out}: another pyorchestrate process (pid {owner}) is writing it; "
+                    "wait for it or choose another directory"
+                ) from None
+            with contextlib.suppress(OSError):
+                lock.unlink()  # stale: its owner is gone
+            continue
+        except OSError as exc:
+            raise UserError(f"{what} {out}: cannot write in {parent} ({exc.strerror or exc})") from None
+        with os.fdopen(fd, "w") as fh:
+            fh.write(f"{os.getpid()}\n")
+        break
+    else:
+        raise UserError(f"{what} {out}: cannot take its lock file {lock}")
+    _locks.add(lock)
+    sweep([parent])
+    held = Claim(out, lock)
+    try:
+        contents = [p.name for p in out.iterdir()] if out.is_dir() else []
+        allowed = set(allow)
+        if contents and not force and not (allowed and allowed & set(contents)):
+            raise UserError(
+                f"{what} {out}: already exists and is not empty; choose another directory or pass --force"
+            )
+    except BaseException:
+        held.release()
+        raise
+    return held
+
+
+@contextlib.contextmanager
+def claimed(out: str | os.PathLike, **kwargs: object) -> Iterator[Claim]:
+    """`with claimed(out, force=...)`: claim() released at the end of the block."""
+    held = claim(out, **kwargs)  # type: ignore[arg-type]
+    try:
+        yield held
+    finally:
+        held.release()
+
+
+def unique_tmp(path: Path) -> Path:
+    """A temporary sibling name unique to this process and call, for write-then-rename."""
+    return path.with_name(f".{path.name}.tmp-{os.getpid()}-{os.urandom(4).hex()}")
+
+
+def disk_full(exc: BaseException) -> bool:
+    """True for ENOSPC/EDQUOT OSErrors (a full disk or quota)."""
+    return isinstance(exc, OSError) and exc.errno in (errno.ENOSPC, errno.EDQUOT)
+
+
+def warn(msg: str) -> None:
+    print(f"warning: {msg}", file=sys.stderr)
