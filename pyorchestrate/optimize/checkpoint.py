@@ -1,4 +1,11 @@
-"""Checkpoints: the whole optimiser state pickled with the standard library, written atomically.
+"""Checkpoints: the whole optimiser state pickled with the standard library, signed, written atomically.
+
+A checkpoint is never unpickled unless it is authentic: the file starts with a header and an HMAC-SHA256
+of the pickle bytes under a per-user secret key (created on first use, readable by its owner only), and
+load() checks the HMAC before it reads a single pickle opcode. A file written by anyone without the key
+(a crafted checkpoint.pkl, one copied from another machine or account) is refused with a one-line error.
+Even an authentic file goes through a restricted unpickler that only builds numpy arrays, pymoo and
+pyorchestrate classes and a few plain builtins, so resuming never runs code named by the file.
 
 pymoo 0.6.2 objects pickle except for module-level functions wrapped by `@default_random_state` (their
 wrappers are local closures, e.g. the GA's tournament comparison). The pickler below stores those by
@@ -8,16 +15,60 @@ The problem's runner/cache are excluded by the problem itself (see problem.py).
 
 from __future__ import annotations
 
+import builtins
+import hashlib
+import hmac
 import importlib
 import io
 import os
 import pickle
+import stat
 import sys
 import types
 from pathlib import Path
 from typing import Any
 
 FORMAT_VERSION = 1
+MAGIC = b"PYORCHESTRATE-CHECKPOINT 2 hmac-sha256\n"
+KEY_ENV = "PYORCHESTRATE_KEY_DIR"  # folder of the signing key (default: the user's config folder)
+
+
+class CheckpointError(ValueError):
+    """A checkpoint that is not authentic, not of this version, or not readable."""
+
+
+def key_path() -> Path:
+    """Where the per-user signing key lives."""
+    base = os.environ.get(KEY_ENV)
+    if base:
+        return Path(base) / "checkpoint.key"
+    config = Path(os.environ.get("XDG_CONFIG_HOME") or Path.home() / ".config")
+    return config / "pyorchestrate" / "checkpoint.key"
+
+
+def signing_key() -> bytes:
+    """The per-user secret (32 random bytes), created 0600 in a 0700 folder on first use; a key file that
+    others could read or write, or that belongs to someone else, is refused."""
+    path = key_path()
+    path.parent.mkdir(parents=True, exist_ok=True, mode=0o700)
+    try:
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    except FileExistsError:
+        pass
+    else:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(os.urandom(32))
+    st = os.stat(path, follow_symlinks=False)
+    if not stat.S_ISREG(st.st_mode) or st.st_uid != os.getuid() or st.st_mode & 0o077:
+        raise CheckpointError(f"{path}: the checkpoint key must be a file of yours with mode 0600")
+    key = path.read_bytes()
+    if len(key) < 32:
+        raise CheckpointError(f"{path}: the checkpoint key is truncated")
+    return key
+
+
+def _mac(blob: bytes) -> bytes:
+    return hmac.new(signing_key(), blob, hashlib.sha256).hexdigest().encode()
 
 
 def _local_function_index() -> dict[int, tuple[str, str]]:
@@ -33,8 +84,70 @@ def _local_function_index() -> dict[int, tuple[str, str]]:
 
 
 def _load_attr(module: str, name: str) -> Any:
-    """Unpickling side of the reducer: the module attribute by name."""
-    return getattr(importlib.import_module(module), name)
+    """Unpickling side of the reducer: the module attribute by name (pymoo's only)."""
+    if not (module == "pymoo" or module.startswith("pymoo.")):
+        raise pickle.UnpicklingError(f"checkpoint refers to {module}.{name}, not a pymoo function")
+    obj = getattr(importlib.import_module(module), name)
+    if not isinstance(obj, types.FunctionType):
+        raise pickle.UnpicklingError(f"checkpoint refers to {module}.{name}, not a function")
+    return obj
+
+
+_SAFE_BUILTINS = {
+    "set",
+    "frozenset",
+    "slice",
+    "range",
+    "complex",
+    "bytearray",
+    "object",
+    "tuple",
+    "list",
+    "dict",
+}
+_SAFE_GLOBALS = {
+    ("copyreg", "_reconstructor"),
+    ("copyreg", "__newobj__"),
+    ("collections", "OrderedDict"),
+    ("collections", "defaultdict"),
+    ("pyorchestrate.optimize.checkpoint", "_load_attr"),
+    ("numpy", "dtype"),
+    ("numpy", "ndarray"),
+    ("numpy.core.multiarray", "_reconstruct"),
+    ("numpy.core.multiarray", "scalar"),
+    ("numpy._core.multiarray", "_reconstruct"),
+    ("numpy._core.multiarray", "scalar"),
+    ("numpy.random._pickle", "__bit_generator_ctor"),
+    ("numpy.random._pickle", "__generator_ctor"),
+    ("numpy.random._pickle", "__randomstate_ctor"),
+    ("numpy.random._pickle", "_generator_ctor"),
+    ("numpy.core.numeric", "_frombuffer"),
+    ("numpy._core.numeric", "_frombuffer"),
+    ("numpy.random.bit_generator", "__pyx_unpickle_SeedSequence"),
+    ("pathlib", "Path"),
+    ("pathlib", "PosixPath"),
+    ("pathlib", "PurePosixPath"),
+    # reductions that pymoo objects keep as attributes
+    *(("numpy", f) for f in ("sum", "min", "max", "mean", "median", "std", "var", "prod", "any", "all")),
+    *(("numpy", f) for f in ("amin", "amax", "argmin", "argmax", "abs", "nanmin", "nanmax", "nanmean")),
+}
+
+
+class _Unpickler(pickle.Unpickler):
+    """Builds only plain data, numpy arrays, classes of numpy / pymoo / pyorchestrate and pymoo's own
+    functions (operators keep them as attributes); anything else in the file is refused."""
+
+    def find_class(self, module: str, name: str) -> Any:
+        if (module, name) in _SAFE_GLOBALS:
+            return super().find_class(module, name)
+        if module == "builtins" and name in _SAFE_BUILTINS:
+            return getattr(builtins, name)
+        root = module.split(".", 1)[0]
+        if root in ("pymoo", "pyorchestrate", "numpy"):
+            obj = super().find_class(module, name)
+            if isinstance(obj, type) or (root == "pymoo" and isinstance(obj, types.FunctionType)):
+                return obj
+        raise pickle.UnpicklingError(f"checkpoint refers to {module}.{name}, which a checkpoint never holds")
 
 
 class _Pickler(pickle.Pickler):
@@ -58,21 +171,38 @@ def dumps(obj: Any) -> bytes:
 
 
 def save(path: str | Path, state: dict[str, Any]) -> None:
-    """Write state atomically (temporary file, fsync, rename): a kill leaves the old or the new file."""
+    """Write state signed and atomically (unique temporary file, fsync, rename): a kill leaves the old
+    or the new file."""
     path = Path(path)
     blob = dumps({"format": FORMAT_VERSION, **state})
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "wb") as fh:
-        fh.write(blob)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}-{os.urandom(4).hex()}")
+    try:
+        with open(tmp, "wb") as fh:
+            fh.write(MAGIC + _mac(blob) + b"\n" + blob)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def load(path: str | Path) -> dict[str, Any]:
-    """Read a checkpoint written by save()."""
-    with open(path, "rb") as fh:
-        state = pickle.load(fh)
+    """Read a checkpoint written by save(): the signature is checked before anything is unpickled."""
+    path = Path(path)
+    data = path.read_bytes()
+    if not data.startswith(MAGIC):
+        raise CheckpointError(f"{path}: not a signed pyorchestrate checkpoint (refusing to unpickle it)")
+    mac, sep, blob = data[len(MAGIC) :].partition(b"\n")
+    if not sep or not hmac.compare_digest(mac, _mac(blob)):
+        raise CheckpointError(
+            f"{path}: signature mismatch: not written by pyorchestrate under this account (refusing to "
+            "unpickle it)"
+        )
+    try:
+        state = _Unpickler(io.BytesIO(blob)).load()
+    except Exception as exc:
+        raise CheckpointError(f"{path}: unreadable checkpoint ({exc})") from None
     if not isinstance(state, dict) or state.get("format") != FORMAT_VERSION:
-        raise ValueError(f"{path}: not a checkpoint of this version")
+        raise CheckpointError(f"{path}: not a checkpoint of this version")
     return state

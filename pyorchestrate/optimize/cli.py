@@ -61,6 +61,9 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
         help="evaluate on a dask.distributed scheduler at ADDRESS ('local' starts a LocalCluster)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar and no per-generation lines")
+    p.add_argument(
+        "--force", action="store_true", help="start afresh in a non-empty --out (its old results are deleted)"
+    )
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -69,7 +72,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "optimize",
         help="GA / pattern search over FMU parameters of a scenario",
         description="Optimise the scenario's [variables] with its [algorithm] (ga | pattern | ga+pattern). "
-        "Writes checkpoint.pkl after every generation, log.csv, evaluations.jsonl, result.json and an "
+        "Writes a signed checkpoint.pkl after every generation, log.csv, evaluations.jsonl, result.json and an "
         "evaluation cache into --out. A killed run continues with --resume and ends where an unbroken "
         "run would.",
     )
@@ -109,6 +112,7 @@ def _optimize(args: argparse.Namespace) -> int:
         workers=args.workers,
         seed=args.seed,
         resume=args.resume,
+        force=args.force,
         dask=args.dask,
         progress=not args.quiet,
         echo=None if args.quiet else print,
@@ -130,6 +134,7 @@ def _sweep(args: argparse.Namespace) -> int:
         workers=args.workers,
         dask=args.dask,
         echo=None if args.quiet else print,
+        force=args.force,
     )
     failed = sum(r["status"] != "ok" for r in records)
     if failed and not args.quiet:

@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
+from pyorchestrate import outdir
 from pyorchestrate.errors import UserError
 from pyorchestrate.optimize import checkpoint
 from pyorchestrate.optimize.algorithms import (
@@ -163,7 +164,7 @@ class _Logger:
                 self.echo(line)
 
     def write_csv(self) -> None:
-        tmp = self.out / "log.csv.tmp"
+        tmp = outdir.unique_tmp(self.out / "log.csv")
         with open(tmp, "w", newline="", encoding="utf-8") as fh:
             w = csv.DictWriter(fh, fieldnames=LOG_FIELDS)
             w.writeheader()
@@ -214,6 +215,7 @@ def optimize(
     workers: int | None = None,
     seed: int | None = None,
     resume: bool = False,
+    force: bool = False,
     dask: str | None = None,
     runner: Runner | None = None,
     progress: bool = True,
@@ -225,6 +227,8 @@ def optimize(
     workers/seed override the scenario's [algorithm]; dask is a scheduler address or "local"; runner
     replaces the runner the scenario would get (tests, custom clusters); on_generation(row) is called
     after each generation's checkpoint is on disk (raising there simulates an interruption).
+    out_dir is claimed for this process alone; a non-empty out_dir without a checkpoint is refused unless
+    force (which starts afresh, also over an old checkpoint).
     """
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
@@ -233,8 +237,37 @@ def optimize(
         raise UserError(f"{scenario.path}: variables: nothing to optimise")
     settings = scenario.algorithm
     out = Path(out_dir)
+    held = outdir.claim(out, force=force, allow=() if force else (CHECKPOINT,))
+    try:
+        return _optimize(scenario, out, resume, force, dask, runner, progress, echo, on_generation, settings)
+    finally:
+        held.release()
+
+
+CHECKPOINT = "checkpoint.pkl"
+OUTPUTS = (CHECKPOINT, "cache.sqlite", "cache.sqlite-wal", "cache.sqlite-shm", "log.csv")
+OUTPUTS += ("evaluations.jsonl", "result.json", "scenario.toml")
+
+
+def _optimize(
+    scenario: Scenario,
+    out: Path,
+    resume: bool,
+    force: bool,
+    dask: str | None,
+    runner: Runner | None,
+    progress: bool,
+    echo: Echo,
+    on_generation: Callable[[dict[str, Any]], None] | None,
+    settings: Any,
+) -> OptimizeResult:
     out.mkdir(parents=True, exist_ok=True)
-    ckpt_path = out / "checkpoint.pkl"
+    ckpt_path = out / CHECKPOINT
+    if force and not resume:
+        for name in OUTPUTS:  # --force: a new run, nothing of the old one is mixed in
+            (out / name).unlink(missing_ok=True)
+    elif resume and not ckpt_path.exists():
+        print(f"note: {out}: no checkpoint to resume; starting a new run", file=sys.stderr)
 
     task = make_task(scenario)
     fingerprint = task.fingerprint()
@@ -249,6 +282,8 @@ def optimize(
             )
         try:
             state = checkpoint.load(ckpt_path)
+        except checkpoint.CheckpointError as exc:
+            raise UserError(str(exc)) from None
         except Exception as exc:
             raise UserError(f"{ckpt_path}: cannot read the checkpoint ({exc})") from None
         for key, value in identity.items():
@@ -517,6 +552,7 @@ def _run_pattern(
 
 
 def _write_result(out: Path, scenario: Scenario, result: OptimizeResult, state: dict, runner: Runner) -> None:
+    outdir.raise_if_interrupted()
     doc = {
         "scenario": scenario.name,
         "scenario_path": str(scenario.path) if scenario.path else None,
@@ -542,7 +578,7 @@ def _write_result(out: Path, scenario: Scenario, result: OptimizeResult, state: 
         "versions": versions(),
         "history": [{k: v for k, v in row.items() if not k.startswith("_")} for row in result.history],
     }
-    tmp = out / "result.json.tmp"
+    tmp = outdir.unique_tmp(out / "result.json")
     tmp.write_text(json.dumps(jsonable(doc), indent=2, allow_nan=True) + "\n", encoding="utf-8")
     tmp.replace(out / "result.json")
 
@@ -637,6 +673,7 @@ def sweep(
     workers: int | None = None,
     dask: str | None = None,
     echo: Echo = print,
+    force: bool = False,
 ) -> list[dict[str, Any]]:
     """Scale `parameters` by each factor (all together, or each alone) around a base; collect summaries.
 
@@ -673,7 +710,23 @@ def sweep(
             for f in factors:
                 points.append((f"{p} x{f:g}", p, f, {q: values[q] * (f if q == p else 1.0) for q in params}))
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    with outdir.claimed(out, force=force):
+        out.mkdir(parents=True, exist_ok=True)
+        return _sweep(scenario, out, params, factors, mode, points, values, workers, dask, echo)
+
+
+def _sweep(
+    scenario: Scenario,
+    out: Path,
+    params: list[str],
+    factors: list[float],
+    mode: str,
+    points: list[tuple[str, str | None, float, dict[str, float]]],
+    values: dict[str, float],
+    workers: int | None,
+    dask: str | None,
+    echo: Echo,
+) -> list[dict[str, Any]]:
     fixed_base = {k: v for k, v in values.items() if k not in params}
     scen = scenario.replace(
         parameters={**fixed_base},
@@ -711,9 +764,9 @@ def sweep(
         "base": {p: values[p] for p in params},
         "runs": records,
     }
-    (out / "sweep.json").write_text(
-        json.dumps(jsonable(doc), indent=2, allow_nan=True) + "\n", encoding="utf-8"
-    )
+    tmp = outdir.unique_tmp(out / "sweep.json")
+    tmp.write_text(json.dumps(jsonable(doc), indent=2, allow_nan=True) + "\n", encoding="utf-8")
+    tmp.replace(out / "sweep.json")
     scalar_keys: list[str] = []
     for rec in records:
         for k, v in rec["summary"].items():
