@@ -5,6 +5,9 @@
   `setup()` once (loads its FMUs) and reuses it; recycled after `recycle_after` evaluations; an evaluation
   running past `timeout` gets its worker killed; a worker that dies (segfault, `os._exit`) or hangs gives
   that individual status "crash"/"timeout" (the problem turns it into the penalty) and is replaced.
+  A worker killed from outside (SIGKILL/SIGTERM: the OOM killer, `kill`) says nothing about x: its
+  evaluation is run again on a fresh worker (`max_retries` times), then reported as "lost" (not cached).
+  The temporary folders of a dead worker are removed by the parent.
 - `DaskRunner`: the same interface on `distributed` (a scheduler address, or a LocalCluster).
 
 Because the GA runs in the parent and a result depends only on x, any number of workers gives the same
@@ -13,6 +16,7 @@ results as one: the order of completion never reaches the algorithm.
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import ctypes
 import logging
@@ -21,6 +25,7 @@ import multiprocessing as mp
 import os
 import pickle
 import signal
+import sys
 import time
 import traceback
 from collections import deque
@@ -33,7 +38,10 @@ import numpy as np
 
 from pyorchestrate.errors import UserError
 
-STATUSES = ("ok", "error", "crash", "timeout", "nonfinite")
+STATUSES = ("ok", "error", "crash", "timeout", "nonfinite", "lost")
+# a worker that died of one of these was killed from outside (OOM killer, kill, a shutdown): not a
+# property of x, so its evaluation is retried and never cached; SIGTERM'd workers exit 143 (cleanly)
+EXTERNAL_DEATHS = (-signal.SIGKILL, -signal.SIGTERM, 128 + signal.SIGKILL, 128 + signal.SIGTERM)
 
 
 @dataclass
@@ -170,8 +178,12 @@ def _die_with_parent() -> None:
 
 def _pool_worker(conn: Connection, task_bytes: bytes) -> None:
     """Worker process: unpickle the task, setup() once, then answer (index, x) requests until None."""
+    from pyorchestrate import outdir
+
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(128 + signal.SIGTERM))  # finally: close, clean up
     _die_with_parent()
+    atexit.register(outdir.cleanup)
     try:
         task = pickle.loads(task_bytes)
         task.setup()
@@ -231,6 +243,7 @@ class PoolRunner(Runner):
         start_method: str = "spawn",
         setup_timeout: float = 600.0,
         max_setup_failures: int = 3,
+        max_retries: int = 2,
     ) -> None:
         super().__init__(task)
         if workers < 1:
@@ -240,6 +253,7 @@ class PoolRunner(Runner):
         self.recycle_after = recycle_after
         self.setup_timeout = setup_timeout
         self.max_setup_failures = max_setup_failures
+        self.max_retries = max_retries
         self._ctx = mp.get_context(start_method)
         try:
             self._task_bytes = pickle.dumps(task)
@@ -273,6 +287,10 @@ class PoolRunner(Runner):
         slot.proc.join(5)
         with contextlib.suppress(Exception):
             slot.conn.close()
+        if slot.proc.exitcode is not None:  # a killed worker cannot remove its extracted FMUs: do it here
+            from pyorchestrate.outdir import sweep_pid
+
+            sweep_pid(slot.proc.pid)
 
     def _retire(self, slot: _Slot) -> None:
         """Ask a worker to stop (it closes its FMUs), kill it if it does not within 5 s."""
@@ -296,6 +314,7 @@ class PoolRunner(Runner):
         X = [np.asarray(x, dtype=np.float64) for x in X]
         n = len(X)
         results: list[EvalResult | None] = [None] * n
+        attempts = [0] * n
         queue = deque(range(n))
         remaining = n
         while len(self._slots) < self.workers:
@@ -337,9 +356,17 @@ class PoolRunner(Runner):
                 if s.proc.exitcode is not None or (not s.proc.is_alive()):
                     s.proc.join(1)
                     why = describe_exit(s.proc.exitcode)
-                    if s.job is not None:
+                    external = s.proc.exitcode in EXTERNAL_DEATHS
+                    if s.job is not None and external and attempts[s.job] < self.max_retries:
+                        attempts[s.job] += 1  # killed from outside: run x again on a fresh worker
+                        self.stats["retried"] = self.stats.get("retried", 0) + 1
+                        queue.appendleft(s.job)
+                        s.job = None
+                    elif s.job is not None:
+                        status = "lost" if external else "crash"
+                        tries = f" {attempts[s.job] + 1} times" if external else ""
                         results[s.job] = EvalResult(
-                            math.nan, {"error": f"worker process died ({why})"}, "crash", now - s.job_t0
+                            math.nan, {"error": f"worker process died{tries} ({why})"}, status, now - s.job_t0
                         )
                         remaining -= 1
                     elif not s.ready:
