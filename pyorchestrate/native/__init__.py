@@ -4,14 +4,19 @@ The master compiles its algorithm (which unit's inputs are set from which buffer
 when each unit steps) into a list of `Op`s; `NativeLoop.run` repeats them for many macro steps in C, calling
 each FMU's own exported FMI functions, and returns to Python only between chunks (for observers). Python
 per-call overhead (~1-3 µs per FMI call through FMPy) is what this removes; see `make bench`.
-The shared library is compiled on first use into a per-user cache, keyed by the source hash.
+The shared library is compiled on first use into a per-user cache, keyed by the hash of the source and the
+compiler command. The cache folder must be the user's own with mode 0700, and the library's sha256 is
+recorded beside it at build time and checked before it is loaded: a library planted or altered by anyone
+else is never loaded (it is rebuilt instead).
 """
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import hashlib
 import os
+import stat
 import subprocess
 from dataclasses import dataclass
 from pathlib import Path
@@ -54,30 +59,89 @@ class _Op(ctypes.Structure):
     ]
 
 
+_CFLAGS = ["-O2", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror"]
+
+
 def _cache_dir() -> Path:
-    base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
-    return base / "pyorchestrate"
+    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    return base / "pyorchestrate" / f"native-{os.getuid()}"
+
+
+def _private_dir(path: Path) -> Path | None:
+    """`path` created 0700 if missing; None when it is not a private folder of this user."""
+    with contextlib.suppress(OSError):
+        path.mkdir(parents=True, exist_ok=True, mode=0o700)
+    try:
+        st = os.lstat(path)
+    except OSError:
+        return None
+    if not stat.S_ISDIR(st.st_mode) or st.st_uid != os.getuid():
+        return None
+    if st.st_mode & 0o077:
+        try:
+            os.chmod(path, 0o700)
+        except OSError:
+            return None
+    return path
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def library_path() -> Path:
+    """Where the cached stepper for this source and these compiler flags lives."""
+    tag = hashlib.sha256(_SRC.read_bytes() + "\0".join(["gcc", *_CFLAGS]).encode()).hexdigest()[:16]
+    return _cache_dir() / f"stepper-{tag}.so"
+
+
+def _verified(so: Path) -> bool:
+    """The cached library is ours, not writable by others, and has the sha256 recorded at build time."""
+    try:
+        st = os.lstat(so)
+        recorded = so.with_name(so.name + ".sha256").read_text().strip()
+    except OSError:
+        return False
+    if not stat.S_ISREG(st.st_mode) or st.st_uid != os.getuid() or st.st_mode & 0o022:
+        return False
+    return recorded == _sha256(so)
+
+
+def _compile(so: Path) -> None:
+    tmp = so.with_name(f".{so.name}.{os.getpid()}.{os.urandom(4).hex()}.tmp")
+    cmd = ["gcc", *_CFLAGS, str(_SRC), "-o", str(tmp)]
+    try:
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        if proc.returncode:
+            raise UserError(f"{_SRC}: compiling the native stepper failed: {proc.stderr.strip()[:300]}")
+        os.chmod(tmp, 0o700)
+        sidecar = so.with_name(so.name + ".sha256")
+        side_tmp = tmp.with_suffix(".sha")
+        side_tmp.write_text(_sha256(tmp) + "\n")
+        os.replace(side_tmp, sidecar)
+        os.replace(tmp, so)
+    finally:
+        tmp.unlink(missing_ok=True)
+        tmp.with_suffix(".sha").unlink(missing_ok=True)
 
 
 _lib = None
 
 
 def library() -> ctypes.CDLL:
-    """Compile (once per source version) and load the stepper."""
+    """Compile (once per source version) and load the stepper, verified before it is loaded."""
     global _lib
     if _lib is not None:
         return _lib
-    src = _SRC.read_bytes()
-    tag = hashlib.sha256(src).hexdigest()[:16]
-    so = _cache_dir() / f"stepper-{tag}.so"
-    if not so.exists():
-        so.parent.mkdir(parents=True, exist_ok=True)
-        tmp = so.with_suffix(f".{os.getpid()}.tmp")
-        cmd = ["gcc", "-O2", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror", str(_SRC), "-o", str(tmp)]
-        proc = subprocess.run(cmd, capture_output=True, text=True)
-        if proc.returncode:
-            raise UserError(f"{_SRC}: compiling the native stepper failed: {proc.stderr.strip()[:300]}")
-        os.replace(tmp, so)
+    so = library_path()
+    if _private_dir(so.parent) is None:  # a cache folder that is not ours alone: build for this process
+        from pyorchestrate.outdir import owned_tempdir
+
+        so = owned_tempdir("stepper") / so.name
+    if not _verified(so):
+        _compile(so)
+        if not _verified(so):
+            raise UserError(f"{so}: the freshly built native stepper does not verify")
     lib = ctypes.CDLL(str(so))
     lib.run_program.restype = ctypes.c_int
     lib.run_program.argtypes = [
