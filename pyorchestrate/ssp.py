@@ -129,7 +129,12 @@ def _parameter_set(root: etree._Element, path: Path) -> dict[str, float]:
             )
         raw = _req(typed, "value", path)
         if etree.QName(typed).localname == "Boolean":
-            values[name] = 1.0 if raw.strip().lower() in ("true", "1") else 0.0
+            word = raw.strip().lower()
+            if word not in ("true", "false", "1", "0"):
+                raise UserError(
+                    f"{path}: parameter '{name}': Boolean value {raw!r} is not true, false, 1 or 0"
+                )
+            values[name] = 1.0 if word in ("true", "1") else 0.0
         else:
             values[name] = _float(raw, path, f"parameter '{name}'")
     return values

@@ -510,7 +510,8 @@ def _run_pattern(
     iteration = 0
     log.muted = replay_until > 0
     last_shown_best = math.inf
-    while algorithm.has_next():
+    # pymoo checks its evaluation budget only after an iteration: stop before one that would exceed it
+    while algorithm.has_next() and algorithm.evaluator.n_eval < settings.pattern_max_evals:
         before = dict(problem.counts)
         t0 = time.perf_counter()
         log.iteration = iteration + 1
@@ -538,7 +539,8 @@ def _run_pattern(
         state["history"].append(row)
         checkpoint.save(ckpt_path, state)
         state["history"].pop()
-        show = row["best"] < last_shown_best or iteration % 20 == 0 or not algorithm.has_next()
+        last = not algorithm.has_next() or algorithm.evaluator.n_eval >= settings.pattern_max_evals
+        show = row["best"] < last_shown_best or iteration % 20 == 0 or last
         last_shown_best = min(last_shown_best, row["best"])
         log.row(row, show=show)
         log.bar.n = min(settings.pattern_max_evals, algorithm.evaluator.n_eval)
