@@ -50,6 +50,20 @@ class Variable:
     unit: str = ""
     description: str = ""
     start: float | None = None
+    min: float | None = None  # Modelica `min`/`max` attributes (None: unbounded or not a constant)
+    max: float | None = None
+
+
+def _bounds(v: object, attr: str, shape: tuple[int, ...]) -> list[float | None] | None:
+    """Per-scalar values of a numeric `min`/`max` attribute (infinite -> None); None if absent/symbolic."""
+    value = getattr(v, attr, None)
+    if value is None or isinstance(value, ca.MX | ca.SX):
+        return None
+    try:
+        vec = numeric_vec(value, shape)
+    except Exception:  # an expression pymoca left symbolic: no bound in the modelDescription
+        return None
+    return [float(b) if np.isfinite(b) else None for b in vec]
 
 
 @dataclass
@@ -154,9 +168,19 @@ def _vars(syms, attrs, comments, value_attr) -> list[Variable]:
         vals = numeric_vec(getattr(v, value_attr), sym.shape) if value_attr else None
         unit = getattr(v, "unit", "")
         unit = unit if isinstance(unit, str) else ""
+        lo, hi = _bounds(v, "min", sym.shape), _bounds(v, "max", sym.shape)
         for k, n in enumerate(scalar_names(sym)):
             start = float(vals[k]) if vals is not None else None
-            out.append(Variable(n, unit, comments.get(sym.name(), ""), start))
+            out.append(
+                Variable(
+                    n,
+                    unit,
+                    comments.get(sym.name(), ""),
+                    start,
+                    lo[k] if lo is not None else None,
+                    hi[k] if hi is not None else None,
+                )
+            )
     return out
 
 

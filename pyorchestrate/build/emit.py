@@ -92,7 +92,9 @@ def model_description(
     rows: list[str] = []
     units: set[str] = set()
 
-    def sv(name, causality, variability, initial, start, desc="", unit="", derivative=None) -> int:
+    def sv(
+        name, causality, variability, initial, start, desc="", unit="", derivative=None, lo=None, hi=None
+    ) -> int:
         vr = len(rows)
         attrs = f'name={quoteattr(name)} valueReference="{vr}"'
         if desc:
@@ -106,6 +108,10 @@ def model_description(
             units.add(unit)
         if derivative is not None:
             real.append(f'derivative="{derivative}"')
+        if lo is not None:
+            real.append(f'min="{float(lo)!r}"')
+        if hi is not None:
+            real.append(f'max="{float(hi)!r}"')
         if start is not None:
             real.append(f'start="{float(start)!r}"')
         rows.append(f"    <ScalarVariable {attrs}>\n      <Real {' '.join(real)}/>\n    </ScalarVariable>")
@@ -121,7 +127,7 @@ def model_description(
         sv(v.name, "output", "continuous", "calculated", None, v.description, v.unit) for v in ode.outputs
     ]
     for v in ode.parameters:
-        sv(v.name, "parameter", "tunable", "exact", v.start, v.description, v.unit)
+        sv(v.name, "parameter", "tunable", "exact", v.start, v.description, v.unit, lo=v.min, hi=v.max)
     sv(
         "internalStepSize",
         "parameter",
@@ -130,6 +136,7 @@ def model_description(
         step,
         "integration step inside doStep (the last may be shorter)",
         "s",
+        lo=1e-12,
     )
     sv(
         "integrator",
@@ -138,6 +145,8 @@ def model_description(
         "exact",
         0.0,
         "0: classical RK4, 1: ROS2, 2: ROS3, 3: RODAS3 (linearly implicit, for stiff damped modes)",
+        lo=0.0,
+        hi=3.0,
     )
     der_idx = []
     for k, v in enumerate(ode.states):

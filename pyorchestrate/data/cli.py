@@ -12,6 +12,7 @@ from pathlib import Path
 
 from pyorchestrate.data.fourier import FMU_ORDER
 from pyorchestrate.errors import UserError
+from pyorchestrate.outdir import check_writable
 
 
 def write_json_atomic(path: Path, obj: object) -> None:
@@ -54,6 +55,7 @@ def cmd_reference(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise UserError(f"--out {out}: exists and is not a directory")
+    check_writable(out)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         ref = reference_for_speed(args.speed, data=args.data, order=args.order, subject=subject)
@@ -78,6 +80,7 @@ def cmd_subject(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.is_dir():
         raise UserError(f"--out {out}: is a directory; expected a .json file path")
+    check_writable(out.parent if str(out.parent) else Path("."))
     write_json_atomic(out, subj.to_json_dict())
     print(f"wrote {out}: {len(subj.parameters)} Body parameters, total mass {subj.total_mass:.2f} kg")
     return 0

@@ -11,9 +11,11 @@ from pyorchestrate.errors import UserError
 
 def cmd_report(args: argparse.Namespace) -> int:
     """Regenerate result_dir/figures/ and write the run's HTML report."""
+    from pyorchestrate.outdir import check_writable
     from pyorchestrate.report.figures import read_index
     from pyorchestrate.report.html import run_report
 
+    check_writable(args.result_dir if args.out is None else Path(args.out).resolve().parent, "report")
     out = run_report(args.result_dir, args.out, gif=not args.no_gif)
     for entry in read_index(args.result_dir):
         state = "written" if entry["written"] else entry["note"]

@@ -18,31 +18,31 @@ model Body "Planar 7-segment, 9-DOF running body with heel/toe ground contact an
   // ---------------------------------------------------------------------------------------------------------
 
   // ---- segment parameters (defaults: 70 kg, 1.75 m male, de Leva 1996; see docs/models.md) ----
-  parameter Real mHAT(unit = "kg") = 42.196 "HAT (head, arms, trunk) mass";
-  parameter Real IHAT(unit = "kg.m2") = 1.7938 "HAT moment of inertia about its COM (sagittal axis)";
-  parameter Real cHAT(unit = "m") = 0.3220 "HAT COM distance from the hip joint along the hip-head axis";
-  parameter Real mThigh[2](each unit = "kg") = {9.912, 9.912} "Thigh mass [R, L]";
-  parameter Real lThigh[2](each unit = "m") = {0.4244, 0.4244} "Thigh length hip-knee [R, L]";
-  parameter Real cThigh[2](each unit = "m") = {0.1738, 0.1738} "Thigh COM distance from the hip [R, L]";
-  parameter Real IThigh[2](each unit = "kg.m2") = {0.19322, 0.19322} "Thigh inertia about its COM [R, L]";
-  parameter Real mShank[2](each unit = "kg") = {3.031, 3.031} "Shank mass [R, L]";
-  parameter Real lShank[2](each unit = "m") = {0.4426, 0.4426} "Shank length knee-ankle [R, L]";
-  parameter Real cShank[2](each unit = "m") = {0.1945, 0.1945} "Shank COM distance from the knee [R, L]";
-  parameter Real IShank[2](each unit = "kg.m2") = {0.03593, 0.03593} "Shank inertia about its COM [R, L]";
-  parameter Real mFoot[2](each unit = "kg") = {0.959, 0.959} "Foot mass [R, L]";
-  parameter Real IFoot[2](each unit = "kg.m2") = {0.00387, 0.00387} "Foot inertia about its COM [R, L]";
+  parameter Real mHAT(unit = "kg", min = 1e-3) = 42.196 "HAT (head, arms, trunk) mass";
+  parameter Real IHAT(unit = "kg.m2", min = 1e-6) = 1.7938 "HAT moment of inertia about its COM (sagittal axis)";
+  parameter Real cHAT(unit = "m", min = 0) = 0.3220 "HAT COM distance from the hip joint along the hip-head axis";
+  parameter Real mThigh[2](each unit = "kg", each min = 1e-3) = {9.912, 9.912} "Thigh mass [R, L]";
+  parameter Real lThigh[2](each unit = "m", each min = 1e-3) = {0.4244, 0.4244} "Thigh length hip-knee [R, L]";
+  parameter Real cThigh[2](each unit = "m", each min = 0) = {0.1738, 0.1738} "Thigh COM distance from the hip [R, L]";
+  parameter Real IThigh[2](each unit = "kg.m2", each min = 1e-6) = {0.19322, 0.19322} "Thigh inertia about its COM [R, L]";
+  parameter Real mShank[2](each unit = "kg", each min = 1e-3) = {3.031, 3.031} "Shank mass [R, L]";
+  parameter Real lShank[2](each unit = "m", each min = 1e-3) = {0.4426, 0.4426} "Shank length knee-ankle [R, L]";
+  parameter Real cShank[2](each unit = "m", each min = 0) = {0.1945, 0.1945} "Shank COM distance from the knee [R, L]";
+  parameter Real IShank[2](each unit = "kg.m2", each min = 1e-6) = {0.03593, 0.03593} "Shank inertia about its COM [R, L]";
+  parameter Real mFoot[2](each unit = "kg", each min = 1e-3) = {0.959, 0.959} "Foot mass [R, L]";
+  parameter Real IFoot[2](each unit = "kg.m2", each min = 1e-6) = {0.00387, 0.00387} "Foot inertia about its COM [R, L]";
   parameter Real footComX[2](each unit = "m") = {0.0626, 0.0626} "Foot COM x in the foot frame (origin ankle, x to toe) [R, L]";
   parameter Real footComY[2](each unit = "m") = {-0.035, -0.035} "Foot COM y in the foot frame [R, L]";
   parameter Real heelX[2](each unit = "m") = {-0.0519, -0.0519} "Heel contact point x in the foot frame [R, L]";
   parameter Real heelY[2](each unit = "m") = {-0.0683, -0.0683} "Heel contact point y in the foot frame [R, L]";
   parameter Real toeX[2](each unit = "m") = {0.2075, 0.2075} "Toe contact point x in the foot frame [R, L]";
   parameter Real toeY[2](each unit = "m") = {-0.0683, -0.0683} "Toe contact point y in the foot frame [R, L]";
-  parameter Real g(unit = "m/s2") = 9.81 "Gravitational acceleration";
+  parameter Real g(unit = "m/s2", min = 0) = 9.81 "Gravitational acceleration";
   // ---- contact and friction ----
-  parameter Real kContact(unit = "N/m1.5") = 2e6 "Hunt-Crossley stiffness per contact point, Fy = k*pen^1.5*(1 - d*vy)";
-  parameter Real dContact(unit = "s/m") = 1.0 "Hunt-Crossley damping factor (dissipation per unit penetration rate)";
-  parameter Real muFriction(unit = "1") = 0.8 "Coulomb friction coefficient";
-  parameter Real vFriction(unit = "m/s") = 0.1 "Friction regularisation velocity (tanh)";
+  parameter Real kContact(unit = "N/m1.5", min = 0) = 2e6 "Hunt-Crossley stiffness per contact point, Fy = k*pen^1.5*(1 - d*vy)";
+  parameter Real dContact(unit = "s/m", min = 0) = 1.0 "Hunt-Crossley damping factor (dissipation per unit penetration rate)";
+  parameter Real muFriction(unit = "1", min = 0) = 0.8 "Coulomb friction coefficient";
+  parameter Real vFriction(unit = "m/s", min = 1e-6) = 0.1 "Friction regularisation velocity (tanh)";
 
   // ---- inputs: actuator channels (impedance form) and the latch ----
   input Real tau0[6](each start = 0, each unit = "N.m") "Joint channel torque at the communication point (hipR, kneeR, ankleR, hipL, kneeL, ankleL)";

@@ -5,10 +5,10 @@ model JointController "PD tracking of order-6 Fourier joint references (Eq. 3), 
   // The left-leg coefficients are supplied already shifted by half a cycle. Defaults: Hamner & Delp (2013) 3.0 m/s
   // mean running kinematics (stride 0.716 s) fitted to order 6 (docs/models.md); joint 3 (right ankle) is enabled,
   // set enable[3] = 0 to leave it to a prosthesis.
-  parameter Real K[6](each unit = "N.m/rad") = {1500, 1500, 800, 1500, 1500, 800} "Proportional gains (hipR, kneeR, ankleR, hipL, kneeL, ankleL)";
-  parameter Real C[6](each unit = "N.m.s/rad") = {60, 60, 30, 60, 60, 30} "Derivative gains";
-  parameter Real enable[6](each unit = "1") = {1, 1, 1, 1, 1, 1} "Per-joint enable (1 = tracked, 0 = channel off)";
-  parameter Real omegaGait(unit = "rad/s") = 8.7754 "Gait cycle angular frequency 2 pi / stride time";
+  parameter Real K[6](each unit = "N.m/rad", each min = 0) = {1500, 1500, 800, 1500, 1500, 800} "Proportional gains (hipR, kneeR, ankleR, hipL, kneeL, ankleL)";
+  parameter Real C[6](each unit = "N.m.s/rad", each min = 0) = {60, 60, 30, 60, 60, 30} "Derivative gains";
+  parameter Real enable[6](each unit = "1", each min = 0, each max = 1) = {1, 1, 1, 1, 1, 1} "Per-joint enable (1 = tracked, 0 = channel off)";
+  parameter Real omegaGait(unit = "rad/s", min = 0) = 8.7754 "Gait cycle angular frequency 2 pi / stride time";
   parameter Real phase(unit = "rad") = 0 "Reference phase at time 0";
   parameter Real a0[6](each unit = "rad") = {0.39825, -0.85952, 0.01215, 0.39825, -0.85952, 0.01215} "Fourier mean per joint";
   parameter Real a[6, 6](each unit = "rad") = {{0.35319, -0.14925, -0.04298, -0.00190, -0.00494, 0.00261}, {0.25095, 0.29026, 0.07957, 0.01854, 0.00863, -0.00220}, {0.18983, -0.17305, -0.04760, 0.02134, -0.00541, 0.00235}, {-0.35319, -0.14925, 0.04298, -0.00190, 0.00494, 0.00261}, {-0.25095, 0.29026, -0.07957, 0.01854, -0.00863, -0.00220}, {-0.18983, -0.17305, 0.04760, 0.02134, 0.00541, 0.00235}} "Fourier cosine coefficients a[joint, harmonic]";

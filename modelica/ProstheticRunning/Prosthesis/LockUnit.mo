@@ -4,7 +4,7 @@ model LockUnit "Range stop of the prosthetic ankle (Eq. 5): zero inside [thetaPl
   // tau = -E (theta - thetaDorsi)^2 for theta > thetaDorsi, +E (theta - thetaPlantar)^2 for theta < thetaPlantar,
   // 0 inside; it opposes further rotation in both directions and is continuous (with its slope) at both limits.
   // k = -d(tau)/d(theta) = 2 E (theta - thetaDorsi) beyond dorsi, 2 E (thetaPlantar - theta) beyond plantar.
-  parameter Real E(unit = "N.m/rad2") = 2e4 "Stop coefficient";
+  parameter Real E(unit = "N.m/rad2", min = 0) = 2e4 "Stop coefficient";
   parameter Real thetaDorsi(unit = "rad") = 0.2618 "Dorsiflexion limit (15 deg)";
   parameter Real thetaPlantar(unit = "rad") = -0.3491 "Plantarflexion limit (-20 deg)";
   Real over(unit = "rad") "Angle beyond the dorsiflexion limit (0 inside)";

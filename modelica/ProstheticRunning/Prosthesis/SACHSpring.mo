@@ -10,7 +10,7 @@ model SACHSpring "SACH foot as a nonlinear ankle spring (Eq. 6): tau = -(acoef*u
   parameter Real acoef(unit = "N.m/rad3") = 0 "Quadratic coefficient of the stiffness Ka (paper: a)";
   parameter Real bcoef(unit = "N.m/rad2") = 0 "Linear coefficient of the stiffness Ka (paper: b)";
   parameter Real ccoef(unit = "N.m/rad") = 400 "Constant coefficient of the stiffness Ka (paper: c)";
-  parameter Real d(unit = "N.m.s/rad") = 0 "Viscous damping (0 = off)";
+  parameter Real d(unit = "N.m.s/rad", min = 0) = 0 "Viscous damping (0 = off)";
   parameter Real theta0(unit = "rad") = 0 "Neutral (unloaded) ankle angle of the spring, dorsiflexion + (0 = the paper's law)";
   Real u(unit = "rad") "Spring deflection from the neutral angle, theta - theta0";
   Real Ka(unit = "N.m/rad") "Secant stiffness Ka(u)";

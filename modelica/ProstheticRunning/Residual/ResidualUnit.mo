@@ -5,7 +5,7 @@ model ResidualUnit "Pelvis residual (assist) actuators: PD on hip forward veloci
   // psi = omega*time + phase; xRef is the integral of xdRef.
   // All gains zero = off. Default reference: 3.0 m/s, hip height 0.90 m with a 2-cm step-frequency oscillation
   // (assumption: lowest near mid-stance), trunk lean from Hamner & Delp (2013) (docs/models.md).
-  parameter Real vRef(unit = "m/s") = 3.0 "Reference forward speed (mean over a cycle)";
+  parameter Real vRef(unit = "m/s", min = 0) = 3.0 "Reference forward speed (mean over a cycle)";
   parameter Real va[6](each unit = "m/s") = zeros(6) "Forward velocity oscillation cosine coefficients per harmonic (0 = constant speed)";
   parameter Real vb[6](each unit = "m/s") = zeros(6) "Forward velocity oscillation sine coefficients per harmonic";
   parameter Real y0(unit = "m") = 0.90 "Reference hip height, mean";
@@ -14,14 +14,14 @@ model ResidualUnit "Pelvis residual (assist) actuators: PD on hip forward veloci
   parameter Real phi0(unit = "rad") = -0.20735 "Reference HAT angle, mean (forward lean negative)";
   parameter Real phia[6](each unit = "rad") = {0.00174, 0.02892, 0.00060, -0.00182, 0.00011, -0.00110} "HAT angle cosine coefficients";
   parameter Real phib[6](each unit = "rad") = {-0.00131, -0.02103, -0.00042, 0.00295, 0.00002, -0.00002} "HAT angle sine coefficients";
-  parameter Real omega(unit = "rad/s") = 8.7754 "Gait cycle angular frequency";
+  parameter Real omega(unit = "rad/s", min = 0) = 8.7754 "Gait cycle angular frequency";
   parameter Real phase(unit = "rad") = 0 "Reference phase at time 0";
-  parameter Real kx(unit = "N/m") = 0 "Forward position gain (reference x = vRef*time; 0 by default)";
-  parameter Real bx(unit = "N.s/m") = 1000 "Forward velocity gain";
-  parameter Real ky(unit = "N/m") = 20000 "Hip height gain";
-  parameter Real by(unit = "N.s/m") = 1000 "Hip vertical velocity gain";
-  parameter Real kphi(unit = "N.m/rad") = 2000 "HAT angle gain";
-  parameter Real bphi(unit = "N.m.s/rad") = 200 "HAT angular velocity gain";
+  parameter Real kx(unit = "N/m", min = 0) = 0 "Forward position gain (reference x = vRef*time; 0 by default)";
+  parameter Real bx(unit = "N.s/m", min = 0) = 1000 "Forward velocity gain";
+  parameter Real ky(unit = "N/m", min = 0) = 20000 "Hip height gain";
+  parameter Real by(unit = "N.s/m", min = 0) = 1000 "Hip vertical velocity gain";
+  parameter Real kphi(unit = "N.m/rad", min = 0) = 2000 "HAT angle gain";
+  parameter Real bphi(unit = "N.m.s/rad", min = 0) = 200 "HAT angular velocity gain";
   input Real q[9](each start = 0) "Body generalised coordinates [m, m, rad x7]";
   input Real qd[9](each start = 0) "Body generalised velocities [m/s, m/s, rad/s x7]";
   output Real res0[3] "Residual channel at the communication point: x force [N], y force [N], HAT moment [N.m]";
