@@ -221,7 +221,8 @@ def claim(
                 owner = int(lock.read_text().strip() or "0")
             except (OSError, ValueError):
                 owner = 0
-            if owner and owner != os.getpid() and pid_alive(owner):
+            mine = owner == os.getpid() and lock in _locks  # an earlier claim in this process
+            if mine or (owner and owner != os.getpid() and pid_alive(owner)):
                 raise UserError(
                     f"{what} {out}: another pyorchestrate process (pid {owner}) is writing it; "
                     "wait for it or choose another directory"
