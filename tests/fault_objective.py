@@ -65,5 +65,7 @@ class TempHolderTask(QuadraticTask):
         return super().run(overrides)
 
 
-register_objective("killed_once", KilledOnceTask, "quadratic whose worker is killed once (tests)", replace=True)
+register_objective(
+    "killed_once", KilledOnceTask, "quadratic whose worker is killed once (tests)", replace=True
+)
 register_objective("temp_holder", TempHolderTask, "quadratic holding a temp folder (tests)", replace=True)

@@ -4,7 +4,6 @@ of x, so the GA ends exactly as an unbroken run; killed and timed-out workers le
 from __future__ import annotations
 
 import json
-import os
 import tempfile
 from pathlib import Path
 
