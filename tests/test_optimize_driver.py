@@ -263,3 +263,11 @@ def test_sweep_scales_parameters_and_collects_summaries(tmp_path: Path) -> None:
     )
     with pytest.raises(UserError, match="no base value for 'q.z'"):
         sweep(path, tmp_path / "sw3", parameters=["q.z"], echo=None)
+
+
+@pytest.mark.parametrize("method", ["pattern", "ga+pattern"])
+def test_pattern_stage_stays_within_pattern_max_evals(tmp_path: Path, method: str) -> None:
+    path = write(tmp_path, method=method, pop=6, gen=2, pattern=12)
+    optimize(path, tmp_path / "out", progress=False, echo=None)
+    stages = [stage for stage, *_ in evaluations(tmp_path / "out")]
+    assert stages.count("pattern") == 12
