@@ -4,7 +4,10 @@ of x, so the GA ends exactly as an unbroken run; killed and timed-out workers le
 from __future__ import annotations
 
 import json
+import os
+import signal
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -96,3 +99,16 @@ def test_lost_evaluation_is_not_cached(tmp_path: Path) -> None:
         assert first[0].status == "lost" and "2 times" in first[0].info["error"]
         assert runner.stats["retried"] == 1
     assert len(cache) == 0
+
+
+def test_worker_killed_while_idle_is_replaced(_fault_objectives: Path) -> None:
+    X = np.array([[0.1, 0.0], [0.2, 0.1], [0.3, 0.0], [0.0, 0.4]])
+    with _holder("kill") as runner:
+        assert [r.status for r in runner.map(X)] == ["ok"] * 4
+        pids = [pid for pid in runner.worker_pids() if pid]
+        assert pids
+        for pid in pids:
+            os.kill(pid, signal.SIGKILL)  # between generations, e.g. the OOM killer
+        time.sleep(0.2)
+        assert [r.status for r in runner.map(X)] == ["ok"] * 4
+    assert list(_fault_objectives.iterdir()) == []

@@ -224,6 +224,7 @@ class _Slot:
         self.job_t0 = 0.0
         self.n_done = 0
         self.pid: int | None = None
+        self.broken = False  # its pipe is closed: the process is gone and is replaced when noticed
 
 
 class PoolRunner(Runner):
@@ -321,9 +322,14 @@ class PoolRunner(Runner):
             self._slots.append(self._spawn())
         while remaining:
             for s in self._slots:  # hand out work to idle, ready workers
-                if s.ready and s.job is None and queue:
+                if s.ready and not s.broken and s.job is None and queue:
                     i = queue.popleft()
-                    s.conn.send((i, X[i]))
+                    try:
+                        s.conn.send((i, X[i]))
+                    except OSError:  # the worker died while idle (killed from outside): replaced below
+                        queue.appendleft(i)
+                        s.broken = True
+                        continue
                     s.job, s.job_t0 = i, time.monotonic()
             now = time.monotonic()
             deadlines = [s.job_t0 + self.timeout for s in self._slots if s.job is not None and self.timeout]
