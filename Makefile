@@ -36,6 +36,7 @@ bench: fmus
 	$(PY) bench/build_bench.py
 	$(PY) bench/run.py
 	$(PY) bench/ga_workers.py
+	$(PY) bench/soak.py
 
 clean:
 	rm -rf fmus/*.fmu build-cache results
