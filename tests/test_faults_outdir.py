@@ -263,3 +263,14 @@ def test_startup_sweep_removes_folders_of_dead_processes(
     unrelated.mkdir()
     main(["subject", "--mass", "70", "--height", "1.7", "--sex", "male", "--out", str(tmp_path / "s.json")])
     assert not stale.exists() and alive.exists() and unrelated.exists()
+
+
+def test_reference_keeps_an_earlier_reference_without_force(
+    tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
+    out = tmp_path / "ref"
+    out.mkdir()
+    (out / "reference.json").write_text('{"keep": true}')
+    rc = main(["reference", "--speed", "3.5", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert rc == 2 and "--force" in err and (out / "reference.json").read_text() == '{"keep": true}'

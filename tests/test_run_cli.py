@@ -93,8 +93,9 @@ def test_failure_during_the_run_leaves_no_partial_directory(tmp_path, capsys, mo
 
     monkeypatch.setattr(master.RunResult, "to_csv", boom)
     out = tmp_path / "res"
-    with pytest.raises(RuntimeError, match="disk full"):
-        main(["run", str(SYSTEMS / "normal.ssd"), "--stop", "0.05", "--out", str(out), "--no-figures"])
+    rc = main(["run", str(SYSTEMS / "normal.ssd"), "--stop", "0.05", "--out", str(out), "--no-figures"])
+    err = capsys.readouterr().err
+    assert rc == 1 and err.count("\n") == 1 and "RuntimeError: disk full" in err  # one line, no traceback
     assert list(tmp_path.iterdir()) == []
 
 

@@ -56,6 +56,8 @@ def cmd_reference(args: argparse.Namespace) -> int:
     if out.exists() and not out.is_dir():
         raise UserError(f"--out {out}: exists and is not a directory")
     check_writable(out)
+    if (out / "reference.json").exists() and not getattr(args, "force", False):
+        raise UserError(f"--out {out}: already holds a reference.json; choose another folder or pass --force")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         ref = reference_for_speed(args.speed, data=args.data, order=args.order, subject=subject)
@@ -103,6 +105,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--subject", metavar="FILE.json", help="subject file for leg lengths (default: 70.9 kg, 1.77 m male)"
     )
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    p.add_argument("--force", action="store_true", help="replace the reference.json already in DIR")
     p.set_defaults(func=cmd_reference)
 
     s = subparsers.add_parser(
