@@ -274,3 +274,28 @@ def test_reference_keeps_an_earlier_reference_without_force(
     rc = main(["reference", "--speed", "3.5", "--out", str(out)])
     err = capsys.readouterr().err
     assert rc == 2 and "--force" in err and (out / "reference.json").read_text() == '{"keep": true}'
+
+
+@needs_fmus
+def test_sigkilled_run_leaves_nothing_the_next_start_does_not_remove(tmp_path: Path) -> None:
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    out = tmp_path / "res"
+    env = {**ENV, "TMPDIR": str(tmp)}
+    cmd = [sys.executable, "-m", "pyorchestrate", "run", str(NORMAL), "--out", str(out), "--no-figures"]
+    proc = subprocess.Popen([*cmd, "--stop", "30"], env=env, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 30
+        while not list(tmp.glob("pyorch_*")) and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert list(tmp.glob("pyorch_*")) and (tmp_path / ".res.lock").exists()
+        proc.kill()  # SIGKILL: no handler runs, its lock and FMU folders stay behind
+        proc.wait(10)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    (tmp_path / f".res.tmp-{proc.pid}-abcd").mkdir()  # as if it had been killed while publishing
+    done = subprocess.run([*cmd, "--stop", "0.01"], env=env, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr  # the stale lock is taken over
+    assert list(tmp.iterdir()) == []  # the dead run's FMU folders were swept at start-up
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["res", "tmp"]
