@@ -81,7 +81,7 @@ def test_killed_and_timed_out_workers_leave_no_temp_folders(
     with _holder(fault) as runner:
         results = runner.map(X)
         assert [r.status for r in results] == ["ok", status, "ok"]
-        live = {f"pyorch_{pid}_" for pid in runner.worker_pids() if pid}
+        live = {f"pyorch_{slot.proc.pid}_" for slot in runner._slots}  # also those still starting
         left = [p.name for p in _fault_objectives.iterdir()]
         assert all(any(n.startswith(prefix) for prefix in live) for n in left), left
     assert list(_fault_objectives.iterdir()) == []  # closed workers remove theirs too
