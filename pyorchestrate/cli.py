@@ -60,11 +60,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("interrupted (nothing published)", file=sys.stderr)
+        print("interrupted", file=sys.stderr)
         return 130
     except SystemExit as exc:
         if outdir.interrupted():
-            print("terminated (nothing published)", file=sys.stderr)
+            print("terminated", file=sys.stderr)
         raise exc
     except Exception as exc:  # every other failure: one line, the traceback only with --debug
         if args.debug:
@@ -72,8 +72,6 @@ def main(argv: list[str] | None = None) -> int:
         hint = "" if args.debug else " (pyorchestrate --debug ... shows the traceback)"
         print(f"error: {one_line(exc)}{hint}", file=sys.stderr)
         return 1
-    finally:
-        outdir.cleanup()
 
 
 def one_line(exc: BaseException) -> str:
