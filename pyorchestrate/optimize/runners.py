@@ -466,7 +466,8 @@ class DaskRunner(Runner):
     is set up once per thread, a crash or hang is contained and timed out per evaluation as in
     PoolRunner, and recycling works the same. Remote workers must allow child processes
     (`distributed.worker.daemon: false`); daemonic ones fall back to evaluating in the worker itself.
-    A dask worker lost while evaluating (e.g. out of memory) gives status "crash".
+    A dask worker lost while evaluating (e.g. out of memory) gives status "lost" (penalised, never cached;
+    dask itself retries a task on another worker as configured by `distributed.scheduler.allowed-failures`).
     """
 
     def __init__(
@@ -527,9 +528,9 @@ class DaskRunner(Runner):
         for fut in futures:  # gathered in input order
             try:
                 kind, *rest = fut.result()
-            except Exception as exc:  # KilledWorker: the dask worker itself died running it
+            except Exception as exc:  # KilledWorker: the dask worker itself died (OOM, lost node): not x's
                 out.append(
-                    EvalResult(math.nan, {"error": f"{type(exc).__name__}: {exc}".splitlines()[0]}, "crash")
+                    EvalResult(math.nan, {"error": f"{type(exc).__name__}: {exc}".splitlines()[0]}, "lost")
                 )
                 continue
             if kind == "setup_error":
