@@ -201,3 +201,13 @@ def test_planted_stepper_library_is_not_loaded(tmp_path: Path) -> None:
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
     assert out.stdout.strip() == "loaded", out.stderr
     assert not marker.exists()
+
+
+@pytest.mark.xfail(
+    strict=True, reason="observers.py must report a failure at the first step as 'failed' (see issue 12)"
+)
+def test_failure_in_the_first_step_names_unit_and_time(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    argv = ["run", str(SYSTEMS / "amputee_right.ssd"), "--stop", "0.05", "--out", str(tmp_path / "r")]
+    main([*argv, "--no-figures", "--set", "sach.acoef=1e308"])
+    err = capsys.readouterr().err
+    assert "sach" in err and "t=" in err and "Traceback" not in err, err

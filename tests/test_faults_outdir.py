@@ -299,3 +299,21 @@ def test_sigkilled_run_leaves_nothing_the_next_start_does_not_remove(tmp_path: P
     assert done.returncode == 0, done.stderr  # the stale lock is taken over
     assert list(tmp.iterdir()) == []  # the dead run's FMU folders were swept at start-up
     assert sorted(p.name for p in tmp_path.iterdir()) == ["res", "tmp"]
+
+
+@needs_fmus
+def test_sigterm_while_figures_are_drawn_leaves_no_hidden_folder(
+    tmp_path: Path, capsys: pytest.CaptureFixture, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import pyorchestrate.run_cli as run_cli
+
+    def hook(tmp: Path, gif: bool = True) -> None:
+        (tmp / "figures").mkdir()
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(1)
+
+    monkeypatch.setattr(run_cli, "_figures_hook", lambda: hook)
+    with pytest.raises(SystemExit) as exc:
+        main(["run", str(NORMAL), "--stop", "0.01", "--out", str(tmp_path / "res")])
+    assert exc.value.code == 128 + signal.SIGTERM
+    assert list(tmp_path.iterdir()) == []  # no .res.tmp-*, no result, no lock
