@@ -24,17 +24,20 @@ import os
 import pickle
 import stat
 import sys
+import time
 import types
 from pathlib import Path
 from typing import Any
+
+from pyorchestrate.errors import UserError
 
 FORMAT_VERSION = 1
 MAGIC = b"PYORCHESTRATE-CHECKPOINT 2 hmac-sha256\n"
 KEY_ENV = "PYORCHESTRATE_KEY_DIR"  # folder of the signing key (default: the user's config folder)
 
 
-class CheckpointError(ValueError):
-    """A checkpoint that is not authentic, not of this version, or not readable."""
+class CheckpointError(UserError):
+    """A checkpoint that is not authentic, not of this version, or not readable (or no key for it)."""
 
 
 def key_path() -> Path:
@@ -50,18 +53,28 @@ def signing_key() -> bytes:
     """The per-user secret (32 random bytes), created 0600 in a 0700 folder on first use; a key file that
     others could read or write, or that belongs to someone else, is refused."""
     path = key_path()
-    path.parent.mkdir(parents=True, exist_ok=True, mode=0o700)
     try:
-        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
-    except FileExistsError:
-        pass
-    else:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(os.urandom(32))
-    st = os.stat(path, follow_symlinks=False)
+        path.parent.mkdir(parents=True, exist_ok=True, mode=0o700)
+        try:
+            fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+        except FileExistsError:
+            pass
+        else:
+            with os.fdopen(fd, "wb") as fh:
+                fh.write(os.urandom(32))
+        st = os.stat(path, follow_symlinks=False)
+    except OSError as exc:
+        raise CheckpointError(
+            f"{path}: cannot create the checkpoint key ({exc.strerror or exc}); set {KEY_ENV} to a private folder"
+        ) from None
     if not stat.S_ISREG(st.st_mode) or st.st_uid != os.getuid() or st.st_mode & 0o077:
         raise CheckpointError(f"{path}: the checkpoint key must be a file of yours with mode 0600")
     key = path.read_bytes()
+    for _ in range(50):  # another process may have created it a moment ago and be writing it now
+        if len(key) >= 32:
+            break
+        time.sleep(0.01)
+        key = path.read_bytes()
     if len(key) < 32:
         raise CheckpointError(f"{path}: the checkpoint key is truncated")
     return key
