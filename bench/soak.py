@@ -23,7 +23,7 @@ sys.path.insert(0, str(ROOT))
 
 import numpy as np  # noqa: E402
 
-from pyorchestrate.fmi import FmuSlave  # noqa: E402
+from pyorchestrate.cosim.fmi import FmuSlave  # noqa: E402
 from pyorchestrate.optimize import make_task, parse_scenario  # noqa: E402
 from pyorchestrate.optimize.objectives import ScenarioTask, register_objective  # noqa: E402
 from pyorchestrate.optimize.runners import PoolRunner  # noqa: E402

@@ -164,7 +164,7 @@ def test_implausible_values_are_refused(
 def test_unexpected_failure_is_one_line_unless_debug(
     tmp_path: Path, capsys: pytest.CaptureFixture, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import pyorchestrate.run_cli as run_cli
+    import pyorchestrate.running.cli as run_cli
 
     def broken(args: object) -> int:
         raise ZeroDivisionError("float division by zero")
@@ -178,7 +178,7 @@ def test_unexpected_failure_is_one_line_unless_debug(
 
 def test_planted_stepper_library_is_not_loaded(tmp_path: Path) -> None:
     """A library someone put in the stepper cache (its constructor would run at dlopen) is rebuilt."""
-    from pyorchestrate import native
+    from pyorchestrate.cosim import native
 
     env = {**os.environ, "PYTHONPATH": str(ROOT), "XDG_CACHE_HOME": str(tmp_path / "cache")}
     marker = tmp_path / "constructor-ran"
@@ -188,7 +188,7 @@ def test_planted_stepper_library_is_not_loaded(tmp_path: Path) -> None:
         f'{{ FILE *f = fopen("{marker}", "w"); if (f) fclose(f); }}\nint run_program(void) {{ return 0; }}\n'
     )
     old_name = f"stepper-{__import__('hashlib').sha256(native._SRC.read_bytes()).hexdigest()[:16]}.so"
-    probe = "from pyorchestrate import native; print(native.library_path())"
+    probe = "from pyorchestrate.cosim import native; print(native.library_path())"
     so = Path(
         subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True).stdout.strip()
     )
@@ -197,7 +197,7 @@ def test_planted_stepper_library_is_not_loaded(tmp_path: Path) -> None:
         subprocess.run(["gcc", "-shared", "-fPIC", str(src), "-o", str(target)], check=True)
     target = so.with_name(so.name + ".sha256")
     target.write_text("0" * 64 + "\n")
-    code = "from pyorchestrate import native; native.library(); print('loaded')"
+    code = "from pyorchestrate.cosim import native; native.library(); print('loaded')"
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
     assert out.stdout.strip() == "loaded", out.stderr
     assert not marker.exists()

@@ -134,7 +134,7 @@ def test_unwritable_out_is_refused_before_any_work(
         raise AssertionError("work started before the output was checked")
 
     monkeypatch.setattr(opt_run, "make_task", no_work)
-    monkeypatch.setattr("pyorchestrate.master.Simulation.run", no_work)
+    monkeypatch.setattr("pyorchestrate.cosim.simulation.Simulation.run", no_work)
     monkeypatch.setattr("pyorchestrate.data.reference.reference_for_speed", no_work)
     rc = main(argv)
     err = capsys.readouterr().err
@@ -145,7 +145,7 @@ def test_unwritable_out_is_refused_before_any_work(
 def test_full_disk_while_writing_publishes_nothing(
     tmp_path: Path, capsys: pytest.CaptureFixture, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import pyorchestrate.run_cli as run_cli
+    import pyorchestrate.report.rundir as rundir
 
     class FullDisk:
         """The run's result, but its CSV writer hits a full disk half-way."""
@@ -160,8 +160,8 @@ def test_full_disk_while_writing_publishes_nothing(
             Path(path).write_text("time,half a row")
             raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
 
-    real = run_cli.write_run_dir
-    monkeypatch.setattr(run_cli, "write_run_dir", lambda result, *a, **k: real(FullDisk(result), *a, **k))
+    real = rundir.write_run_dir
+    monkeypatch.setattr(rundir, "write_run_dir", lambda result, *a, **k: real(FullDisk(result), *a, **k))
     out = tmp_path / "res"
     rc = main(["run", str(NORMAL), "--stop", "0.01", "--out", str(out), "--no-figures"])
     err = capsys.readouterr().err
@@ -199,7 +199,7 @@ def test_full_disk_at_a_checkpoint_resumes_to_the_unbroken_end(
 def test_interrupt_while_figures_are_drawn_publishes_nothing(
     tmp_path: Path, capsys: pytest.CaptureFixture, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import pyorchestrate.run_cli as run_cli
+    import pyorchestrate.report.figures as figures
 
     def hook(tmp: Path, gif: bool = True) -> None:
         try:
@@ -208,7 +208,7 @@ def test_interrupt_while_figures_are_drawn_publishes_nothing(
         except KeyboardInterrupt:
             raise ImportError("partially initialized module 'matplotlib'") from None
 
-    monkeypatch.setattr(run_cli, "_figures_hook", lambda: hook)
+    monkeypatch.setattr(figures, "run_figures", hook)
     out = tmp_path / "res"
     rc = main(["run", str(NORMAL), "--stop", "0.01", "--out", str(out)])
     assert rc == 130 and "interrupted" in capsys.readouterr().err
@@ -305,14 +305,14 @@ def test_sigkilled_run_leaves_nothing_the_next_start_does_not_remove(tmp_path: P
 def test_sigterm_while_figures_are_drawn_leaves_no_hidden_folder(
     tmp_path: Path, capsys: pytest.CaptureFixture, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import pyorchestrate.run_cli as run_cli
+    import pyorchestrate.report.figures as figures
 
     def hook(tmp: Path, gif: bool = True) -> None:
         (tmp / "figures").mkdir()
         os.kill(os.getpid(), signal.SIGTERM)
         time.sleep(1)
 
-    monkeypatch.setattr(run_cli, "_figures_hook", lambda: hook)
+    monkeypatch.setattr(figures, "run_figures", hook)
     with pytest.raises(SystemExit) as exc:
         main(["run", str(NORMAL), "--stop", "0.01", "--out", str(tmp_path / "res")])
     assert exc.value.code == 128 + signal.SIGTERM

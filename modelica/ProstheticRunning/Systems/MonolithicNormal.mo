@@ -12,6 +12,7 @@ model MonolithicNormal "Normal runner as one model: Body + JointController (all 
   output Real jointAngle[6](each unit = "rad") "Anatomical joint angles (hip/knee flexion, ankle dorsiflexion +)";
   output Real jointVel[6](each unit = "rad/s") "Anatomical joint angular velocities";
   output Real thetaRef[6](each unit = "rad") "Controller reference joint angles";
+  output Real phiRef(unit = "rad") "Residual unit's HAT reference angle";
   output Real grfR[2](each unit = "N") "Right-foot ground reaction force (x, y)";
   output Real grfL[2](each unit = "N") "Left-foot ground reaction force (x, y)";
   output Real copR(unit = "m") "Right-foot centre of pressure x";
@@ -29,6 +30,10 @@ equation
   body.qd0 = body.qd;
   controller.theta = body.theta;
   controller.omega = body.omega;
+  controller.phiHAT = body.q[3];
+  controller.phidHAT = body.qd[3];
+  controller.loadR = body.grfR[2];
+  controller.loadL = body.grfL[2];
   residual.q = body.q;
   residual.qd = body.qd;
   body.res0 = residual.res0;
@@ -44,6 +49,7 @@ equation
   jointAngle = body.jointAngle;
   jointVel = body.jointVel;
   thetaRef = controller.thetaRef;
+  phiRef = residual.phiRef;
   grfR = body.grfR;
   grfL = body.grfL;
   copR = body.copR;

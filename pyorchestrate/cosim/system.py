@@ -20,9 +20,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
 
-from pyorchestrate.errors import UserError
-from pyorchestrate.fmi import FmuSlave, Interface, Variable, read_interface
-from pyorchestrate.ssp import (
+from pyorchestrate.cosim.fmi import FmuSlave, Interface, Variable, read_interface
+from pyorchestrate.cosim.ssp import (
     Ssd,
     SsdBinding,
     SsdComponent,
@@ -32,6 +31,7 @@ from pyorchestrate.ssp import (
     read_ssd,
     write_ssd,
 )
+from pyorchestrate.errors import UserError
 
 SETTABLE = ("parameter", "input")
 
@@ -346,7 +346,7 @@ class System:
 
     def sha256(self) -> dict[str, str]:
         """SHA-256 of each component's FMU file."""
-        from pyorchestrate.fmi import sha256_file
+        from pyorchestrate.cosim.fmi import sha256_file
 
         return {name: sha256_file(c.path) for name, c in self.components.items()}
 
