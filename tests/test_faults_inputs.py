@@ -149,7 +149,7 @@ def test_corrupt_scenario(tmp_path: Path, capsys: pytest.CaptureFixture) -> None
         (["--set", "body.mHAT=-50"], "below its minimum"),
         (["--set", "body.internalStepSize=-1"], "internalStepSize"),
         (["--set", "sach.d=-3"], "below its minimum"),
-        (["--step", "1", "--stop", "0.05"], "longer than the run"),
+        (["--step", "1", "--stop", "0.05"], "larger than the run"),
     ],
 )
 def test_implausible_values_are_refused(
@@ -203,11 +203,9 @@ def test_planted_stepper_library_is_not_loaded(tmp_path: Path) -> None:
     assert not marker.exists()
 
 
-@pytest.mark.xfail(
-    strict=True, reason="observers.py must report a failure at the first step as 'failed' (see issue 12)"
-)
-def test_failure_in_the_first_step_names_unit_and_time(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+def test_failure_in_the_first_step_names_unit_variable_and_time(
+    tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
     argv = ["run", str(SYSTEMS / "amputee_right.ssd"), "--stop", "0.05", "--out", str(tmp_path / "r")]
-    main([*argv, "--no-figures", "--set", "sach.acoef=1e308"])
-    err = capsys.readouterr().err
-    assert "sach" in err and "t=" in err and "Traceback" not in err, err
+    err = one_line_error(capsys, [*argv, "--no-figures", "--set", "sach.acoef=1e308"], rc=1)
+    assert "unit '" in err and "at t=0" in err and "non-finite value for" in err, err

@@ -117,9 +117,6 @@ def prepare(args: argparse.Namespace):
     system.check()
     stop = args.stop if args.stop is not None else (system.stop_time or 5.0)
     step_count(system.start_time, stop, args.step)  # validates stop/step
-    from pyorchestrate.checks import check_run_span
-
-    check_run_span(system, stop, args.step)
     record = args.record
     if record is not None:
         for name in record:
