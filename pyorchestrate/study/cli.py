@@ -7,6 +7,7 @@ import datetime
 import os
 from pathlib import Path
 
+from pyorchestrate import outdir
 from pyorchestrate.errors import UserError
 
 
@@ -38,7 +39,8 @@ def _demo(args: argparse.Namespace) -> int:
 
     if not (args.stop > 0):
         raise UserError(f"--stop {args.stop}: expected a number of seconds > 0")
-    summaries = demo(args.out, args.stop)
+    with outdir.claimed(args.out, force=True):  # one writer; demo replaces its runs whole by design
+        summaries = demo(args.out, args.stop)
     print(f"results, figures and summaries in {args.out}/normal and {args.out}/amputee")
     return 0 if all(s["status"] != "failed" for s in summaries) else 1
 
@@ -48,6 +50,11 @@ def _reproduce(args: argparse.Namespace) -> int:
 
     if args.workers is not None and args.workers < 0:
         raise UserError(f"--workers {args.workers}: expected 0 (in process) or more")
+    with outdir.claimed(args.out, force=True):  # one writer; the contents are checked below
+        return _reproduce_claimed(args, reproduce)
+
+
+def _reproduce_claimed(args: argparse.Namespace, reproduce) -> int:  # noqa: ANN001 - study.reproduce
     out = args.out
     if out.exists() and any(out.iterdir()):
         if not args.force:
