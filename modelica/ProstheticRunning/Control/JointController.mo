@@ -13,10 +13,10 @@ model JointController "PD tracking of order-6 Fourier joint references (Eq. 3), 
   // Gait clock: psi = omegaGait*time + phase + phaseShift, der(phaseShift) pulls psi toward the stance-centre phases
   // psiStanceR/L while the foot is loaded (gain kPhase, 1/s). trunkEnable = 0 and kPhase = 0 (the defaults) give
   // exactly the plain PD controller.
-  parameter Real K[6](each unit = "N.m/rad") = {1500, 1500, 800, 1500, 1500, 800} "Proportional gains (hipR, kneeR, ankleR, hipL, kneeL, ankleL)";
-  parameter Real C[6](each unit = "N.m.s/rad") = {60, 60, 30, 60, 60, 30} "Derivative gains";
-  parameter Real enable[6](each unit = "1") = {1, 1, 1, 1, 1, 1} "Per-joint enable (1 = tracked, 0 = channel off)";
-  parameter Real omegaGait(unit = "rad/s") = 8.7754 "Gait cycle angular frequency 2 pi / stride time";
+  parameter Real K[6](each unit = "N.m/rad", each min = 0) = {1500, 1500, 800, 1500, 1500, 800} "Proportional gains (hipR, kneeR, ankleR, hipL, kneeL, ankleL)";
+  parameter Real C[6](each unit = "N.m.s/rad", each min = 0) = {60, 60, 30, 60, 60, 30} "Derivative gains";
+  parameter Real enable[6](each unit = "1", each min = 0, each max = 1) = {1, 1, 1, 1, 1, 1} "Per-joint enable (1 = tracked, 0 = channel off)";
+  parameter Real omegaGait(unit = "rad/s", min = 0) = 8.7754 "Gait cycle angular frequency 2 pi / stride time";
   parameter Real phase(unit = "rad") = 0 "Reference phase at time 0";
   parameter Real a0[6](each unit = "rad") = {0.39825, -0.85952, 0.01215, 0.39825, -0.85952, 0.01215} "Fourier mean per joint";
   parameter Real a[6, 6](each unit = "rad") = {{0.35319, -0.14925, -0.04298, -0.00190, -0.00494, 0.00261}, {0.25095, 0.29026, 0.07957, 0.01854, 0.00863, -0.00220}, {0.18983, -0.17305, -0.04760, 0.02134, -0.00541, 0.00235}, {-0.35319, -0.14925, 0.04298, -0.00190, 0.00494, 0.00261}, {-0.25095, 0.29026, -0.07957, 0.01854, -0.00863, -0.00220}, {-0.18983, -0.17305, 0.04760, 0.02134, 0.00541, 0.00235}} "Fourier cosine coefficients a[joint, harmonic]";
@@ -24,14 +24,14 @@ model JointController "PD tracking of order-6 Fourier joint references (Eq. 3), 
   parameter Real ff0[6](each unit = "N.m") = zeros(6) "Feed-forward torque mean per joint";
   parameter Real ffa[6, 6](each unit = "N.m") = zeros(6, 6) "Feed-forward torque cosine coefficients [joint, harmonic]";
   parameter Real ffb[6, 6](each unit = "N.m") = zeros(6, 6) "Feed-forward torque sine coefficients [joint, harmonic]";
-  parameter Real trunkEnable(unit = "1") = 0 "Stance-hip trunk control on (1) or off (0: plain PD on every joint)";
-  parameter Real kTrunk(unit = "N.m/rad") = 0 "Trunk (HAT world angle) stiffness applied through the loaded hips";
-  parameter Real dTrunk(unit = "N.m.s/rad") = 0 "Trunk (HAT world angle) damping applied through the loaded hips";
+  parameter Real trunkEnable(unit = "1", min = 0, max = 1) = 0 "Stance-hip trunk control on (1) or off (0: plain PD on every joint)";
+  parameter Real kTrunk(unit = "N.m/rad", min = 0) = 0 "Trunk (HAT world angle) stiffness applied through the loaded hips";
+  parameter Real dTrunk(unit = "N.m.s/rad", min = 0) = 0 "Trunk (HAT world angle) damping applied through the loaded hips";
   parameter Real phi0(unit = "rad") = 0 "Trunk reference mean (phi_HAT, model convention: forward lean < 0)";
   parameter Real phia[6](each unit = "rad") = zeros(6) "Trunk reference cosine coefficients [harmonic]";
   parameter Real phib[6](each unit = "rad") = zeros(6) "Trunk reference sine coefficients [harmonic]";
-  parameter Real loadFull(unit = "N") = 100 "Vertical foot load above which the foot counts fully as stance (> 0)";
-  parameter Real kPhase(unit = "1/s") = 0 "Phase-locking gain of the gait clock (correction in cycles per second per unit stance weight and sin of the phase error)";
+  parameter Real loadFull(unit = "N", min = 1e-6) = 100 "Vertical foot load above which the foot counts fully as stance (> 0)";
+  parameter Real kPhase(unit = "1/s", min = 0) = 0 "Phase-locking gain of the gait clock (correction in cycles per second per unit stance weight and sin of the phase error)";
   parameter Real psiStanceR(unit = "rad") = 1.2252 "Gait phase psi at the middle of the right stance";
   parameter Real psiStanceL(unit = "rad") = 4.3668 "Gait phase psi at the middle of the left stance";
   input Real theta[6](each start = 0, each unit = "rad") "Joint angles, model convention";
