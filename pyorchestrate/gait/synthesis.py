@@ -344,7 +344,7 @@ def synthesize(
         body = dict(subj.parameters, **ocp.DEFAULT_CONTACT)
         log(f"solving the stride: {subj.mass:g} kg, {subj.height:g} m {subj.sex}, {speed:g} m/s, "
             f"{cycle.source}{', right below-knee amputee' if spec.amputation else ''}, N = {spec.nodes}")  # fmt: skip
-        prosthesis = {k.split(".", 1)[1]: v for k, v in spec.prosthesis.items()} if spec.amputation else None
+        prosthesis = dict(spec.prosthesis) if spec.amputation else None
         sol = ocp.solve_stride(
             body, cycle, speed=speed, n=spec.nodes, amputation=spec.amputation, prosthesis=prosthesis,
             raise_on_failure=False,
