@@ -51,7 +51,7 @@ def cmd_gait(args: argparse.Namespace) -> int:
     res = synthesize(spec, args.out, force=args.force, figures=not args.no_figures)
     t = res.report["timing_s"]
     print(f"{res.system}: {'every gate passed' if res.passed else 'gates FAILED'} "
-          f"(solve {t['solve']:.1f} s, check run {t['check_run']:.1f} s, total {t['total']:.1f} s)")  # fmt: skip
+          f"(solve {t['solve']:.1f} s, closed-loop checks {t['check_runs']:.1f} s, total {t['total']:.1f} s)")  # fmt: skip
     print_gates(res.gates)
     print(f"run it: pyorchestrate run {res.system} --out <dir>")
     if not res.passed and not args.allow_failed_gates:

@@ -39,6 +39,15 @@ K_REF = (750.0, 750.0, 400.0)
 C_REF = (42.0, 42.0, 21.0)
 K_TRUNK_REF, D_TRUNK_REF = 450.0, 40.0
 K_PHASE = 0.05
+#: the controller settings tried in closed loop, around the gains above: the phase-locking gain, then a
+#: factor on the trunk gains, then a factor on the PD gains (the best is kept: fewest failed gates, then
+#: the closest tracking); measured: no one setting runs every subject (the 70 kg male needs a weak phase
+#: lock, the 55 kg female a strong one: docs/gait.md)
+PHASE_GAINS = (0.05, 0.1, 0.2, 0.4)
+TRUNK_SCALES = (0.7, 1.0, 1.4)
+PD_SCALES = (0.7, 1.4)
+#: gates whose failure is not a matter of degree: each counts as this many failed gates in the choice
+CRITICAL = {"fall": 100, "contacts": 100, "external help": 100}
 #: foot load (BW) at which the controller counts a foot fully in stance
 LOAD_FULL_BW = 0.15
 REF_MASS_HEIGHT = 70.0 * 1.75
@@ -296,6 +305,49 @@ def ocp_gates(v) -> list[Gate]:
     ]  # fmt: skip
 
 
+def _candidate(base: Mapping[str, float], k_phase: float, trunk: float, pd: float) -> dict[str, float]:
+    """Controller overrides for one closed-loop setting."""
+    over = {"controller.kPhase": k_phase}
+    for k in ("kTrunk", "dTrunk"):
+        over[f"controller.{k}"] = base[f"controller.{k}"] * trunk
+    for j in range(1, 7):
+        for k in ("K", "C"):
+            over[f"controller.{k}[{j}]"] = base[f"controller.{k}[{j}]"] * pd
+    return over
+
+
+def _score(gates: list[Gate], summary: Mapping[str, Any]) -> tuple[float, float]:
+    """Lower is better: weighted failed gates, then clock- plus strike-aligned tracking RMS."""
+    failed = sum(CRITICAL.get(g.group, 1) for g in gates if not g.passed)
+    rms = [(summary.get(k) or {}).get("overall") for k in ("tracking_rms_deg", "tracking_rms_strike_deg")]
+    return float(failed), float(sum(r if r is not None else 1e3 for r in rms))
+
+
+def choose_controller(sim, base: Mapping[str, float], spec: GaitSpec, gates_of, log) -> tuple[dict, list[dict]]:
+    """Try the closed-loop settings (PHASE_GAINS × TRUNK_SCALES, then PD_SCALES at the best) on the written
+    system; returns the best overrides and the record of every try."""
+    tried: list[dict] = []
+
+    def trial(k_phase: float, trunk: float, pd: float):
+        over = _candidate(base, k_phase, trunk, pd)
+        res = sim.run(spec.check_time, spec.step, overrides=over)
+        gates = gates_of(res)
+        sc = _score(gates, res.summary)
+        tried.append({"kPhase": k_phase, "trunk_scale": trunk, "pd_scale": pd, "failed_gates": [g.name for g in gates if not g.passed],
+                      "score": sc, "strides": res.summary.get("strides"), "fell": res.summary.get("fell")})  # fmt: skip
+        return sc, over
+
+    best = min((trial(kp, tr, 1.0) + ((kp, tr),) for kp in PHASE_GAINS for tr in TRUNK_SCALES), key=lambda x: x[0])
+    kp, tr = best[2]
+    for pd in PD_SCALES:
+        cand = trial(kp, tr, pd)
+        if cand[0] < best[0]:
+            best = (*cand, (kp, tr))
+    log(f"controller: {len(tried)} closed-loop settings tried; kept kPhase {best[1]['controller.kPhase']:g}, "
+        f"failed gates {int(best[0][0])}")  # fmt: skip
+    return best[1], tried
+
+
 def _claim(out: Path, force: bool) -> Path:
     """A fresh staging folder beside `out` (moved into place at the end); `out` must be new, empty, or
     replaced with force."""
@@ -359,17 +411,26 @@ def synthesize(
         params = system_parameters(spec, retimed(sol, t_strike), export.parameters, subj)
         name = spec.system_name()
         ssd = write_runner_system(stage, name, params, fmus, spec.amputation, stop_time=spec.check_time)
+        data, notes = data_targets(cycle, speed)
+
+        def gates_of(res) -> list[Gate]:
+            d = dict(data)
+            within = angles_within_sd(res, cycle, res.summary.get("right_foot_strikes_s") or [])
+            if within is not None:
+                d["angles_within_1sd"] = within
+            return ocp_gates(val) + all_gates(res.summary, d)
+
         log(f"checking: {spec.check_time:g} s closed loop through the co-simulation master")
         t_check = time.perf_counter()
+        with Simulation(ssd) as sim:
+            chosen, tried = choose_controller(sim, params, spec, gates_of, log)
+        params.update(chosen)
+        ssd = write_runner_system(stage, name, params, fmus, spec.amputation, stop_time=spec.check_time)
         with Simulation(ssd) as sim:
             res = sim.run(spec.check_time, spec.step)
         check_wall = time.perf_counter() - t_check
         summary = res.summary
-        data, notes = data_targets(cycle, speed)
-        data["angles_within_1sd"] = angles_within_sd(res, cycle, summary.get("right_foot_strikes_s") or [])
-        if data["angles_within_1sd"] is None:
-            del data["angles_within_1sd"]
-        gates = ocp_gates(val) + all_gates(summary, data)
+        gates = gates_of(res)
         write_run_dir(res, stage / "check", figures=figures, gif=False, extra={"gait": True})
         report = {
             "system": f"{name}.ssd",
@@ -386,8 +447,9 @@ def synthesize(
                 "ankle_rms_deg", "residual", "grf_peak_bw", "stance_right", "stance_left", "impulse_error_bw",
                 "mean_speed_ms", "foot_strike_phase_pct", "foot_strike_phase_pct_left", "wall_time_s")},
             "gates": [g.as_dict() for g in gates],
+            "controller_search": tried,
             "passed": all(g.passed for g in gates),
-            "timing_s": {"solve": val.solve_s, "check_run": check_wall, "total": time.perf_counter() - t_all},
+            "timing_s": {"solve": val.solve_s, "check_runs": check_wall, "total": time.perf_counter() - t_all},
         }  # fmt: skip
         for st in ("stance_right", "stance_left"):
             if isinstance(report["check_run"].get(st), dict):
