@@ -30,7 +30,12 @@ def cases(quick: bool) -> list[tuple[str, GaitSpec]]:
     out = []
     for speed in (3.0,) if quick else SPEEDS:
         for mass, height, sex in ((70.0, 1.75, "male"),) if quick else SUBJECTS:
-            out.append((f"{mass:g} kg {height:g} m {sex}, {speed:g} m/s", GaitSpec(speed=speed, mass=mass, height=height, sex=sex)))
+            out.append(
+                (
+                    f"{mass:g} kg {height:g} m {sex}, {speed:g} m/s",
+                    GaitSpec(speed=speed, mass=mass, height=height, sex=sex),
+                )
+            )
     out.append((f"example CSV ({EXAMPLE_CSV.name}), 70 kg male", GaitSpec(data=str(EXAMPLE_CSV))))
     return out
 
@@ -41,7 +46,9 @@ def main() -> int:
     ap.add_argument("--json", type=Path, default=None)
     args = ap.parse_args()
     rows = []
-    print("| case | result | failed gates | strides | tracking clock / strike [deg] | HAT moment peak [N.m] | forward / vertical residual peak [% BW] | vGRF peak [BW] | toe-off [%] | solve [s] | case wall [s] |")
+    print(
+        "| case | result | failed gates | strides | tracking clock / strike [deg] | HAT moment peak [N.m] | forward / vertical residual peak [% BW] | vGRF peak [BW] | toe-off [%] | solve [s] | case wall [s] |"
+    )
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     for label, spec in cases(args.quick):
         t0 = time.perf_counter()
@@ -49,12 +56,14 @@ def main() -> int:
             try:
                 res = synthesize(spec, Path(tmp) / "g", figures=False, log=lambda m: None)
             except UserError as exc:
-                print(f"| {label} | error | {exc} | | | | | | | | {time.perf_counter() - t0:.1f} |", flush=True)
+                print(
+                    f"| {label} | error | {exc} | | | | | | | | {time.perf_counter() - t0:.1f} |", flush=True
+                )
                 rows.append({"case": label, "error": str(exc)})
                 continue
         wall = time.perf_counter() - t0
         r, c = res.report, res.report["check_run"]
-        failed = [g.name for g in res.gates if not g.passed]
+        failed = [g.name for g in res.gates if not g.ok]
         res_ = c.get("residual") or {}
         st = c.get("stance_right") or {}
         tr = (c.get("tracking_rms_deg") or {}).get("overall")
@@ -70,7 +79,15 @@ def main() -> int:
             f"{f(c.get('grf_peak_bw'))} | {f(st.get('toe_off_pct'), '.1f')} | {r['timing_s']['solve']:.1f} | {wall:.1f} |",
             flush=True,
         )
-        rows.append({"case": label, "passed": res.passed, "gates": r["gates"], "timing_s": r["timing_s"], "wall_s": wall})
+        rows.append(
+            {
+                "case": label,
+                "passed": res.passed,
+                "gates": r["gates"],
+                "timing_s": r["timing_s"],
+                "wall_s": wall,
+            }
+        )
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(rows, indent=2) + "\n")

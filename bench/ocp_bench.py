@@ -20,7 +20,7 @@ sys.path.insert(0, str(ROOT))
 
 from pyorchestrate.data.anthropometry import subject_parameters  # noqa: E402
 from pyorchestrate.data.reference import ExtrapolationWarning, interpolate_cycle  # noqa: E402
-from pyorchestrate.gait.params import PROSTHESIS  # noqa: E402
+from pyorchestrate.gait.system import DEFAULT_PROSTHESIS as PROSTHESIS  # noqa: E402
 from pyorchestrate.ocp import DEFAULT_CONTACT, OcpSolveError, default_settings, solve_stride, validate  # noqa: E402
 
 DEFAULT_CASES = [

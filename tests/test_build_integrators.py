@@ -170,11 +170,11 @@ def test_ros3_on_the_monolithic_amputee_matches_rk4_at_25us_and_is_faster():
     RK4 at 2.5e-5 s (the converged default) and takes less wall time."""
     import importlib
 
-    from pyorchestrate.gait import gait_parameters
+    from pyorchestrate.gait import shipped_parameters
 
     project_fmu("MonolithicAmputee")
     ev = importlib.import_module("pyorchestrate.gait.evaluate")
-    params = gait_parameters(3.0, amputation="right")
+    params = shipped_parameters("right")
     stop = 8.0
 
     def run(integ: float, h: float) -> tuple[object, float]:

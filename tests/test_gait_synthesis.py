@@ -27,19 +27,23 @@ def normal_gait(tmp_path_factory) -> Path:
 
 def test_the_runner_runs_on_its_own_and_passes_every_gate(normal_gait: Path) -> None:
     doc = json.loads((normal_gait / "gait.json").read_text())
-    assert doc["passed"] and all(g["pass"] for g in doc["gates"])
+    assert doc["passed"] and all(g["pass"] for g in doc["gates"] if g["gating"])
     names = {g["name"] for g in doc["gates"]}
     for must in ("HAT residual moment peak [N.m]", "tracking RMS, strike-aligned [deg]", "double contacts",
                  "vGRF inside ±2 SD, right [fraction of stance]", "optimal control: dynamics defect [N, N.m]"):  # fmt: skip
         assert must in names
     c = doc["check_run"]
     assert c["strides"] >= 20 and c["double_contacts"] == 0 and not c["fell"]
-    assert c["residual"]["mz"]["peak"] == 0.0 and c["residual"]["fx"]["peak"] == 0.0  # no external help at all
+    assert (
+        c["residual"]["mz"]["peak"] == 0.0 and c["residual"]["fx"]["peak"] == 0.0
+    )  # no external help at all
     assert doc["optimal_control"]["max_defect_force_N"] <= 1e-6
 
 
 def test_the_written_system_runs_like_any_system(normal_gait: Path, tmp_path: Path, capsys) -> None:
-    rc = main(["run", str(normal_gait / "normal.ssd"), "--stop", "4", "--out", str(tmp_path / "r"), "--no-figures"])
+    rc = main(
+        ["run", str(normal_gait / "normal.ssd"), "--stop", "4", "--out", str(tmp_path / "r"), "--no-figures"]
+    )
     out = capsys.readouterr().out
     assert rc == 0 and "gait passed" in out
     s = json.loads((tmp_path / "r" / "summary.json").read_text())

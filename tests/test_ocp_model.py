@@ -16,7 +16,7 @@ from make_reference_csvs import Fmu, fmu_path
 
 from pyorchestrate.data.anthropometry import subject_parameters
 from pyorchestrate.errors import UserError
-from pyorchestrate.gait.params import PROSTHESIS
+from pyorchestrate.gait.system import DEFAULT_PROSTHESIS as PROSTHESIS
 from pyorchestrate.ocp.model import DEFAULT_CONTACT, body_mass, check_implicit, load_body, passive_ankle_law
 
 BODY = dict(subject_parameters(70.0, 1.75, "male").parameters, **DEFAULT_CONTACT)

@@ -18,7 +18,7 @@ import pytest
 from pyorchestrate.data.anthropometry import subject_parameters
 from pyorchestrate.data.reference import interpolate_cycle
 from pyorchestrate.errors import UserError
-from pyorchestrate.gait.params import PROSTHESIS
+from pyorchestrate.gait.system import DEFAULT_PROSTHESIS as PROSTHESIS
 from pyorchestrate.ocp.check import validate
 from pyorchestrate.ocp.export import controller_export, series_from_parameters
 from pyorchestrate.ocp.model import DEFAULT_CONTACT, passive_ankle_law

@@ -295,7 +295,9 @@ def load_subject_file(path: str | os.PathLike) -> SubjectParameters:
     p = Path(path)
     try:
         obj = json.loads(p.read_text(encoding="utf-8"))
-        return subject_parameters(float(obj["mass"]), float(obj["height"]), str(obj["sex"]), obj.get("amputation"))
+        return subject_parameters(
+            float(obj["mass"]), float(obj["height"]), str(obj["sex"]), obj.get("amputation")
+        )
     except FileNotFoundError:
         raise UserError(f"{p}: subject file not found") from None
     except (json.JSONDecodeError, KeyError, TypeError, ValueError, AttributeError) as exc:

@@ -1,12 +1,23 @@
-"""Tuned running gaits for the monolithic models: parameters (`gait_parameters`) and a quick evaluator.
+"""Running gaits: synthesis of a dynamically consistent runner for a subject, a speed and gait data
+(`synthesize`, the command `pyorchestrate gait`), the runner's SSP systems (`system`), and the quick
+evaluator of the monolithic FMUs (`evaluate`).
 
-from pyorchestrate.gait import gait_parameters, evaluate
-p = gait_parameters(3.0)                       # every `unit.parameter` to set (body, controller, residual)
-evaluate(p, 15.0)                              # strides, fell, tracking RMS, residual and GRF sizes
-evaluate(gait_parameters(amputation="right"), 10.0, amputation="right")
+from pyorchestrate.gait import GaitSpec, synthesize, shipped_parameters, evaluate
+res = synthesize(GaitSpec(speed=3.5, mass=80, height=1.80, sex="male"), "results/gait80")
+res.passed, res.system                          # every gate, results/gait80/normal.ssd
+evaluate(shipped_parameters(), 5.0)             # the shipped runner on its monolithic FMU
 """
 
 from pyorchestrate.gait.evaluate import evaluate, simulate
-from pyorchestrate.gait.params import gait_parameters, start_parameters
+from pyorchestrate.gait.synthesis import GaitResult, GaitSpec, synthesize
+from pyorchestrate.gait.system import DEFAULT_PROSTHESIS, shipped_parameters
 
-__all__ = ["evaluate", "gait_parameters", "simulate", "start_parameters"]
+__all__ = [
+    "DEFAULT_PROSTHESIS",
+    "GaitResult",
+    "GaitSpec",
+    "evaluate",
+    "shipped_parameters",
+    "simulate",
+    "synthesize",
+]

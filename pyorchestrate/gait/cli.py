@@ -24,9 +24,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--mass", type=float, default=70.0, help="body mass [kg] (default 70)")
     p.add_argument("--height", type=float, default=1.75, help="stature [m] (default 1.75)")
     p.add_argument("--sex", choices=("male", "female"), default="male")
-    p.add_argument("--subject", metavar="FILE.json", help="a `pyorchestrate subject` file instead of mass/height/sex")
-    p.add_argument("--data", metavar="CYCLE.csv", help="your gait-cycle CSV (docs/data.md) instead of the shipped data")
-    p.add_argument("--amputation", choices=("right",), default=None, help="right below-knee amputee (SACH + lock)")
+    p.add_argument(
+        "--subject", metavar="FILE.json", help="a `pyorchestrate subject` file instead of mass/height/sex"
+    )
+    p.add_argument(
+        "--data", metavar="CYCLE.csv", help="your gait-cycle CSV (docs/data.md) instead of the shipped data"
+    )
+    p.add_argument(
+        "--amputation", choices=("right",), default=None, help="right below-knee amputee (SACH + lock)"
+    )
     p.add_argument("--name", default=None, help="system name (default: normal / amputee_right)")
     p.add_argument("--nodes", type=int, default=100, help="collocation nodes per stride (default 100)")
     p.add_argument("--check-time", type=float, default=16.0, help="closed-loop check run [s] (default 16)")
@@ -55,6 +61,9 @@ def cmd_gait(args: argparse.Namespace) -> int:
     print_gates(res.gates)
     print(f"run it: pyorchestrate run {res.system} --out <dir>")
     if not res.passed and not args.allow_failed_gates:
-        print("error: a gate failed (see above and gait.json); --allow-failed-gates to accept it", file=sys.stderr)
+        print(
+            "error: a gate failed (see above and gait.json); --allow-failed-gates to accept it",
+            file=sys.stderr,
+        )
         return 1
     return 0

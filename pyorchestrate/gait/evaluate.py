@@ -33,6 +33,8 @@ COMM_STEP = 1e-3
 #: and the sampled GRF misses 25 % of the stride impulse (docs/gait.md, "Stage 3"). 2.5e-5 s is converged.
 # normal: 5e-5 s (at 1e-4 s the sampled stride impulse is off by +4.4 %, docs/gait.md); amputee: 2.5e-5 s
 DEFAULT_STEP: dict[str | None, float] = {None: 5e-5, "right": 2.5e-5}
+#: the FMU wrapper's integration parameters (per FMU, not per model component)
+WRAPPER_SETTINGS = ("integrator", "internalStepSize")
 
 OUTPUTS = (
     [f"q[{i}]" for i in range(1, 10)]
@@ -111,6 +113,9 @@ def simulate(
     model's `default_step`); 1 ms samples; stops at a fall (`FallRule`) or an FMU failure."""
     path = fmu_path(amputation)
     slave = _slave(path)
+    # a co-simulated unit's own integration settings (body.integrator, ...) do not apply: the monolithic
+    # FMU integrates everything with its own `integrator` and `internalStepSize` (= step)
+    params = {k: v for k, v in params.items() if not ("." in k and k.rsplit(".", 1)[1] in WRAPPER_SETTINGS)}
     if step is None:
         step = default_step(amputation)
     unknown = [k for k in params if k not in slave.interface.variables]

@@ -67,12 +67,21 @@ def gait_page(out: Path, sol, cycle, data: Mapping[str, Any], report: Mapping[st
     """DIR/gait.html: what was solved, the gates, the stride against the data and the check run."""
     fig = stride_figure(out / "stride.png", sol, cycle, data)
     gates = [
-        {"gate": g["name"], "value": g["value"], "limit": g["limit"], "result": "pass" if g["pass"] else "FAIL"}
+        {
+            "gate": g["name"],
+            "value": g["value"],
+            "limit": g["limit"],
+            "result": "pass" if g["pass"] else ("FAIL" if g.get("gating", True) else "off (not gated)"),
+        }
         for g in report["gates"]
     ]
     oc = report["optimal_control"]
     passed = report["passed"]
-    verdict = "every gate passed" if passed else "FAILED: " + "; ".join(g["gate"] for g in gates if g["result"] == "FAIL")
+    verdict = (
+        "every gate passed"
+        if passed
+        else "FAILED: " + "; ".join(g["gate"] for g in gates if g["result"] == "FAIL")
+    )
     text = (
         f"Subject {report['subject']['mass_kg']:g} kg, {report['subject']['height_m']:g} m "
         f"{report['subject']['sex']}{', right below-knee amputee' if report['subject']['amputation'] else ''}; "
@@ -91,6 +100,10 @@ def gait_page(out: Path, sol, cycle, data: Mapping[str, Any], report: Mapping[st
     figs = sorted((out / "check" / "figures").glob("*.png"))
     if figs:
         sections.append(
-            Section("The check run", "The system co-simulated in closed loop.", figures=[(p, p.stem.replace("_", " ")) for p in figs])
+            Section(
+                "The check run",
+                "The system co-simulated in closed loop.",
+                figures=[(p, p.stem.replace("_", " ")) for p in figs],
+            )
         )
     return write_report(out / "gait.html", f"Gait: {report['system']}", sections)

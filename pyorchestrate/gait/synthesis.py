@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from pyorchestrate.errors import UserError
+from pyorchestrate.gait.system import DEFAULT_PROSTHESIS
 from pyorchestrate.running.gates import Gate, all_gates
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -51,17 +52,6 @@ CRITICAL = {"fall": 100, "contacts": 100, "external help": 100}
 #: foot load (BW) at which the controller counts a foot fully in stance
 LOAD_FULL_BW = 0.15
 REF_MASS_HEIGHT = 70.0 * 1.75
-#: the passive right ankle of the amputee (SACH spring + range lock; SI units, docs/models.md)
-DEFAULT_PROSTHESIS = {
-    "sach.acoef": 1040.0,
-    "sach.bcoef": 407.0,
-    "sach.ccoef": 136.0,
-    "sach.d": 0.55,
-    "sach.theta0": -0.087,
-    "lock.E": 20000.0,
-    "lock.thetaDorsi": 0.486,
-    "lock.thetaPlantar": -0.478,
-}
 #: gates of the optimal-control solution itself
 OCP_RESIDUAL_BW = 0.01
 OCP_RESIDUAL_NM = 2.0
@@ -99,7 +89,8 @@ class GaitResult:
 
     @property
     def passed(self) -> bool:
-        return all(g.passed for g in self.gates)
+        """Every gating gate passed."""
+        return all(g.ok for g in self.gates)
 
 
 def _log(msg: str) -> None:
@@ -143,6 +134,12 @@ def stance_centre_phase(sol, side: int, load_full: float) -> float:
     w = x * x * (3 - 2 * x)
     ang = 2 * math.pi * sol.t / sol.stride_time
     return float(np.mod(np.angle(np.sum(w * np.exp(1j * ang))), 2 * math.pi))
+
+
+def _is_joint(key: str, joint: int, names: tuple[str, ...]) -> bool:
+    """Whether `key` is controller.<name>[joint] or controller.<name>[joint,n] for one of `names`."""
+    base, _, idx = key.partition("[")
+    return base in {f"controller.{n}" for n in names} and idx.split(",")[0].rstrip("]") == str(joint)
 
 
 def strike_time(sol) -> float:
@@ -262,9 +259,10 @@ def data_targets(cycle, speed: float) -> tuple[dict[str, Any], list[str]]:
     return out, notes
 
 
-def angles_within_sd(result, cycle, strikes: list[float]) -> float | None:
+def angles_within_sd(result, cycle, strikes: list[float], side: str = "right") -> float | None:
     """Fraction of the cycle (over the curves the data give an SD for) in which the check run's mean
-    strike-aligned right-leg and trunk segment angles lie within the data's mean ± 1 SD."""
+    strike-aligned trunk and `side` leg angles (folded on that foot's strikes) lie within the data's mean
+    ± 1 SD (the data are one leg's cycle from its strike)."""
     from pyorchestrate.data import conventions as cv
     from pyorchestrate.running.grf import fold
 
@@ -272,17 +270,21 @@ def angles_within_sd(result, cycle, strikes: list[float]) -> float | None:
     s = [x for x in strikes if x >= t[0]][1:]  # strides after the first
     if len(s) < 2:
         return None
+    q0, j0 = (4, 1) if side == "right" else (7, 4)
     curves = {
         "trunk_lean": -np.degrees(result["body.q[3]"]),
-        "thigh_angle": np.degrees(result["body.q[4]"]),
-        "shank_angle": np.degrees(result["body.q[5]"]),
-        "foot_angle": np.degrees(result["body.q[6]"]),
+        "thigh_angle": np.degrees(result[f"body.q[{q0}]"]),
+        "shank_angle": np.degrees(result[f"body.q[{q0 + 1}]"]),
+        "foot_angle": np.degrees(result[f"body.q[{q0 + 2}]"]),
     }
     if not cycle.uses_segments:  # the data give joint angles: compare those
         th = cv.joints_model_to_anatomical(
-            result["body.theta[1]"], result["body.theta[2]"], result["body.theta[3]"]
+            result[f"body.theta[{j0}]"], result[f"body.theta[{j0 + 1}]"], result[f"body.theta[{j0 + 2}]"]
         )
-        curves = {"trunk_lean": curves["trunk_lean"], **dict(zip(("hip_flex", "knee_flex", "ankle_dorsi"), (np.degrees(x) for x in th), strict=True))}
+        curves = {
+            "trunk_lean": curves["trunk_lean"],
+            **dict(zip(("hip_flex", "knee_flex", "ankle_dorsi"), (np.degrees(x) for x in th), strict=True)),
+        }
     inside, total = 0, 0
     pct = np.asarray(cycle.pct, dtype=float)
     for k, y in curves.items():
@@ -318,12 +320,14 @@ def _candidate(base: Mapping[str, float], k_phase: float, trunk: float, pd: floa
 
 def _score(gates: list[Gate], summary: Mapping[str, Any]) -> tuple[float, float]:
     """Lower is better: weighted failed gates, then clock- plus strike-aligned tracking RMS."""
-    failed = sum(CRITICAL.get(g.group, 1) for g in gates if not g.passed)
+    failed = sum(CRITICAL.get(g.group, 1) for g in gates if not g.ok)
     rms = [(summary.get(k) or {}).get("overall") for k in ("tracking_rms_deg", "tracking_rms_strike_deg")]
     return float(failed), float(sum(r if r is not None else 1e3 for r in rms))
 
 
-def choose_controller(sim, base: Mapping[str, float], spec: GaitSpec, gates_of, log) -> tuple[dict, list[dict]]:
+def choose_controller(
+    sim, base: Mapping[str, float], spec: GaitSpec, gates_of, log
+) -> tuple[dict, list[dict]]:
     """Try the closed-loop settings (PHASE_GAINS × TRUNK_SCALES, then PD_SCALES at the best) on the written
     system; returns the best overrides and the record of every try."""
     tried: list[dict] = []
@@ -333,11 +337,13 @@ def choose_controller(sim, base: Mapping[str, float], spec: GaitSpec, gates_of, 
         res = sim.run(spec.check_time, spec.step, overrides=over)
         gates = gates_of(res)
         sc = _score(gates, res.summary)
-        tried.append({"kPhase": k_phase, "trunk_scale": trunk, "pd_scale": pd, "failed_gates": [g.name for g in gates if not g.passed],
+        tried.append({"kPhase": k_phase, "trunk_scale": trunk, "pd_scale": pd, "failed_gates": [g.name for g in gates if not g.ok],
                       "score": sc, "strides": res.summary.get("strides"), "fell": res.summary.get("fell")})  # fmt: skip
         return sc, over
 
-    best = min((trial(kp, tr, 1.0) + ((kp, tr),) for kp in PHASE_GAINS for tr in TRUNK_SCALES), key=lambda x: x[0])
+    best = min(
+        (trial(kp, tr, 1.0) + ((kp, tr),) for kp in PHASE_GAINS for tr in TRUNK_SCALES), key=lambda x: x[0]
+    )
     kp, tr = best[2]
     for pd in PD_SCALES:
         cand = trial(kp, tr, pd)
@@ -396,9 +402,14 @@ def synthesize(
         body = dict(subj.parameters, **ocp.DEFAULT_CONTACT)
         log(f"solving the stride: {subj.mass:g} kg, {subj.height:g} m {subj.sex}, {speed:g} m/s, "
             f"{cycle.source}{', right below-knee amputee' if spec.amputation else ''}, N = {spec.nodes}")  # fmt: skip
-        prosthesis = dict(spec.prosthesis) if spec.amputation else None
+        normal_sol = None
+        if spec.amputation:
+            # the same body with a free right ankle: the normal ankle the prosthesis is measured against
+            # (Eq. 7) and the start of the amputee's solve
+            normal_sol = ocp.solve_stride(body, cycle, speed=speed, n=spec.nodes, raise_on_failure=False)
         sol = ocp.solve_stride(
-            body, cycle, speed=speed, n=spec.nodes, amputation=spec.amputation, prosthesis=prosthesis,
+            body, cycle, speed=speed, n=spec.nodes, amputation=spec.amputation,
+            prosthesis=dict(spec.prosthesis) if spec.amputation else None, initial=normal_sol,
             raise_on_failure=False,
         )  # fmt: skip
         val = ocp.validate(sol)
@@ -408,17 +419,26 @@ def synthesize(
         t_strike = strike_time(sol)
         export = ocp.controller_export(retimed(sol, t_strike))
         export.parameters.update(start_state(sol, t_strike))
+        if normal_sol is not None and normal_sol.success:
+            # the disabled right ankle's reference is the normal ankle (the controller does not drive it)
+            normal = ocp.controller_export(retimed(normal_sol, strike_time(normal_sol))).parameters
+            export.parameters.update(
+                {k: v for k, v in normal.items() if _is_joint(k, 3, ("a0", "a", "bcoef"))}
+            )
         params = system_parameters(spec, retimed(sol, t_strike), export.parameters, subj)
         name = spec.system_name()
         ssd = write_runner_system(stage, name, params, fmus, spec.amputation, stop_time=spec.check_time)
         data, notes = data_targets(cycle, speed)
 
+        side = "left" if spec.amputation == "right" else "right"
+        strikes_key = "foot_strikes_s_left" if side == "left" else "right_foot_strikes_s"
+
         def gates_of(res) -> list[Gate]:
             d = dict(data)
-            within = angles_within_sd(res, cycle, res.summary.get("right_foot_strikes_s") or [])
+            within = angles_within_sd(res, cycle, res.summary.get(strikes_key) or [], side)
             if within is not None:
                 d["angles_within_1sd"] = within
-            return ocp_gates(val) + all_gates(res.summary, d)
+            return ocp_gates(val) + all_gates(res.summary, d, prosthetic_side=spec.amputation)
 
         log(f"checking: {spec.check_time:g} s closed loop through the co-simulation master")
         t_check = time.perf_counter()
@@ -448,12 +468,14 @@ def synthesize(
                 "mean_speed_ms", "foot_strike_phase_pct", "foot_strike_phase_pct_left", "wall_time_s")},
             "gates": [g.as_dict() for g in gates],
             "controller_search": tried,
-            "passed": all(g.passed for g in gates),
+            "passed": all(g.ok for g in gates),
             "timing_s": {"solve": val.solve_s, "check_runs": check_wall, "total": time.perf_counter() - t_all},
         }  # fmt: skip
         for st in ("stance_right", "stance_left"):
             if isinstance(report["check_run"].get(st), dict):
-                report["check_run"][st] = {k: v for k, v in report["check_run"][st].items() if k != "stance_curve_bw"}
+                report["check_run"][st] = {
+                    k: v for k, v in report["check_run"][st].items() if k != "stance_curve_bw"
+                }
         if figures:
             from pyorchestrate.gait.figures import gait_page
 
@@ -473,4 +495,5 @@ def print_gates(gates: list[Gate]) -> None:
     """One line per gate: pass/FAIL, name, value, limit."""
     for g in gates:
         v = "n/a" if g.value is None else f"{g.value:.4g}"
-        print(f"  {'pass' if g.passed else 'FAIL'}  {g.name}: {v} (limit {g.limit})")
+        mark = "pass" if g.passed else ("FAIL" if g.gating else "off ")
+        print(f"  {mark}  {g.name}: {v} (limit {g.limit})")

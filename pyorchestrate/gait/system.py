@@ -20,6 +20,20 @@ from pyorchestrate.errors import UserError
 BODY_INTEGRATION = {"integrator": 2.0, "internalStepSize": 5e-4}
 #: the residual unit measures only: every gain 0
 RESIDUAL_OFF = {"kx": 0.0, "bx": 0.0, "ky": 0.0, "by": 0.0, "kphi": 0.0, "bphi": 0.0}
+#: the passive right ankle of the amputee: SACH spring (Eq. 6 with foam damping d and neutral angle theta0)
+#: and the range lock (Eq. 5); SI units (docs/models.md)
+DEFAULT_PROSTHESIS = {
+    "sach.acoef": 1040.0,
+    "sach.bcoef": 407.0,
+    "sach.ccoef": 136.0,
+    "sach.d": 0.55,
+    "sach.theta0": -0.087,
+    "lock.E": 2e4,
+    "lock.thetaDorsi": 0.486,
+    "lock.thetaPlantar": -0.478,
+}
+#: the shipped systems: a 70 kg, 1.75 m male at 3.0 m/s (systems/make_systems.py)
+SYSTEMS_DIR = Path(__file__).resolve().parents[2] / "systems"
 UNIT_FMUS = {
     "body": "Body",
     "controller": "JointController",
@@ -47,7 +61,13 @@ def _common_wiring(conns: list[SsdConnection], joints: list[int]) -> None:
     _wire(conns, "body", _vec("theta", 6), "controller", _vec("theta", 6))
     _wire(conns, "body", _vec("omega", 6), "controller", _vec("omega", 6))
     # trunk angle/rate and the feet's vertical loads: the controller's stance-hip trunk law and gait clock
-    _wire(conns, "body", ["q[3]", "qd[3]", "grfR[2]", "grfL[2]"], "controller", ["phiHAT", "phidHAT", "loadR", "loadL"])
+    _wire(
+        conns,
+        "body",
+        ["q[3]", "qd[3]", "grfR[2]", "grfL[2]"],
+        "controller",
+        ["phiHAT", "phidHAT", "loadR", "loadL"],
+    )
     _wire(conns, "body", _vec("q", 9), "residual", _vec("q", 9))
     _wire(conns, "body", _vec("qd", 9), "residual", _vec("qd", 9))
     for ch in ("res0", "kres", "bres"):
@@ -112,7 +132,9 @@ def runner_system(
             SsdComponent(
                 name=unit,
                 source=f"{fmu_dir.rstrip('/')}/{UNIT_FMUS[unit]}.fmu",
-                connectors=[SsdConnector(n, k) for k0 in ("input", "output") for n, k in kinds.items() if k == k0],
+                connectors=[
+                    SsdConnector(n, k) for k0 in ("input", "output") for n, k in kinds.items() if k == k0
+                ],
                 bindings=bindings,
             )
         )
@@ -142,3 +164,17 @@ def write_runner_system(
     path = out / f"{name}.ssd"
     write_ssd(ssd, path)
     return path
+
+
+def shipped_parameters(amputation: str | None = None) -> dict[str, float]:
+    """Every parameter ("unit.var") of the shipped system of the 70 kg, 1.75 m male at 3.0 m/s
+    (systems/normal.ssd, or systems/amputee_right.ssd with amputation="right"); other subjects and speeds:
+    `pyorchestrate gait` / `pyorchestrate.gait.synthesize`."""
+    from pyorchestrate.cosim.system import System
+
+    if amputation not in (None, "right"):
+        raise UserError(f"amputation {amputation!r}: the shipped systems are normal (None) and 'right'")
+    per = System.load(
+        SYSTEMS_DIR / ("amputee_right.ssd" if amputation else "normal.ssd")
+    ).parameters_by_unit()
+    return {f"{u}.{k}": v for u, p in per.items() for k, v in p.items()}

@@ -220,7 +220,7 @@ def _ankle_units(root: Path) -> tuple[causalize.Ode, causalize.Ode]:
 def passive_ankle_law(prosthesis: Mapping[str, float], root: Path = MODELICA_ROOT) -> ca.Function:
     """tau(theta, omega) [N.m] of the SACH spring plus the range-stop lock, from their Modelica models.
 
-    `prosthesis` holds unit parameters keyed `sach.<name>` / `lock.<name>` (as in `gait.params.PROSTHESIS`);
+    `prosthesis` holds unit parameters keyed `sach.<name>` / `lock.<name>` (as in `gait.system.DEFAULT_PROSTHESIS`);
     missing ones keep the .mo defaults. theta is the model-convention ankle angle (dorsiflexion +), rad.
     """
     theta, omega = ca.SX.sym("theta"), ca.SX.sym("omega")

@@ -30,6 +30,12 @@ class Gate:
     limit: float | str
     passed: bool
     group: str  # "fall", "contacts", "external help", "tracking", "ground force", "timing"
+    gating: bool = True  # False: compared and reported, not part of the verdict (a prosthetic side's timing)
+
+    @property
+    def ok(self) -> bool:
+        """Passed, or not gating."""
+        return self.passed or not self.gating
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -38,6 +44,7 @@ class Gate:
             "limit": self.limit,
             "pass": self.passed,
             "group": self.group,
+            "gating": self.gating,
         }
 
 
@@ -47,6 +54,12 @@ def _get(s: Mapping, *path: str) -> Any:
             return None
         s = s.get(p)  # type: ignore[assignment]
     return s
+
+
+def _tracked(s: Mapping, key: str) -> Any:
+    """RMS over the segments the controller tracks (all but a prosthetic foot), else over all."""
+    v = _get(s, key, "tracked")
+    return v if v is not None else _get(s, key, "overall")
 
 
 def _le(name: str, value, limit: float, group: str) -> Gate:
@@ -102,9 +115,16 @@ def verdict(s: Mapping) -> dict[str, Any]:
     }
 
 
-def all_gates(s: Mapping, data: Mapping | None = None, min_strides: int = MIN_STRIDES) -> list[Gate]:
+def all_gates(
+    s: Mapping,
+    data: Mapping | None = None,
+    min_strides: int = MIN_STRIDES,
+    prosthetic_side: str | None = None,
+) -> list[Gate]:
     """Every gate of a gait: basic, contacts and strides, tracking both ways, external help, and against
-    `data` (keys as `data_gates`) when given."""
+    `data` (keys as `data_gates`) when given. On a `prosthetic_side` the data's ground-force and timing
+    gates are compared and reported but do not gate: a prosthetic foot is not expected to load like the
+    data's (how far it is off is the study's result)."""
     gates = basic_gates(s)
     gates.append(_ge("strides", s.get("strides"), min_strides, "contacts"))
     for side in ("right", "left"):
@@ -121,7 +141,7 @@ def all_gates(s: Mapping, data: Mapping | None = None, min_strides: int = MIN_ST
     gates.append(
         _le(
             "tracking RMS, clock-aligned [deg]",
-            _get(s, "tracking_rms_deg", "overall"),
+            _tracked(s, "tracking_rms_deg"),
             TRACKING_RMS_DEG,
             "tracking",
         )
@@ -129,14 +149,14 @@ def all_gates(s: Mapping, data: Mapping | None = None, min_strides: int = MIN_ST
     gates.append(
         _le(
             "tracking RMS, strike-aligned [deg]",
-            _get(s, "tracking_rms_strike_deg", "overall"),
+            _tracked(s, "tracking_rms_strike_deg"),
             TRACKING_RMS_DEG,
             "tracking",
         )
     )
     gates += help_gates(s)
     if data:
-        gates += data_gates(s, data)
+        gates += data_gates(s, data, prosthetic_side)
     return gates
 
 
@@ -152,7 +172,7 @@ def _within(name: str, value, mean: float, sd: float, k: float, group: str) -> G
     )
 
 
-def data_gates(s: Mapping, data: Mapping) -> list[Gate]:
+def data_gates(s: Mapping, data: Mapping, prosthetic_side: str | None = None) -> list[Gate]:
     """Against a data set: `data` may hold "vgrf_stance_mean"/"vgrf_stance_sd" (BW, 101 points over
     stance), "vgrf_peak_mean"/"vgrf_peak_sd", "toe_off_pct_mean"/"toe_off_pct_sd",
     "stride_time_mean"/"stride_time_sd", and "band_fraction" with "angles_within_1sd" (fractions)."""
@@ -198,7 +218,15 @@ def data_gates(s: Mapping, data: Mapping) -> list[Gate]:
                 )
             )
     if "angles_within_1sd" in data:
-        gates.append(
-            _ge("angles inside ±1 SD [fraction of the cycle]", data["angles_within_1sd"], 0.8, "tracking")
-        )
+        side = "left" if prosthetic_side == "right" else "right"
+        name = f"angles inside ±1 SD, trunk and {side} leg [fraction of the cycle]"
+        gates.append(_ge(name, data["angles_within_1sd"], 0.8, "tracking"))
+    if prosthetic_side:
+        import dataclasses
+
+        tag, new = f", {prosthetic_side} [", f", {prosthetic_side} (prosthetic: compared, not gated) ["
+        gates = [
+            dataclasses.replace(g, name=g.name.replace(tag, new), gating=False) if tag in g.name else g
+            for g in gates
+        ]
     return gates

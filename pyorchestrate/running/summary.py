@@ -128,6 +128,13 @@ def summarize(tr: Trajectory, info: RunInfo) -> dict:
         a, b, _ = window
         sel = (t >= a) & (t <= b)
         out["mean_speed_ms"] = float(np.trapezoid(tr.qd[sel, 0], t[sel]) / (b - a))
+    # the segments the controller tracks: all but a prosthetic foot (its error is Eq. 7's)
+    skip = {{3: "footR", 6: "footL"}[j] for j in info.prosthetic_joints if j in (3, 6)}
+    for key in ("tracking_rms_deg", "tracking_rms_strike_deg"):
+        per = out.get(key)
+        if isinstance(per, dict):
+            vals = [v for k, v in per.items() if k not in skip and k != "overall"]
+            per["tracked"] = float(math.sqrt(np.mean(np.square(vals)))) if vals else None
     overall = (out.get("tracking_rms_deg") or {}).get("overall")
     out["gait_lost"] = bool(overall is not None and math.isfinite(overall) and overall > GAIT_LOST_DEG)
     out.update(verdict(out))

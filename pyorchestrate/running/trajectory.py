@@ -76,7 +76,9 @@ class Trajectory:
                 fields[key] = None
             else:
                 arr = np.stack([np.asarray(c, dtype=float) for c in cols], axis=1)
-                fields[key] = arr[:, 0] if key in ("contact_r", "contact_l", "hat_ref", "phase_shift") else arr
+                fields[key] = (
+                    arr[:, 0] if key in ("contact_r", "contact_l", "hat_ref", "phase_shift") else arr
+                )
         if fields["q"] is None:
             from pyorchestrate.errors import UserError
 

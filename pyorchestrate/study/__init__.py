@@ -2,7 +2,7 @@
 
 Stages of `reproduce`, each in its own folder under the output directory:
   1. normal_gains/   GA (+ pattern search) over the PD gains, Eq. 4 + fall penalty + residual weight
-                     (scenarios/normal_gains.toml), starting from the tuned gait (pyorchestrate.gait)
+                     (scenarios/normal_gains.toml), starting from the shipped gait (pyorchestrate.gait)
   2. normal_gate/    validity gate: the best gains re-run at half the internal step and a longer horizon
   3. sach/           GA over the SACH coefficients a, b, c, Eq. 7 (scenarios/sach.toml), healthy joints
                      under the optimised PD gains
@@ -63,12 +63,11 @@ def system_path(name: str) -> Path:
 
 
 def base_parameters(amputation: str | None) -> dict[str, float]:
-    """The tuned gait of a 70 kg, 1.75 m male at 3.0 m/s (pyorchestrate.gait presets), keyed unit.parameter,
-    limited to the units of the co-simulated system."""
-    from pyorchestrate.gait import gait_parameters
+    """The shipped gait of a 70 kg, 1.75 m male at 3.0 m/s (systems/*.ssd, made by `pyorchestrate gait`),
+    keyed unit.parameter."""
+    from pyorchestrate.gait import shipped_parameters
 
-    units = {"body", "controller", "residual"} | ({"sach", "lock"} if amputation else set())
-    return {k: v for k, v in gait_parameters(3.0, amputation=amputation).items() if k.split(".")[0] in units}
+    return shipped_parameters(amputation)
 
 
 # ------------------------------------------------------------------------------------------ single runs
