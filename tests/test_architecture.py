@@ -95,11 +95,17 @@ def test_no_import_cycle_between_modules():
     assert _cycles(graph) == []
 
 
+#: the base every layer may use: the error type, and owned temporary folders / output directories
+BASE = {"pyorchestrate.errors", "pyorchestrate.outdir"}
+
+
 def test_cosim_core_knows_nothing_of_running():
     graph = _imports()
     deps = _package_deps(graph, "pyorchestrate.cosim")
-    outside = {d for d in deps if not d.startswith("pyorchestrate.cosim") and d != "pyorchestrate.errors"}
+    outside = {d for d in deps if not d.startswith("pyorchestrate.cosim") and d not in BASE}
     assert outside == set(), f"the co-simulation core imports {sorted(outside)}"
+    for base in BASE:  # and the base imports nothing but itself
+        assert graph[base] <= BASE, f"{base} imports {sorted(graph[base] - BASE)}"
 
 
 def test_running_layer_sits_below_gait_optimiser_report_and_study():

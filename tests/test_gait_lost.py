@@ -19,23 +19,33 @@ def _run(stiffness: float, extra: dict[str, float] | None = None) -> dict:
         return sim.run(4.0, 1e-3).summary
 
 
+#: residual gains that hold the hip and trunk up (the ResidualUnit's defaults, stiffer in y)
+HOLD = {
+    "residual.ky": 20000.0,
+    "residual.by": 2000.0,
+    "residual.kphi": 2000.0,
+    "residual.bphi": 200.0,
+    "residual.bx": 1000.0,
+}
+
+
 def test_too_soft_a_foot_loses_the_gait_and_says_so():
-    # the shipped amputee has no vertical residual (docs/gait.md Stage 4): a soft foot there only degrades the
-    # gait (measured 12.5 deg at 150 N m/rad, no fall); with the vertical residual switched on (the earlier
-    # preset's ky 5000 N/m, by 500 N s/m) it holds the hip up while the legs leave the gait
-    # (measured 23 deg). A linear foot needs 1000 N m/rad to keep this gait (3.5 deg; 600: 10 deg, 300: 13.7 deg)
-    soft, stiff = _run(150.0, {"residual.ky": 5000.0, "residual.by": 500.0}), _run(1000.0)
+    # the shipped amputee runs on its own; a 150 N m/rad linear foot with the residual unit holding the hip
+    # and trunk keeps the hip up while the legs leave the gait (measured 22.6 deg, 14 double contacts);
+    # a linear foot of 1000 N m/rad keeps this gait without help (measured 3.6 deg)
+    soft, stiff = _run(150.0, HOLD), _run(1000.0)
     assert soft["status"] == "completed" and soft["gait_lost"]  # the hip stays up: no fall, but no gait
-    assert soft["tracking_rms_deg"]["overall"] > 15.0
+    assert soft["tracking_rms_deg"]["overall"] > 15.0 and soft["gait_verdict"] == "failed"
     assert stiff["status"] == "completed" and not stiff["gait_lost"]
-    assert stiff["tracking_rms_deg"]["overall"] < 5.0
+    assert stiff["tracking_rms_deg"]["overall"] < 5.0 and stiff["gait_verdict"] == "passed"
 
 
-def test_a_degraded_gait_without_vertical_assist_is_flagged_too():
-    """The shipped amputee (no vertical residual) on a 150 N m/rad linear foot: no fall, but the tracking
-    degrades past GAIT_LOST_DEG (10 deg), which is what gait_lost is for."""
+def test_a_degraded_gait_without_assist_is_flagged_too():
+    """The shipped amputee on a 150 or 300 N m/rad linear foot without help: it does not run (measured: a
+    fall within 0.7 s), and the summary says so: never a passed gait."""
     from pyorchestrate.running import GAIT_LOST_DEG
 
-    s = _run(150.0)
-    assert s["status"] == "completed"
-    assert s["tracking_rms_deg"]["overall"] > GAIT_LOST_DEG and s["gait_lost"]
+    for k in (150.0, 300.0):
+        s = _run(k)
+        assert s["gait_verdict"] == "failed" and (s["fell"] or s["gait_lost"])
+        assert s["tracking_rms_deg"]["overall"] > GAIT_LOST_DEG

@@ -158,10 +158,11 @@ def _monolithic_q(mono: str, stop: float, h: float, params: dict[str, float] | N
 )
 @pytest.mark.parametrize(
     "h,derivatives,limit_deg",
-    # the issue's bound is 0.5 deg at 1 ms; measured with the shipped systems (tuned gait, Body ROS3 at
-    # 0.5 ms), worst segment, normal / amputee: held 0.175 / 0.170, interpolated 0.001 / 0.001,
-    # interpolated at 5 ms 0.023 / 0.024 deg
-    [(1e-3, False, 0.5), (1e-3, True, 0.05), (5e-3, True, 0.1)],
+    # the bound is 0.5 deg at 1 ms; measured with the shipped systems (synthesised gait: stance-hip trunk law
+    # and phase-locked clock; Body ROS3 at 0.5 ms), worst segment, normal / amputee: held 0.215 / 0.243,
+    # interpolated 0.002 / 0.004, interpolated at 5 ms 0.085 / 0.147 deg (the controller's stance weights
+    # follow the foot loads, which the 5 ms channel holds; the earlier PD-only controller: 0.023 / 0.024)
+    [(1e-3, False, 0.5), (1e-3, True, 0.05), (5e-3, True, 0.2)],
 )
 def test_cosimulation_matches_monolithic_over_five_strides(system, mono, h, derivatives, limit_deg):
     """Impedance channels (+ input interpolation): every segment angle close to the monolithic FMU."""

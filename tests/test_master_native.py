@@ -42,8 +42,10 @@ def test_native_equals_python_loop(system):
 
 def test_native_fall_stops_at_the_same_step():
     project_fmu("Body")
-    weak = {f"controller.K[{i}]": 20.0 for i in range(1, 7)}
-    weak.update({f"residual.{g}": 0.0 for g in ("bx", "ky", "by", "kphi", "bphi")})
+    weak = {f"controller.enable[{i}]": 0.0 for i in range(1, 7)}
+    weak.update(
+        {f"residual.{g}": 0.0 for g in ("bx", "ky", "by", "kphi", "bphi")} | {"controller.trunkEnable": 0.0}
+    )
     a, b = _run("normal.ssd", True, 3.0, **weak), _run("normal.ssd", False, 3.0, **weak)
     assert b.summary["fell"] and a.summary["fell"]
     assert (

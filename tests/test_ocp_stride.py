@@ -159,7 +159,7 @@ def test_export_drives_the_joint_controller_fmu(solved):
     f = Fmu("JointController")
     ctrl = {k.split(".", 1)[1]: v for k, v in p.items() if k.startswith("controller.")}
     missing = sorted(k for k in ctrl if k not in f.vr)
-    assert all(k.startswith(("phi0", "phia[", "phib[")) for k in missing) and len(missing) == 13
+    assert missing == []  # every exported key, the trunk reference too, is a JointController parameter
     ctrl = {k: v for k, v in ctrl.items() if k in f.vr}
     ctrl.update({f"K[{j}]": 0.0 for j in range(1, 7)} | {f"C[{j}]": 0.0 for j in range(1, 7)})
     s = f.slave()

@@ -59,6 +59,7 @@ def test_amputee_run_with_swapped_unit_writes_csv_and_summary(tmp_path, capsys):
         "shankL",
         "footL",
         "overall",
+        "tracked",
     }
     assert s["ankle_rms_deg"] > 0 and s["prosthetic_joint"] == "ankleR"
     header = (out / "result.csv").read_text().splitlines()

@@ -69,7 +69,8 @@ def test_evaluator_and_cosimulation_give_one_summary_on_one_trajectory():
     s = res.summary
     cols = {c.split(".", 1)[1]: res[c] for c in res.columns if c.startswith("body.")}
     cols |= {c.split(".", 1)[1]: res[c] for c in res.columns if c.startswith("controller.thetaRef")}
-    cols["phiRef"] = res["residual.phiRef"]
+    cols["phiRef"] = res[s["hat_reference"]]  # the controller's trunk reference (its trunk law is on)
+    cols["phaseShift"] = res["controller.phaseShift"]
     run = MonolithicRun(res.time, cols, dict(s["parameters"]), completed=True)
     m = metrics(run, 3.0)
     for key in ("strides", "double_contacts", "fell", "grf_peak_bw", "residual_peak_N", "impulse_error_bw"):

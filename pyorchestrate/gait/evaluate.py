@@ -44,7 +44,7 @@ OUTPUTS = (
     + [f"tauApplied[{i}]" for i in range(1, 7)]
     + [f"resApplied[{i}]" for i in range(1, 4)]
     + [f"thetaRef[{i}]" for i in range(1, 7)]
-    + ["phiRef", "momentum[1]", "momentum[2]"]
+    + ["phiRef", "phaseShift", "momentum[1]", "momentum[2]"]
 )
 
 

@@ -12,7 +12,8 @@ model MonolithicNormal "Normal runner as one model: Body + JointController (all 
   output Real jointAngle[6](each unit = "rad") "Anatomical joint angles (hip/knee flexion, ankle dorsiflexion +)";
   output Real jointVel[6](each unit = "rad/s") "Anatomical joint angular velocities";
   output Real thetaRef[6](each unit = "rad") "Controller reference joint angles";
-  output Real phiRef(unit = "rad") "Residual unit's HAT reference angle";
+  output Real phiRef(unit = "rad") "HAT reference angle: the controller's when its trunk law is on, else the residual unit's";
+  output Real phaseShift(unit = "rad") "The controller's gait-clock correction";
   output Real grfR[2](each unit = "N") "Right-foot ground reaction force (x, y)";
   output Real grfL[2](each unit = "N") "Left-foot ground reaction force (x, y)";
   output Real copR(unit = "m") "Right-foot centre of pressure x";
@@ -49,7 +50,8 @@ equation
   jointAngle = body.jointAngle;
   jointVel = body.jointVel;
   thetaRef = controller.thetaRef;
-  phiRef = residual.phiRef;
+  phiRef = if controller.trunkEnable > 0.5 then controller.phiRef else residual.phiRef;
+  phaseShift = controller.phaseShift;
   grfR = body.grfR;
   grfL = body.grfL;
   copR = body.copR;
