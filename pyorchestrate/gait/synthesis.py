@@ -109,20 +109,35 @@ def subject(spec: GaitSpec):
     return subject_parameters(spec.mass, spec.height, spec.sex, spec.amputation)
 
 
-def reference_cycle(spec: GaitSpec):
-    """The gait data to track: the user's cycle CSV, or the shipped data at the speed."""
+def reference_cycle(spec: GaitSpec, stature: float):
+    """The gait data to track: the user's cycle CSV as it is, or the shipped data scaled to the subject by
+    dynamic similarity (equal Froude number v² / (g L), L ∝ stature): the curve shapes and stride time of
+    the data's runners (mean stature 1.77 m) at v·sqrt(1.77 / stature), the stride time then × sqrt(stature /
+    1.77) (Alexander & Jayes 1983). A 1.60 m runner at 3 m/s thus gets 0.675 s strides instead of 0.716 s."""
+    import dataclasses
     import warnings
 
     from pyorchestrate.data.gaitdata import load_cycle
-    from pyorchestrate.data.reference import interpolate_cycle
+    from pyorchestrate.data.reference import DEFAULT_SUBJECT, interpolate_cycle
 
     if spec.data:
         return load_cycle(spec.data, speed=spec.speed)
     if spec.speed is None:
         raise UserError("gait: --speed: expected a running speed in m/s (or --data with a speed_ms header)")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        return interpolate_cycle(float(spec.speed))
+    ratio = stature / DEFAULT_SUBJECT["height"]
+    v_data = float(spec.speed) / math.sqrt(ratio)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        cycle = interpolate_cycle(v_data)
+    notes = [*cycle.notes, *(str(w.message) for w in caught)]
+    if abs(ratio - 1.0) > 1e-9:
+        notes.append(
+            f"data scaled to a {stature:g} m runner by equal Froude number: shapes at {v_data:.3f} m/s, stride "
+            f"time {cycle.stride_time:.4f} s × {math.sqrt(ratio):.4f}"
+        )
+    return dataclasses.replace(
+        cycle, speed=float(spec.speed), stride_time=cycle.stride_time * math.sqrt(ratio), notes=notes
+    )
 
 
 def stance_centre_phase(sol, side: int, load_full: float) -> float:
@@ -218,7 +233,7 @@ def system_parameters(spec: GaitSpec, sol, export: Mapping[str, float], subj) ->
     return p
 
 
-def data_targets(cycle, speed: float) -> tuple[dict[str, Any], list[str]]:
+def data_targets(cycle, speed: float, stature: float = 1.77) -> tuple[dict[str, Any], list[str]]:
     """The data's vGRF band over stance, its peak, toe-off and stride time with their SDs, for the gates
     (SDs missing from the data come from the spatiotemporal table at this speed, which is said)."""
     from pyorchestrate.data.gaitdata import spatiotemporal_table
@@ -227,13 +242,16 @@ def data_targets(cycle, speed: float) -> tuple[dict[str, Any], list[str]]:
     notes: list[str] = []
     out: dict[str, Any] = {}
     table = spatiotemporal_table()
-    sp = float(np.clip(speed, table["speed_ms"].min(), table["speed_ms"].max()))
+    from pyorchestrate.data.reference import DEFAULT_SUBJECT
+
+    # the table's runners at the same Froude number (see reference_cycle); its SDs scale like the means
+    sp = float(np.clip(speed * math.sqrt(DEFAULT_SUBJECT["height"] / stature), table["speed_ms"].min(), table["speed_ms"].max()))
 
     def tab(col: str) -> float:
         return float(np.interp(sp, table["speed_ms"], table[col]))
 
     out["stride_time_mean"] = float(cycle.stride_time)
-    out["stride_time_sd"] = tab("stride_time_sd")
+    out["stride_time_sd"] = tab("stride_time_sd") * math.sqrt(stature / DEFAULT_SUBJECT["height"])
     notes.append(f"stride time SD {out['stride_time_sd']:.3f} s from the spatiotemporal table at {sp:g} m/s")
     vg = cycle.mean.get("vgrf")
     if vg is None:
@@ -394,7 +412,7 @@ def synthesize(
     if missing:
         raise UserError(f"{fmus}: {', '.join(missing)}.fmu not built (run: pyorchestrate build)")
     subj = subject(spec)
-    cycle = reference_cycle(spec)
+    cycle = reference_cycle(spec, subj.height)
     speed = float(spec.speed if spec.speed is not None else cycle.speed)
     stage = _claim(out, force)
     t_all = time.perf_counter()
@@ -428,7 +446,7 @@ def synthesize(
         params = system_parameters(spec, retimed(sol, t_strike), export.parameters, subj)
         name = spec.system_name()
         ssd = write_runner_system(stage, name, params, fmus, spec.amputation, stop_time=spec.check_time)
-        data, notes = data_targets(cycle, speed)
+        data, notes = data_targets(cycle, speed, subj.height)
 
         side = "left" if spec.amputation == "right" else "right"
         strikes_key = "foot_strikes_s_left" if side == "left" else "right_foot_strikes_s"
