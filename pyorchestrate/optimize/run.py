@@ -322,17 +322,14 @@ def _optimize(
     if echo is not None and resume and state["history"]:
         last = state["history"][-1]
         echo(f"resuming {out} after {last['stage']} iteration {last['iteration']}")
+    run = _Run(scenario, state, runner, cache, fingerprint, log, ckpt_path, progress, on_generation, t_start)
     try:
         if state["stage"] == "ga":
-            _run_ga(
-                scenario, state, runner, cache, fingerprint, log, ckpt_path, progress, on_generation, t_start
-            )
+            _run_ga(run)
             state["stage"] = "pattern" if "pattern" in stages else "done"
             checkpoint.save(ckpt_path, state)
         if state["stage"] == "pattern":
-            _run_pattern(
-                scenario, state, runner, cache, fingerprint, log, ckpt_path, progress, on_generation, t_start
-            )
+            _run_pattern(run)
             state["stage"] = "done"
             checkpoint.save(ckpt_path, state)
     finally:
@@ -377,74 +374,116 @@ def _make_problem(
     return problem.attach(runner, cache, log.on_evaluated)
 
 
-def _run_ga(
-    scenario: Scenario,
-    state: dict,
-    runner: Runner,
-    cache: EvaluationCache | None,
-    fingerprint: str,
-    log: _Logger,
-    ckpt_path: Path,
-    progress: bool,
-    on_generation: Callable | None,
-    t_start: float,
+@dataclass
+class _Run:
+    """What every stage of one optimisation shares: the scenario, the resumable state, the runner, cache,
+    logger, checkpoint path and progress settings."""
+
+    scenario: Scenario
+    state: dict
+    runner: Runner
+    cache: EvaluationCache | None
+    fingerprint: str
+    log: _Logger
+    ckpt_path: Path
+    progress: bool
+    on_generation: Callable | None
+    t_start: float
+
+
+def _generations(
+    run: _Run,
+    stage: str,
+    algorithm,
+    problem: OptimizationProblem,
+    *,
+    total: int,
+    unit: str,
+    more: Callable[[], bool],
+    after: Callable[[int], bool],
+    initial: int = 0,
+    skip: Callable[[int], bool] = lambda i: False,
+    bar_n: Callable[[int], int] | None = None,
 ) -> None:
-    """GA stage: resume the pickled algorithm or start one; checkpoint after every generation."""
+    """The one generation loop of every stage: step the algorithm while `more()`, then (unless `skip(i)`,
+    a replayed iteration) record the state, checkpoint, log a row (shown if `after(i)`), advance the bar."""
+    log = run.log
+    log.stage = stage
+    log.bar = tqdm(total=total, initial=initial, desc=f"{run.scenario.name} {stage}", unit=unit,
+                   disable=None if run.progress else True, file=sys.stderr)  # fmt: skip
+    i = initial
+    while more():
+        before = dict(problem.counts)
+        t0 = time.perf_counter()
+        log.iteration = i + 1
+        algorithm.next()
+        wall = time.perf_counter() - t0
+        i += 1
+        if skip(i):
+            continue
+        run.state["counts"], run.state["best"] = dict(problem.counts), problem.best
+        row = _row(
+            stage,
+            i,
+            problem,
+            before,
+            wall,
+            algorithm.pop.get("F")[:, 0],
+            float(algorithm.opt.get("F")[0, 0]),
+            run.t_start,
+        )
+        row["_evals_offset"] = log.offset()
+        show = after(i)
+        run.state["history"].append(row)
+        checkpoint.save(run.ckpt_path, run.state)
+        run.state["history"].pop()
+        log.row(row, show=show)
+        if bar_n is None:
+            log.bar.update(1)
+        else:
+            log.bar.n = bar_n(i)
+        log.bar.set_postfix(best=f"{row['best']:.4g}")
+        log.bar.refresh()
+        if run.on_generation is not None:
+            run.on_generation(row)
+    log.bar.close()
+    log.bar = None
+
+
+def _run_ga(run: _Run) -> None:
+    """GA stage: resume the checkpointed algorithm or start one; checkpoint after every generation."""
+    scenario, state, log = run.scenario, run.state, run.log
     settings = scenario.algorithm
     algorithm = state["algorithm"]
     if algorithm is None:
-        problem = _make_problem(scenario, state, runner, cache, fingerprint, log)
+        problem = _make_problem(scenario, state, run.runner, run.cache, run.fingerprint, log)
         algorithm = make_ga(settings, scenario.start_vector())
         algorithm.setup(problem, termination=ga_termination(settings))
     else:
-        algorithm.problem.attach(runner, cache, log.on_evaluated)
+        algorithm.problem.attach(run.runner, run.cache, log.on_evaluated)
     problem: OptimizationProblem = algorithm.problem
-    done = algorithm.n_iter - 1 if algorithm.is_initialized else 0
-    log.stage = "ga"
-    log.bar = tqdm(
-        total=settings.n_gen,
-        initial=done,
-        desc=f"{scenario.name} ga",
-        unit="gen",
-        disable=None if progress else True,
-        file=sys.stderr,
-    )
-    while algorithm.has_next():
-        log.iteration = (algorithm.n_iter or 1) if algorithm.is_initialized else 1
-        before = dict(problem.counts)
-        t0 = time.perf_counter()
-        algorithm.next()
-        wall = time.perf_counter() - t0
-        gen = algorithm.n_iter - 1
+
+    def after(gen: int) -> bool:
         if gen == 1 and problem.counts["failed"] == problem.counts["evaluations"]:
             raise UserError(
                 f"{scenario.path or scenario.name}: every evaluation of the first generation failed, "
                 f"e.g. {log.first_error}"
             )
         state["algorithm"] = algorithm
-        state["counts"] = dict(problem.counts)
-        state["best"] = problem.best
-        row = _row(
-            "ga",
-            gen,
-            problem,
-            before,
-            wall,
-            algorithm.pop.get("F")[:, 0],
-            float(algorithm.opt.get("F")[0, 0]),
-            t_start,
-        )
-        row["_evals_offset"] = log.offset()
-        state["history"].append(row)
-        checkpoint.save(ckpt_path, state)
-        state["history"].pop()
-        log.row(row)
-        log.bar.update(1)
-        log.bar.set_postfix(best=f"{row['best']:.4g}")
-        if on_generation is not None:
-            on_generation(row)
-    log.bar.close()
-    log.bar = None
+        return True
+
+    done = algorithm.n_iter - 1 if algorithm.is_initialized else 0
+    _generations(
+        run,
+        "ga",
+        algorithm,
+        problem,
+        total=settings.n_gen,
+        unit="gen",
+        more=algorithm.has_next,
+        after=after,
+        initial=done,
+    )
     opt = algorithm.opt
     state["ga_best"] = {"x": np.array(opt.get("X")[0]), "f": float(opt.get("F")[0, 0])}
     state["ga_population"] = {"X": algorithm.pop.get("X"), "F": algorithm.pop.get("F")[:, 0]}
@@ -467,19 +506,9 @@ class _ReplayFirst:
         return [self.recorded[k] if k in self.recorded else next(fresh) for k in keys]
 
 
-def _run_pattern(
-    scenario: Scenario,
-    state: dict,
-    runner: Runner,
-    cache: EvaluationCache | None,
-    fingerprint: str,
-    log: _Logger,
-    ckpt_path: Path,
-    progress: bool,
-    on_generation: Callable | None,
-    t_start: float,
-) -> None:
+def _run_pattern(run: _Run) -> None:
     """Pattern stage from the GA's best (or the scenario start); checkpointed by replayable results."""
+    scenario, state, log, fingerprint = run.scenario, run.state, run.log, run.fingerprint
     settings = scenario.algorithm
     x0 = state["ga_best"]["x"] if state["ga_best"] is not None else scenario.start_vector()
     if x0 is None:
@@ -488,7 +517,7 @@ def _run_pattern(
     saved_counts, saved_best = dict(state["counts"]), state["best"]
     recorded: dict[str, EvalResult] = state["pattern_results"]
 
-    problem = _make_problem(scenario, state, runner, cache, fingerprint, log)
+    problem = _make_problem(scenario, state, run.runner, run.cache, fingerprint, log)
     problem.runner = _ReplayFirst(problem, recorded)  # cache, then the checkpoint's record, then the runner
 
     def record(X: np.ndarray, results: list[EvalResult], values: list[float]) -> None:
@@ -499,58 +528,30 @@ def _run_pattern(
     problem.on_evaluated = record
     algorithm = make_pattern_search(settings, x0)
     algorithm.setup(problem, termination=pattern_termination(settings))
-    log.stage = "pattern"
-    log.bar = tqdm(
-        total=settings.pattern_max_evals,
-        desc=f"{scenario.name} pattern",
-        unit="eval",
-        disable=None if progress else True,
-        file=sys.stderr,
-    )
-    iteration = 0
     log.muted = replay_until > 0
-    last_shown_best = math.inf
-    # pymoo checks its evaluation budget only after an iteration: stop before one that would exceed it
-    while algorithm.has_next() and algorithm.evaluator.n_eval < settings.pattern_max_evals:
-        before = dict(problem.counts)
-        t0 = time.perf_counter()
-        log.iteration = iteration + 1
-        algorithm.next()
-        wall = time.perf_counter() - t0
-        iteration += 1
-        if iteration <= replay_until:  # replaying what the checkpoint already holds: no new logs
-            if iteration == replay_until:
+    shown = [math.inf]
+
+    def more() -> bool:  # pymoo checks its budget only after an iteration: stop before one that exceeds it
+        return algorithm.has_next() and algorithm.evaluator.n_eval < settings.pattern_max_evals
+
+    def skip(i: int) -> bool:  # replaying what the checkpoint already holds: no new logs
+        if i <= replay_until:
+            if i == replay_until:
                 problem.counts, problem.best = dict(saved_counts), saved_best
                 log.muted = False
-            continue
-        state["counts"], state["best"] = dict(problem.counts), problem.best
-        state["pattern_iterations"] = iteration
-        row = _row(
-            "pattern",
-            iteration,
-            problem,
-            before,
-            wall,
-            algorithm.pop.get("F")[:, 0],
-            float(algorithm.opt.get("F")[0, 0]),
-            t_start,
-        )
-        row["_evals_offset"] = log.offset()
-        state["history"].append(row)
-        checkpoint.save(ckpt_path, state)
-        state["history"].pop()
-        last = not algorithm.has_next() or algorithm.evaluator.n_eval >= settings.pattern_max_evals
-        show = row["best"] < last_shown_best or iteration % 20 == 0 or last
-        last_shown_best = min(last_shown_best, row["best"])
-        log.row(row, show=show)
-        log.bar.n = min(settings.pattern_max_evals, algorithm.evaluator.n_eval)
-        log.bar.set_postfix(best=f"{row['best']:.4g}")
-        log.bar.refresh()
-        if on_generation is not None:
-            on_generation(row)
-    log.bar.close()
-    log.bar = None
-    problem.runner = runner
+            return True
+        return False
+
+    def after(i: int) -> bool:
+        state["pattern_iterations"] = i
+        best = float(algorithm.opt.get("F")[0, 0])
+        show = best < shown[0] or i % 20 == 0 or not more()
+        shown[0] = min(shown[0], best)
+        return show
+
+    _generations(run, "pattern", algorithm, problem, total=settings.pattern_max_evals, unit="eval", more=more,
+                 after=after, skip=skip, bar_n=lambda i: min(settings.pattern_max_evals, algorithm.evaluator.n_eval))  # fmt: skip
+    problem.runner = run.runner
 
 
 def _write_result(out: Path, scenario: Scenario, result: OptimizeResult, state: dict, runner: Runner) -> None:
