@@ -95,8 +95,8 @@ def test_no_import_cycle_between_modules():
     assert _cycles(graph) == []
 
 
-#: the base every layer may use: the error type, and owned temporary folders / output directories
-BASE = {"pyorchestrate.errors", "pyorchestrate.outdir"}
+#: the base every layer may use: the error type, owned temporary folders / output directories, plain data
+BASE = {"pyorchestrate.errors", "pyorchestrate.outdir", "pyorchestrate.plain"}
 
 
 def test_cosim_core_knows_nothing_of_running():

@@ -19,6 +19,7 @@ import pymoca
 from pyorchestrate.build import fmu as fmu_mod
 from pyorchestrate.build import frontend
 from pyorchestrate.errors import BuildError
+from pyorchestrate.plain import sha256_file
 
 
 @dataclass
@@ -71,10 +72,6 @@ def _converter_hash() -> str:
     return h.hexdigest()
 
 
-def _file_hash(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
-
-
 def stamp(entry: Entry, deps: list[frontend.SourceFile], converter: str) -> str:
     h = hashlib.sha256(converter.encode())
     h.update(json.dumps(entry.__dict__, sort_keys=True).encode())
@@ -113,7 +110,7 @@ def build_all(
         s = stamp(e, deps, converter)
         target = out_dir / f"{e.name}.fmu"
         # the stamp also records the FMU's own hash: an FMU overwritten by hand is rebuilt
-        if not force and target.exists() and stamps.get(e.name) == [s, _file_hash(target)]:
+        if not force and target.exists() and stamps.get(e.name) == [s, sha256_file(target)]:
             status[e.name] = "up to date"
             if verbose:
                 print(f"{e.name}: up to date")
@@ -122,7 +119,7 @@ def build_all(
         fmu_mod.build_fmu(
             deps, e.model, target, ident=e.name, step=e.step, stop_time=e.stop_time, verbose=verbose
         )
-        stamps[e.name] = [s, _file_hash(target)]
+        stamps[e.name] = [s, sha256_file(target)]
         stamp_file.write_text(json.dumps(stamps, indent=1, sort_keys=True))
         status[e.name] = "built"
         if verbose:

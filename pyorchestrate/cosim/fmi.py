@@ -19,7 +19,6 @@ communication time and the FMU's last log message. Warnings are kept in `slave.w
 from __future__ import annotations
 
 import ctypes
-import hashlib
 import itertools
 import math
 import os
@@ -31,6 +30,7 @@ import numpy as np
 
 from pyorchestrate.errors import UserError
 from pyorchestrate.outdir import owned_tempdir, remove_tempdir
+from pyorchestrate.plain import sha256_file
 
 _STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 
@@ -173,15 +173,6 @@ def read_interface(fmu_path: str | os.PathLike) -> Interface:
         can_interpolate_inputs=bool(md.coSimulation.canInterpolateInputs),
         max_output_derivative_order=int(md.coSimulation.maxOutputDerivativeOrder or 0),
     )
-
-
-def sha256_file(path: str | os.PathLike) -> str:
-    """SHA-256 hex digest of a file (FMU identity for caches and result metadata)."""
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 # ------------------------------------------------------------------------------------------------ slaves

@@ -245,7 +245,13 @@ def data_targets(cycle, speed: float, stature: float = 1.77) -> tuple[dict[str, 
     from pyorchestrate.data.reference import DEFAULT_SUBJECT
 
     # the table's runners at the same Froude number (see reference_cycle); its SDs scale like the means
-    sp = float(np.clip(speed * math.sqrt(DEFAULT_SUBJECT["height"] / stature), table["speed_ms"].min(), table["speed_ms"].max()))
+    sp = float(
+        np.clip(
+            speed * math.sqrt(DEFAULT_SUBJECT["height"] / stature),
+            table["speed_ms"].min(),
+            table["speed_ms"].max(),
+        )
+    )
 
     def tab(col: str) -> float:
         return float(np.interp(sp, table["speed_ms"], table[col]))

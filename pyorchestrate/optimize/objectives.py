@@ -26,6 +26,7 @@ import numpy as np
 
 from pyorchestrate.errors import UserError
 from pyorchestrate.optimize.scenario import Scenario
+from pyorchestrate.plain import sha256_file
 
 
 @runtime_checkable
@@ -90,14 +91,10 @@ class ScenarioTask:
 
 def file_sha256(path: Path) -> str:
     """sha256 of a file's bytes; a missing file is a user error naming it."""
-    h = hashlib.sha256()
     try:
-        with open(path, "rb") as fh:
-            for chunk in iter(lambda: fh.read(1 << 20), b""):
-                h.update(chunk)
+        return sha256_file(path)
     except FileNotFoundError:
         raise UserError(f"{path}: file not found (needed by the objective)") from None
-    return h.hexdigest()
 
 
 # ==================================================================================================

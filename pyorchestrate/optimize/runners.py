@@ -31,12 +31,12 @@ import traceback
 from collections import deque
 from dataclasses import dataclass, field
 from multiprocessing.connection import Connection, wait
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from pyorchestrate.errors import UserError
+from pyorchestrate.plain import plain
 
 STATUSES = ("ok", "error", "crash", "timeout", "nonfinite", "lost")
 # a worker that died of one of these was killed from outside (OOM killer, kill, a shutdown): not a
@@ -60,24 +60,8 @@ class EvalResult:
 
 
 def jsonable(obj: Any) -> Any:
-    """Turn an info dict into plain JSON types (numpy scalars/arrays, paths, tuples); others -> str."""
-    if isinstance(obj, dict):
-        return {str(k): jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return jsonable(obj.tolist())
-    if isinstance(obj, (bool, np.bool_)):
-        return bool(obj)
-    if isinstance(obj, (int, np.integer)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        return float(obj)
-    if obj is None or isinstance(obj, str):
-        return obj
-    if isinstance(obj, Path):
-        return str(obj)
-    return str(obj)
+    """An info dict as plain JSON types (NaN kept: a failed evaluation's value)."""
+    return plain(obj, nan=True)
 
 
 def evaluate_one(task: Any, x: np.ndarray) -> EvalResult:

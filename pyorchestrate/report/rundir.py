@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import datetime
 import json
-import math
 import os
 import shutil
 import sys
@@ -15,20 +14,13 @@ import tempfile
 from pathlib import Path
 
 from pyorchestrate import outdir
+from pyorchestrate.plain import plain
 from pyorchestrate.provenance import versions
 
 
 def finite(x):
     """JSON-safe copy: non-finite floats become None (JSON has no NaN)."""
-    if isinstance(x, float):
-        return x if math.isfinite(x) else None
-    if isinstance(x, dict):
-        return {str(k): finite(v) for k, v in x.items()}
-    if isinstance(x, list | tuple):
-        return [finite(v) for v in x]
-    if hasattr(x, "item"):  # numpy scalars
-        return finite(x.item())
-    return x
+    return plain(x)
 
 
 def write_run_dir(

@@ -28,6 +28,7 @@ import numpy as np
 
 from pyorchestrate.data.conventions import SEGMENTS
 from pyorchestrate.errors import UserError
+from pyorchestrate.plain import plain
 from pyorchestrate.running.balance import IMPULSE_LIMIT
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -307,7 +308,7 @@ def reproduce(
     from pyorchestrate.report.html import provenance
 
     study["provenance"] = provenance(s_amp, seed=seed)
-    (out / "study.json").write_text(json.dumps(_finite(study), indent=2) + "\n")
+    (out / "study.json").write_text(json.dumps(plain(study), indent=2) + "\n")
     write_study_report(out, study)
     _log(f"study done in {study['wall_time_s']:.0f} s -> {out}/report.html")
     return study
@@ -366,20 +367,6 @@ def targets(study: dict) -> dict[str, Any]:
         "amputee_strides_ge_10": chk(a["strides"], a["strides"] is not None and a["strides"] >= 10 and not a["fell"]),
         "amputee_ankle_rms_le_5deg": chk(a["ankle_rms_deg"], a["ankle_rms_deg"] is not None and a["ankle_rms_deg"] <= 5.0),
     }  # fmt: skip
-
-
-def _finite(x):
-    if isinstance(x, dict):
-        return {str(k): _finite(v) for k, v in x.items()}
-    if isinstance(x, list | tuple):
-        return [_finite(v) for v in x]
-    if isinstance(x, Path):
-        return str(x)
-    if isinstance(x, float | np.floating):
-        return float(x) if math.isfinite(x) else None
-    if isinstance(x, np.integer):
-        return int(x)
-    return x
 
 
 def write_study_report(out: Path, study: dict) -> Path:
