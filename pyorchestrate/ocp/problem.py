@@ -48,11 +48,9 @@ class OcpSettings:
     w_grf: float = 1.0  # on mean over the GRF curves of ((F / BW - ref) / SD)^2
     w_effort: float = 1e-2  # on sum over joints of (tau / m)^2, (N.m/kg)^2
     w_torque_rate: float = 1e-4  # on sum over joints of (dtau/dt / m)^2, ((N.m/kg)/s)^2
-    w_residual: tuple[float, ...] = (
-        1e2,
-        1e4,
-        1e6,
-    )  # continuation stages on (res / BW)^2 (moment / (BW * 1 m))
+    #: continuation stages: the weight on (res / BW)^2 (moment / (BW * 1 m)) and the factor on w_torque_rate
+    w_residual: tuple[float, ...] = (1e2, 1e4, 1e6)
+    rate_stages: tuple[float, ...] = (0.0, 1.0, 1.0)  # missing entries = 1; all 1 when warm-started
     w_acceleration: float = 1e-3  # on sum over the leg segments of (qdd / 1000 rad/s^2)^2
     amputee_foot_weight: float = 0.05  # factor on the right-foot angle term in amputation mode
     amputee_warm_start: bool = True  # amputation mode without `initial`: start from the free-ankle stride
@@ -64,7 +62,7 @@ class OcpSettings:
     row_dynamics: float = 100.0  # N, N.m
     row_velocity: float = 10.0  # m/s^2, rad/s^2
     hip_height_bounds: tuple[float, float] = (0.45, 1.3)  # fraction of the leg length (thigh + shank + ankle)
-    guess_harmonics: int = 12
+    guess_harmonics: int = 16  # Fourier harmonics of the data guess (12: N = 200 stalled in stage 3)
     tol: float = 1e-6
     constr_viol_tol: float = 1e-8  # on the scaled rows: dynamics defects <= 1e-6 N / N.m
     max_iter: int = 1000
@@ -305,6 +303,9 @@ def solve_stride(
     lbq = -np.inf * np.ones((NQ, n))
     ubq = np.inf * np.ones((NQ, n))
     lbq[1, :], ubq[1, :] = (b * leg / s.scale_q for b in s.hip_height_bounds)
+    # x_hip(0) = 0: nothing else depends on the absolute x, so without this a uniform shift of x is a null
+    # direction of the KKT system (IPOPT then takes 1e13-long steps and can stall in restoration)
+    lbq[0, 0] = ubq[0, 0] = 0.0
     nx = x.numel()
     lbx, ubx = -np.inf * np.ones(nx), np.inf * np.ones(nx)
     lbx[: NQ * n], ubx[: NQ * n] = lbq.ravel(order="F"), ubq.ravel(order="F")
@@ -322,9 +323,8 @@ def solve_stride(
             **({"output_file": s.ipopt_output_file, "file_print_level": 5} if s.ipopt_output_file else {}),
         },
     }
-    solver = ca.nlpsol(
-        "stride", "ipopt", {"x": x, "p": ca.vertcat(w_res, rate_on), "f": objective, "g": gg}, opts
-    )
+    nlp = {"x": x, "p": ca.vertcat(w_res, rate_on), "f": objective, "g": gg}
+    solver = ca.nlpsol("stride", "ipopt", nlp, opts)
     f_terms = ca.Function("terms", [x, w_res, rate_on], [ca.vertcat(*[v / n for v in terms.values()])])
     f_out = ca.Function("out", [x], [q, qd, qdd, tau, res, grf, defect])
     build_s = time.perf_counter() - t_build
@@ -333,6 +333,9 @@ def solve_stride(
         g_q, g_v, g_a, g_t, g_r = _guess_from(initial, n, speed, stride_time)
     else:
         g_q, g_v, g_a, g_t, g_r = _initial_guess(model, full, targets, speed, stride_time, s, law)
+    g_q = g_q.copy()
+    g_q[:, 0] -= g_q[0, 0]
+    g_q[:, 1] = np.clip(g_q[:, 1], lbq[1, 0] * s.scale_q + 1e-6, ubq[1, 0] * s.scale_q - 1e-6)
     x0 = np.concatenate(
         [
             (g_q / s.scale_q).ravel(),
@@ -342,20 +345,20 @@ def solve_stride(
             (g_r / s.scale_res).ravel(),
         ]
     )  # row-major (n, m) ravel == column-major vec of (m, n)
-    x0[: NQ * n] = np.clip(x0[: NQ * n], lbx[: NQ * n] + 1e-6, ubx[: NQ * n] - 1e-6)
-    lam_g = np.zeros(gg.numel())
+    lam_g, lam_x = np.zeros(gg.numel()), np.zeros(nx)
     stages = []
     t_solve = time.perf_counter()
     for si, wr in enumerate(s.w_residual):
         t1 = time.perf_counter()
-        # the torque-rate term starts with the second stage: from the inverse-dynamics guess (torque spikes of
-        # ~1 kN.m) it otherwise drives IPOPT into a poor local minimum (feet loaded at the wrong time)
-        on = 1.0 if si > 0 or len(s.w_residual) == 1 or initial is not None else 0.0
-        out = solver(x0=x0, p=[wr, on], lbx=lbx, ubx=ubx, lbg=0, ubg=0, lam_g0=lam_g)
+        # by default the torque-rate term starts with the second stage: from the inverse-dynamics guess (torque
+        # spikes of ~1 kN.m) it otherwise drives IPOPT into a poor local minimum (feet loaded at the wrong time)
+        on = 1.0 if initial is not None or si >= len(s.rate_stages) else float(s.rate_stages[si])
+        out = solver(x0=x0, p=[wr, on], lbx=lbx, ubx=ubx, lbg=0, ubg=0, lam_g0=lam_g, lam_x0=lam_x)
         st = solver.stats()
         stages.append(
             {
                 "w_residual": wr,
+                "rate_factor": on,
                 "status": st["return_status"],
                 "success": bool(st["success"]),
                 "iterations": int(st["iter_count"]),
@@ -363,7 +366,7 @@ def solve_stride(
                 "objective": float(out["f"]),
             }
         )
-        x0, lam_g = np.array(out["x"]).ravel(), np.array(out["lam_g"]).ravel()
+        x0, lam_g, lam_x = (np.array(out[k]).ravel() for k in ("x", "lam_g", "lam_x"))
     solve_s = time.perf_counter() - t_solve
     vals = [np.array(v) for v in f_out(x0)]
     qv, qdv, qddv, tauv, resv, grfv, defv = vals
@@ -418,6 +421,6 @@ def default_settings(**changes: float | str | Sequence[float] | None) -> OcpSett
     if unknown:
         raise UserError(f"OCP settings: unknown name(s) {', '.join(unknown)}")
     base.update(changes)
-    if "w_residual" in changes:
-        base["w_residual"] = tuple(base["w_residual"])
+    for key in ("w_residual", "rate_stages"):
+        base[key] = tuple(base[key])
     return OcpSettings(**base)
