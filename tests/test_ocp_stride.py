@@ -49,6 +49,7 @@ def test_converges_and_is_consistent(solved):
     assert v.periodicity_error <= 1e-8
     assert v.max_qdd_vs_model_xdot <= 1e-5
     assert v.interval_error_median_deg <= 0.5 and v.interval_error_max_deg <= 10.0
+    assert v.problems == []
 
 
 def test_vgrf_single_peak_within_data(solved):
@@ -93,8 +94,10 @@ def test_npz_round_trip(solved, tmp_path):
 
 
 def test_ipopt_failure_is_an_error(cycle):
-    with pytest.raises(OcpSolveError, match="did not converge") as e:
-        solve_stride(BODY, cycle, n=N, settings=default_settings(max_iter=3, w_residual=(1e2,)))
+    with pytest.raises(OcpSolveError, match="stride OCP failed: Maximum_Iterations") as e:
+        solve_stride(
+            BODY, cycle, n=N, settings=default_settings(max_iter=3, w_residual=(1e2,), guess_retries=())
+        )
     assert e.value.solution.success is False
 
 
@@ -179,3 +182,14 @@ def test_export_drives_the_joint_controller_fmu(solved):
     out = np.array(out)
     assert np.rad2deg(np.sqrt(np.mean((out[:, :6] - sol.theta) ** 2, axis=0))).max() <= 1.5
     assert np.sqrt(np.mean((out[:, 6:] - sol.tau) ** 2, axis=0)).max() <= 0.1 * np.abs(sol.tau).max()
+
+
+def test_implausible_stride_is_flagged(solved):
+    """A converged NLP that hops on one leg must not pass as a running stride."""
+    from pyorchestrate.ocp.check import stride_problems
+
+    sol, _ = solved
+    hop = dataclasses.replace(sol, grfR=np.zeros_like(sol.grfR), grfL=2 * sol.grfL)
+    problems = stride_problems(hop)
+    assert any("right foot: 0 stance phases" in p for p in problems)
+    assert any("left foot: vGRF peak" in p for p in problems)

@@ -66,6 +66,7 @@ class Validation:
     tracking_rms_deg: dict[str, float]
     vgrf_rms_bw: float
     torque_peak_Nm_per_kg: dict[str, float]
+    problems: list[str]  # stride_problems(): empty for a plausible running stride
 
     def to_dict(self) -> dict:
         """JSON-able dict."""
@@ -85,6 +86,7 @@ class Validation:
             f"right strike {self.right_strike_pct:.1f} %, toe-off {self.right_toe_off_pct:.1f} % (data "
             f"{self.data_toe_off_pct:.1f} %)\ntracking RMS deg: "
             + ", ".join(f"{k} {v:.2f}" for k, v in rms.items())
+            + ("\nPROBLEMS: " + "; ".join(self.problems) if self.problems else "")
         )
 
 
@@ -112,6 +114,35 @@ def _peaks(y: np.ndarray) -> tuple[int, np.ndarray]:
     idx, _ = find_peaks(ext, height=PEAK_HEIGHT_BW, prominence=PEAK_PROMINENCE_BW)
     mid = idx[(idx >= n) & (idx < 2 * n)] - n
     return int(mid.size), mid
+
+
+#: plausibility limits of a running stride (stride_problems)
+STANCE_TOLERANCE_PCT = 10.0
+PEAK_RATIO_RANGE = (0.6, 1.4)
+
+
+def stride_problems(sol: StrideSolution) -> list[str]:
+    """Why `sol` is not a plausible running stride like its data (empty: plausible): each foot must have one
+    stance phase, stance duration within 10 % of the stride of the data's, and a vGRF peak within 0.6-1.4x
+    the data's. IPOPT can converge to such strides (e.g. hopping on one leg) from a poor start."""
+    bw = sol.body_weight
+    thr = CONTACT_THRESHOLD_N / bw
+    out = []
+    for side, name, grf in ((0, "right", sol.grfR), (1, "left", sol.grfL)):
+        v = grf[:, 1] / bw
+        ref = sol.targets["vgrf"][:, side]
+        on, ref_on = v > thr, ref > thr
+        phases = int(np.sum(on & ~np.roll(on, 1)))
+        if phases != 1:
+            out.append(f"{name} foot: {phases} stance phases")
+            continue
+        stance, ref_stance = 100.0 * on.mean(), 100.0 * ref_on.mean()
+        if abs(stance - ref_stance) > STANCE_TOLERANCE_PCT:
+            out.append(f"{name} foot: stance {stance:.0f} % of the stride, data {ref_stance:.0f} %")
+        ratio = v.max() / ref.max()
+        if not PEAK_RATIO_RANGE[0] <= ratio <= PEAK_RATIO_RANGE[1]:
+            out.append(f"{name} foot: vGRF peak {v.max():.2f} BW, data {ref.max():.2f} BW")
+    return out
 
 
 def _reintegrate(sol: StrideSolution) -> np.ndarray:
@@ -219,4 +250,5 @@ def validate(sol: StrideSolution) -> Validation:
         torque_peak_Nm_per_kg={
             name: float(np.abs(sol.tau[:, j]).max() / mass) for j, name in enumerate(_JOINTS)
         },
+        problems=stride_problems(sol),
     )

@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import casadi as ca
 import numpy as np
@@ -32,6 +32,7 @@ import numpy as np
 from pyorchestrate.data.gaitdata import GaitCycle
 from pyorchestrate.data.reference import Reference, stride_time_at
 from pyorchestrate.errors import UserError
+from pyorchestrate.ocp.check import stride_problems
 from pyorchestrate.ocp.model import NQ, NRES, NTAU, BodyModel, body_mass, load_body, passive_ankle_law
 from pyorchestrate.ocp.solution import StrideSolution
 from pyorchestrate.ocp.targets import CONTACT_THRESHOLD_N, Targets, tracking_targets
@@ -63,6 +64,9 @@ class OcpSettings:
     row_velocity: float = 10.0  # m/s^2, rad/s^2
     hip_height_bounds: tuple[float, float] = (0.45, 1.3)  # fraction of the leg length (thigh + shank + ankle)
     guess_harmonics: int = 16  # Fourier harmonics of the data guess (12: N = 200 stalled in stage 3)
+    #: harmonics of further data guesses, tried in turn when IPOPT fails or the stride is implausible
+    #: (check.stride_problems), only without `initial`
+    guess_retries: tuple[int, ...] = (12, 8)
     tol: float = 1e-6
     constr_viol_tol: float = 1e-8  # on the scaled rows: dynamics defects <= 1e-6 N / N.m
     max_iter: int = 1000
@@ -207,6 +211,7 @@ def solve_stride(
     Raises OcpSolveError when IPOPT fails (unless raise_on_failure=False: then success is False).
     """
     settings = settings or OcpSettings()
+    user_initial = initial
     cycle = _as_cycle(reference)
     speed = float(cycle.speed if speed is None else speed)
     if stride_time is None:
@@ -405,10 +410,37 @@ def solve_stride(
         diagnostics=diagnostics,
         targets=targets.as_arrays(),
     )
-    if not success and raise_on_failure:
+    problems = stride_problems(sol) if success else []
+    if problems:
+        sol.success = False
+        sol.status = "implausible stride: " + "; ".join(problems)
+    attempt = {
+        "guess_harmonics": s.guess_harmonics,
+        "status": sol.status,
+        "iterations": diagnostics["iterations"],
+        "solve_s": solve_s,
+    }
+    if not sol.success and user_initial is None and s.guess_retries:
+        retry = replace(s, guess_harmonics=s.guess_retries[0], guess_retries=s.guess_retries[1:])
+        sol = solve_stride(
+            body,
+            cycle,
+            speed=speed,
+            stride_time=stride_time,
+            n=n,
+            amputation=amputation,
+            prosthesis=prosthesis,
+            ankle_law=ankle_law,
+            settings=retry,
+            raise_on_failure=False,
+        )
+        sol.diagnostics["attempts"] = [attempt, *sol.diagnostics.get("attempts", [])]
+    else:
+        sol.diagnostics["attempts"] = [attempt]
+    if not sol.success and raise_on_failure:
         raise OcpSolveError(
-            f"stride OCP did not converge: IPOPT {stages[-1]['status']} after {diagnostics['iterations']} iterations "
-            f"(speed {speed:g} m/s, T {stride_time:.3f} s, N {n})",
+            f"stride OCP failed: {sol.status} after {sol.diagnostics['iterations']} IPOPT iterations "
+            f"(speed {speed:g} m/s, T {stride_time:.3f} s, N {n}; {len(sol.diagnostics['attempts'])} guess(es))",
             sol,
         )
     return sol
@@ -421,6 +453,6 @@ def default_settings(**changes: float | str | Sequence[float] | None) -> OcpSett
     if unknown:
         raise UserError(f"OCP settings: unknown name(s) {', '.join(unknown)}")
     base.update(changes)
-    for key in ("w_residual", "rate_stages"):
+    for key in ("w_residual", "rate_stages", "guess_retries"):
         base[key] = tuple(base[key])
     return OcpSettings(**base)
