@@ -86,15 +86,16 @@ def test_existing_out_is_refused_then_replaced_atomically_with_force(tmp_path, c
 
 
 def test_failure_during_the_run_leaves_no_partial_directory(tmp_path, capsys, monkeypatch):
-    import pyorchestrate.master as master
+    import pyorchestrate.cosim.simulation as master
 
     def boom(self, *a, **k):
         raise RuntimeError("disk full")
 
     monkeypatch.setattr(master.RunResult, "to_csv", boom)
     out = tmp_path / "res"
-    with pytest.raises(RuntimeError, match="disk full"):
-        main(["run", str(SYSTEMS / "normal.ssd"), "--stop", "0.05", "--out", str(out), "--no-figures"])
+    rc = main(["run", str(SYSTEMS / "normal.ssd"), "--stop", "0.05", "--out", str(out), "--no-figures"])
+    err = capsys.readouterr().err
+    assert rc == 1 and err.count("\n") == 1 and "RuntimeError: disk full" in err  # one line, no traceback
     assert list(tmp_path.iterdir()) == []
 
 

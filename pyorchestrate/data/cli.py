@@ -12,6 +12,7 @@ from pathlib import Path
 
 from pyorchestrate.data.fourier import FMU_ORDER
 from pyorchestrate.errors import UserError
+from pyorchestrate.outdir import check_writable
 
 
 def write_json_atomic(path: Path, obj: object) -> None:
@@ -28,21 +29,6 @@ def write_json_atomic(path: Path, obj: object) -> None:
         raise
 
 
-def _load_subject_file(path: str):
-    from pyorchestrate.data.anthropometry import subject_parameters
-
-    p = Path(path)
-    try:
-        obj = json.loads(p.read_text(encoding="utf-8"))
-        return subject_parameters(
-            float(obj["mass"]), float(obj["height"]), str(obj["sex"]), obj.get("amputation")
-        )
-    except FileNotFoundError:
-        raise UserError(f"{p}: subject file not found") from None
-    except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
-        raise UserError(f"{p}: not a `pyorchestrate subject` JSON file (mass, height, sex): {exc}") from None
-
-
 def cmd_reference(args: argparse.Namespace) -> int:
     """Fit the reference at one speed, write DIR/reference.json and the fit plots."""
     from pyorchestrate.data.plots import plot_fits
@@ -50,10 +36,15 @@ def cmd_reference(args: argparse.Namespace) -> int:
 
     if not 1 <= args.order <= FMU_ORDER:
         raise UserError(f"--order {args.order}: expected 1-{FMU_ORDER} (the JointController FMU's harmonics)")
-    subject = _load_subject_file(args.subject) if args.subject else None
+    from pyorchestrate.data.anthropometry import load_subject_file
+
+    subject = load_subject_file(args.subject) if args.subject else None
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise UserError(f"--out {out}: exists and is not a directory")
+    check_writable(out)
+    if (out / "reference.json").exists() and not getattr(args, "force", False):
+        raise UserError(f"--out {out}: already holds a reference.json; choose another folder or pass --force")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         ref = reference_for_speed(args.speed, data=args.data, order=args.order, subject=subject)
@@ -78,6 +69,7 @@ def cmd_subject(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.is_dir():
         raise UserError(f"--out {out}: is a directory; expected a .json file path")
+    check_writable(out.parent if str(out.parent) else Path("."))
     write_json_atomic(out, subj.to_json_dict())
     print(f"wrote {out}: {len(subj.parameters)} Body parameters, total mass {subj.total_mass:.2f} kg")
     return 0
@@ -100,6 +92,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--subject", metavar="FILE.json", help="subject file for leg lengths (default: 70.9 kg, 1.77 m male)"
     )
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    p.add_argument("--force", action="store_true", help="replace the reference.json already in DIR")
     p.set_defaults(func=cmd_reference)
 
     s = subparsers.add_parser(

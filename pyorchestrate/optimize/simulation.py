@@ -1,7 +1,7 @@
 """Task specs over the co-simulation master: the seam between the optimiser and the FMU systems.
 
 `SimulationTask` loads the scenario's SSP system in each worker once (`setup()` extracts and instantiates
-the FMUs through `pyorchestrate.master.Simulation`), runs it for every parameter vector (the master resets
+the FMUs through `pyorchestrate.running.Simulation`), runs it for every parameter vector (the master resets
 the FMUs between runs) and turns the run's summary into an objective value with `score(summary)`.
 A study objective is a subclass with a `score()`; `SummaryObjective` ("summary") is the generic one:
 
@@ -48,26 +48,19 @@ def lookup(summary: dict[str, Any], key: str) -> Any:
 class SimulationTask(ScenarioTask):
     """Runs the scenario's system (stop_time, step_size) with the parameter overrides of x.
 
-    Options: `metrics` (passed to the master's default observers, e.g. fall-detection thresholds) and
+    Options: `metrics` (the running layer's metric options, e.g. fall-rule thresholds) and
     `replace` ({unit = "path/to/other.fmu"}, swapped after an interface check). Subclasses implement
     `score(summary) -> float`; the info dict of each evaluation is the run's summary (minus bulky keys).
     """
 
     transient = ("sim",)
     OPTIONS = frozenset({"metrics", "replace"})
-    USES: frozenset[str] = frozenset()  # which of subject / speed / reference a subclass interprets
 
     def __init__(self, scenario: Scenario) -> None:
         super().__init__(scenario)
         where = scenario.path or "<scenario>"
         if scenario.system is None:
             raise UserError(f"{where}: system: objective {scenario.objective!r} needs a system (.ssd file)")
-        for field in ("subject", "speed", "reference"):
-            if getattr(scenario, field) is not None and field not in self.USES:
-                raise UserError(
-                    f"{where}: {field}: objective {scenario.objective!r} does not use it (the system's "
-                    f"parameter sets define subject and reference); remove it"
-                )
         for k in scenario.options:
             if k not in self.OPTIONS:
                 raise UserError(
@@ -84,7 +77,7 @@ class SimulationTask(ScenarioTask):
 
     def load_system(self) -> Any:
         """The SSP system with the `replace` swaps applied (parses files only; no FMU is instantiated)."""
-        from pyorchestrate.system import System
+        from pyorchestrate.cosim.system import System
 
         system = System.load(self.scenario.system)
         for unit, path in self.replace.items():
@@ -103,7 +96,7 @@ class SimulationTask(ScenarioTask):
                 raise UserError(f"{where}: {name}: {exc}") from None
 
     def setup(self) -> None:
-        from pyorchestrate.master import Simulation
+        from pyorchestrate.running import Simulation
 
         self.sim = Simulation(self.load_system(), self.scenario.parameters, record=[], metrics=self.metrics)
         self.sim.slaves()  # extract and instantiate the FMUs now, once per worker

@@ -20,9 +20,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
 
-from pyorchestrate.errors import UserError
-from pyorchestrate.fmi import FmuSlave, Interface, Variable, read_interface
-from pyorchestrate.ssp import (
+from pyorchestrate.cosim.fmi import FmuSlave, Interface, Variable, read_interface
+from pyorchestrate.cosim.ssp import (
     Ssd,
     SsdBinding,
     SsdComponent,
@@ -32,6 +31,7 @@ from pyorchestrate.ssp import (
     read_ssd,
     write_ssd,
 )
+from pyorchestrate.errors import UserError
 
 SETTABLE = ("parameter", "input")
 
@@ -193,8 +193,9 @@ class System:
         for unit in self.components:
             try:
                 self.interface(unit)
-            except UserError as exc:
-                problems.append(str(exc))
+            except UserError as exc:  # the message below is prefixed with the system's path once
+                text = str(exc)
+                problems.append(text.removeprefix(f"{self.path}: ") if self.path else text)
         ok = {u for u in self.components if u in self._interfaces}
         for c in self.connections:
             for unit, var, want in (
@@ -235,6 +236,11 @@ class System:
             return f"'{unit}.{var}' is a constant and cannot be set"
         if not isinstance(value, int | float) or not math.isfinite(value):
             return f"'{unit}.{var}' = {value!r}, expected a finite number"
+        unit_txt = f" {v.unit}" if v.unit else ""
+        if v.min is not None and value < v.min:
+            return f"'{unit}.{var}' = {value:g}, below its minimum {v.min:g}{unit_txt} (FMU {Path(itf.source).name})"
+        if v.max is not None and value > v.max:
+            return f"'{unit}.{var}' = {value:g}, above its maximum {v.max:g}{unit_txt} (FMU {Path(itf.source).name})"
         return None
 
     # ------------------------------------------------------------------------------- editing
@@ -340,7 +346,7 @@ class System:
 
     def sha256(self) -> dict[str, str]:
         """SHA-256 of each component's FMU file."""
-        from pyorchestrate.fmi import sha256_file
+        from pyorchestrate.cosim.fmi import sha256_file
 
         return {name: sha256_file(c.path) for name, c in self.components.items()}
 

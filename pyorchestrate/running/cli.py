@@ -11,17 +11,12 @@ the new one, never a mixture; an existing DIR is only replaced with --force.
 from __future__ import annotations
 
 import argparse
-import datetime
-import json
 import math
-import os
-import shutil
 import sys
-import tempfile
 from pathlib import Path
 
+from pyorchestrate import outdir
 from pyorchestrate.errors import UserError
-from pyorchestrate.provenance import versions
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -88,34 +83,12 @@ def _pairs(items: list[str], what: str, example: str) -> list[tuple[str, str]]:
     return out
 
 
-def _finite(x):
-    """JSON-safe copy: non-finite floats become None (JSON has no NaN)."""
-    if isinstance(x, float):
-        return x if math.isfinite(x) else None
-    if isinstance(x, dict):
-        return {str(k): _finite(v) for k, v in x.items()}
-    if isinstance(x, list | tuple):
-        return [_finite(v) for v in x]
-    if hasattr(x, "item"):  # numpy scalars
-        return _finite(x.item())
-    return x
-
-
-def _figures_hook():
-    """pyorchestrate.report.figures.run_figures if that module exists, else None."""
-    try:
-        from pyorchestrate.report.figures import run_figures
-    except ModuleNotFoundError as exc:
-        if exc.name in ("pyorchestrate.report", "pyorchestrate.report.figures"):
-            return None
-        raise
-    return run_figures
-
-
 def prepare(args: argparse.Namespace):
-    """Load and check everything the user gave (no simulation yet): returns (Simulation, stop, out)."""
-    from pyorchestrate.master import Simulation, step_count
-    from pyorchestrate.system import System
+    """Load and check everything the user gave (no simulation yet): returns (Simulation, stop, out,
+    time-series inputs)."""
+    from pyorchestrate.cosim.execution import step_count
+    from pyorchestrate.cosim.system import System
+    from pyorchestrate.running import Simulation
 
     if not (math.isfinite(args.step) and args.step > 0):
         raise UserError(f"--step {args.step}: expected a finite number > 0 (seconds)")
@@ -130,6 +103,7 @@ def prepare(args: argparse.Namespace):
         )
     if out.exists() and not out.is_dir():
         raise UserError(f"--out {out}: exists and is not a directory")
+    outdir.check_writable(out)
     system = System.load(args.system)
     for unit, path in _pairs(args.replace, "--replace", "UNIT=path/to/unit.fmu"):
         system.replace(unit, path)
@@ -150,7 +124,7 @@ def prepare(args: argparse.Namespace):
             unit, _, var = name.partition(".")
             if unit not in system.components or var not in system.interface(unit).variables:
                 raise UserError(f"--record {name}: no such unit.variable in {args.system}")
-    from pyorchestrate.manipulators import TimeSeriesInput
+    from pyorchestrate.cosim.manipulators import TimeSeriesInput
 
     inputs = [TimeSeriesInput.from_csv(path) for path in args.input]
     for ts in inputs:
@@ -168,107 +142,64 @@ def prepare(args: argparse.Namespace):
         record_interval=args.record_interval,
         input_derivatives=not args.no_input_derivatives,
     )
-    sim.cli_inputs = inputs
-    return sim, stop, out
-
-
-def write_run_dir(
-    result, out: Path, *, figures: bool = True, gif: bool = True, extra: dict | None = None
-) -> dict:
-    """result.csv, summary.json and (unless figures=False) the figures of one run into `out`, written in
-    a temporary folder next to it and moved into place (an existing `out` is replaced only after the new
-    one is complete). Returns the summary as written."""
-    out = Path(out)
-    parent = out.resolve().parent
-    parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=parent))
-    try:
-        result.to_csv(tmp / "result.csv")
-        summary = dict(result.summary)
-        summary.update(extra or {})
-        summary["created"] = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
-        summary["versions"] = versions()
-        summary["figures"] = None
-
-        def write_summary() -> None:
-            with open(tmp / "summary.json", "w") as fh:
-                json.dump(_finite(summary), fh, indent=2)
-                fh.write("\n")
-
-        write_summary()  # the figures hook sees result.csv and summary.json
-        hook = _figures_hook() if figures else None
-        if hook is not None:
-            try:
-                hook(tmp) if gif else hook(tmp, gif=False)
-                figs = [p for p in tmp.rglob("*") if p.suffix in (".png", ".svg", ".gif", ".html")]
-                summary["figures"] = sorted(str(p.relative_to(tmp)) for p in figs)
-            except Exception as exc:  # figures never cost the run its results
-                summary["figures"] = f"failed: {type(exc).__name__}: {exc}"
-                print(f"warning: figures failed: {exc}", file=sys.stderr)
-            write_summary()
-        _move_into_place(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    return summary
+    return sim, stop, out, inputs
 
 
 def run(args: argparse.Namespace) -> int:
-    sim, stop, out = prepare(args)
+    with outdir.claimed(args.out, force=args.force):
+        return _run(args)
+
+
+def _run(args: argparse.Namespace) -> int:
+    from pyorchestrate.report.rundir import write_run_dir
+
+    sim, stop, out, inputs = prepare(args)
     with sim:
-        result = sim.run(stop, args.step, manipulators=sim.cli_inputs)
+        result = sim.run(stop, args.step, manipulators=inputs)
     extra = {
         "command": ["pyorchestrate", "run", *sys.argv[2:]] if sys.argv[1:2] == ["run"] else None,
         "inputs": [str(Path(p).resolve()) for p in args.input],
     }
     summary = write_run_dir(result, out, figures=not args.no_figures, extra=extra)
-    _print_summary(summary, out)
-    if summary.get("gait_lost"):
-        print(
-            f"warning: the legs left the gait (tracking RMS {summary['tracking_rms_deg']['overall']:.1f} deg); "
-            "the metrics describe a broken gait",
-            file=sys.stderr,
-        )
+    print_summary(summary, out)
     if summary["status"] == "failed":
         print(f"error: run failed: {summary['error']}", file=sys.stderr)
         return 1
     return 0
 
 
-def _move_into_place(tmp: Path, out: Path) -> None:
-    """Rename tmp to out; an existing out is first renamed aside and removed only after the swap."""
-    if not out.exists():
-        os.replace(tmp, out)
-        return
-    old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.resolve().parent))
-    os.rmdir(old)
-    os.replace(out, old)
-    try:
-        os.replace(tmp, out)
-    except BaseException:
-        os.replace(old, out)  # put the previous result back
-        raise
-    shutil.rmtree(old, ignore_errors=True)
+#: the summary lines the CLI prints (labels and units from pyorchestrate.running.schema)
+CLI_KEYS = [
+    "strides",
+    "double_contacts",
+    "tracking_rms_deg.overall",
+    "tracking_rms_strike_deg.overall",
+    "ankle_rms_deg",
+    "residual.fx.peak_bw",
+    "residual.fx.mean_bw",
+    "residual.fy.peak_bw",
+    "residual.mz.peak",
+    "residual.net_work_J_per_stride",
+    "grf_peak_bw",
+    "stance_right.toe_off_pct",
+    "stance_right.humps",
+]
 
 
-def _fmt(x, spec: str = ".3g") -> str:
-    return "n/a" if x is None else format(x, spec)
+def print_summary(s: dict, out: Path | None = None) -> None:
+    """The run's status, gait verdict and main metrics, one labelled value per line."""
+    from pyorchestrate.running.schema import lookup, rows
 
-
-def _print_summary(s: dict, out: Path) -> None:
-    track = s.get("tracking_rms_deg") or {}
-    lines = [
-        f"{s['system']}: {s['status']} at t={s['end_time']:.3f} s"
-        + (f" (fell: {s['fall_reason']})" if s.get("fell") else ""),
-        f"  strides {_fmt(s.get('strides'), 'd') if s.get('strides') is not None else 'n/a'}, "
-        f"tracking RMS {_fmt(track.get('overall'))} deg"
-        + (
-            f", prosthetic ankle RMS {_fmt(s.get('ankle_rms_deg'))} deg"
-            if s.get("ankle_rms_deg") is not None
-            else ""
-        ),
-        f"  residual peak {_fmt(s.get('residual_peak_N'))} N ({_fmt(100 * s['residual_peak_bw'] if s.get('residual_peak_bw') is not None else None)} % BW), "
-        f"RMS {_fmt(s.get('residual_rms_N'))} N; vGRF peak {_fmt(s.get('grf_peak_bw'))} BW",
-        f"  wall {s['wall_time_s']:.2f} s, {_fmt(s.get('realtime_factor'))}x real time -> {out}/",
-    ]
+    head = f"{s['system']}: run {s['status']} at t={s['end_time']:.3f} s" + (
+        f" (fell: {s['fall_reason']})" if s.get("fell") else ""
+    )
+    verdict = s.get("gait_verdict")
+    if verdict == "failed":
+        head += "; gait FAILED: " + "; ".join(s.get("gait_failures") or [])
+    elif verdict:
+        head += "; gait passed"
+    keys = [k for k in CLI_KEYS if lookup(s, k) is not None]
+    lines = [head, *(f"  {label}: {value}" for label, value in rows(s, keys))]
+    rt = s.get("realtime_factor")
+    lines.append(f"  wall {s['wall_time_s']:.2f} s, {rt:.3g}x real time" + (f" -> {out}/" if out else ""))
     print("\n".join(lines))

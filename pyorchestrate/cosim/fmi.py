@@ -23,8 +23,6 @@ import hashlib
 import itertools
 import math
 import os
-import shutil
-import tempfile
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -32,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from pyorchestrate.errors import UserError
+from pyorchestrate.outdir import owned_tempdir, remove_tempdir
 
 _STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 
@@ -69,6 +68,8 @@ class Variable:
     unit: str | None = None
     description: str | None = None
     start: float | None = None
+    min: float | None = None
+    max: float | None = None
 
 
 @dataclass
@@ -101,6 +102,17 @@ class Interface:
         return deps
 
 
+def _bound(value: object) -> float | None:
+    """A modelDescription min/max as a float (None when absent or not a finite number)."""
+    if value is None:
+        return None
+    try:
+        v = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return None
+    return v if math.isfinite(v) else None
+
+
 def read_interface(fmu_path: str | os.PathLike) -> Interface:
     """Read an FMU's modelDescription.xml (no extraction, no instantiation): names, causality, units, deps."""
     import fmpy
@@ -114,8 +126,11 @@ def read_interface(fmu_path: str | os.PathLike) -> Interface:
         raise UserError(
             f"{path}: not a readable FMU ({str(exc).splitlines()[0] if str(exc) else exc})"
         ) from None
-    if md.fmiVersion != "2.0" or md.coSimulation is None:
+    if md.fmiVersion != "2.0":
         raise UserError(f"{path}: expected an FMI 2.0 Co-Simulation FMU, got FMI {md.fmiVersion}")
+    if md.coSimulation is None:
+        kind = "a Model Exchange-only FMU" if md.modelExchange is not None else "no Co-Simulation interface"
+        raise UserError(f"{path}: expected an FMI 2.0 Co-Simulation FMU, got FMI 2.0 with {kind}")
     variables: dict[str, Variable] = {}
     for v in md.modelVariables:
         unit = v.unit or (v.declaredType.unit if v.declaredType is not None else None) or None
@@ -137,6 +152,8 @@ def read_interface(fmu_path: str | os.PathLike) -> Interface:
             unit=unit,
             description=v.description,
             start=start,
+            min=_bound(getattr(v, "min", None)),
+            max=_bound(getattr(v, "max", None)),
         )
     deps: dict[str, tuple[str, ...] | None] = {}
     for u in md.outputs:
@@ -200,7 +217,15 @@ class Slave:
 
     raw_step: tuple[Callable, object] | None = None  # FmuSlave: (fmi2DoStep, component)
 
-    def _check(self, status: int, function: str) -> None:
+    def native_handle(self) -> tuple[int, Mapping[str, Callable]] | None:
+        """(component pointer, FMI functions by name) for a compiled loop, or None (not an FMU)."""
+        return None
+
+    def value_references(self, names: Sequence[str], *, for_set: bool) -> Sequence[int]:
+        """FMI value references of `names` (checked as exchangeable Reals; settable if `for_set`)."""
+        raise NotImplementedError
+
+    def check_status(self, status: int, function: str) -> None:
         if status:
             raise FMIError(self.name, function, self.time, "", status)
 
@@ -291,7 +316,13 @@ class FmuSlave(Slave):
         self._state = "new"
         self._log_key = next(_log_keys)
         _LOGS[self._log_key] = []
-        self._unzipdir = extract(str(self.path), unzipdir=tempfile.mkdtemp(prefix=f"pyorch_{name}_"))
+        unzipdir = owned_tempdir(name)
+        try:
+            self._unzipdir = extract(str(self.path), unzipdir=str(unzipdir))
+        except Exception as exc:  # e.g. a zip member with an absolute or '..' path
+            remove_tempdir(unzipdir)
+            msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            raise UserError(f"{self.path}: cannot extract the FMU ({msg})") from None
         try:
             self._fmu = FMU2Slave(
                 guid=self.interface.guid,
@@ -300,7 +331,7 @@ class FmuSlave(Slave):
                 instanceName=name,
             )
         except Exception as exc:
-            shutil.rmtree(self._unzipdir, ignore_errors=True)
+            remove_tempdir(self._unzipdir)
             raise UserError(f"{self.path}: cannot load the FMU's binary for this platform ({exc})") from None
         cb = fmi2CallbackFunctions()
         cb.logger = _logger_callback(fmi2CallbackLoggerTYPE)
@@ -330,7 +361,7 @@ class FmuSlave(Slave):
         log = _LOGS.get(self._log_key) or []
         return log[-1] if log else ""
 
-    def _check(self, status: int, function: str) -> None:
+    def check_status(self, status: int, function: str) -> None:
         if status == 0:
             return
         if status == 1:
@@ -344,7 +375,7 @@ class FmuSlave(Slave):
             status = self._fn[function](self._component, *args)
         except Exception as exc:  # ctypes argument errors, segfault-free failures
             raise FMIError(self.name, function, self.time, str(exc)) from None
-        self._check(status, function)
+        self.check_status(status, function)
 
     # ------------------------------------------------------------------ lifecycle
     def setup(self, start_time: float, parameters: Mapping[str, float]) -> None:
@@ -377,7 +408,7 @@ class FmuSlave(Slave):
         finally:
             self._state = "closed"
             _LOGS.pop(self._log_key, None)
-            shutil.rmtree(self._unzipdir, ignore_errors=True)
+            remove_tempdir(self._unzipdir)
 
     def __del__(self):
         try:
@@ -388,8 +419,11 @@ class FmuSlave(Slave):
     def __reduce__(self):
         raise TypeError(f"FmuSlave '{self.name}' holds an FMU instance and cannot be pickled")
 
+    def native_handle(self) -> tuple[int, Mapping[str, Callable]]:
+        return self._component.value, self._fn
+
     # ------------------------------------------------------------------ data exchange (fast path)
-    def _refs(self, names: Sequence[str], *, for_set: bool) -> ctypes.Array:
+    def value_references(self, names: Sequence[str], *, for_set: bool) -> ctypes.Array:
         refs = []
         for n in names:
             var = self._var(n)
@@ -408,10 +442,10 @@ class FmuSlave(Slave):
     def reader(self, names: Sequence[str], out: np.ndarray) -> Accessor:
         if out.dtype != np.float64 or not out.flags.c_contiguous or out.size != len(names):
             raise ValueError("reader needs a contiguous float64 array of len(names)")
-        vrs = self._refs(names, for_set=False)
+        vrs = self.value_references(names, for_set=False)
         n = ctypes.c_size_t(len(names))
         ptr = out.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
-        fn, comp, check = self._get_fn, self._component, self._check
+        fn, comp, check = self._get_fn, self._component, self.check_status
         keep = out  # the pointer is only valid while the array lives
 
         def read() -> None:
@@ -426,10 +460,10 @@ class FmuSlave(Slave):
     def writer(self, names: Sequence[str], src: np.ndarray) -> Accessor:
         if src.dtype != np.float64 or not src.flags.c_contiguous or src.size != len(names):
             raise ValueError("writer needs a contiguous float64 array of len(names)")
-        vrs = self._refs(names, for_set=True)
+        vrs = self.value_references(names, for_set=True)
         n = ctypes.c_size_t(len(names))
         ptr = src.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
-        fn, comp, check = self._set_fn, self._component, self._check
+        fn, comp, check = self._set_fn, self._component, self.check_status
 
         def write() -> None:
             status = fn(comp, vrs, n, ptr)
@@ -451,11 +485,11 @@ class FmuSlave(Slave):
     def _derivative_accessor(self, names, arr: np.ndarray, function: str, *, for_set: bool) -> Accessor:
         if arr.dtype != np.float64 or not arr.flags.c_contiguous or arr.size != len(names):
             raise ValueError("derivative accessors need a contiguous float64 array of len(names)")
-        vrs = self._refs(names, for_set=for_set)
+        vrs = self.value_references(names, for_set=for_set)
         order = (ctypes.c_int * max(len(names), 1))(*([1] * len(names)))
         n = ctypes.c_size_t(len(names))
         ptr = arr.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
-        fn, comp, check = self._fn[function], self._component, self._check
+        fn, comp, check = self._fn[function], self._component, self.check_status
 
         def call() -> None:
             status = fn(comp, vrs, n, order, ptr)
@@ -469,14 +503,14 @@ class FmuSlave(Slave):
     @property
     def raw_step(self) -> tuple[Callable, ctypes.c_void_p]:
         """(fmi2DoStep, component) for the master's inner loop: call fn(component, t, h, 1), then
-        `_check(status, "fmi2DoStep")` on a non-zero status after setting `time = t`."""
+        `check_status(status, "fmi2DoStep")` on a non-zero status after setting `time = t`."""
         return self._do_step_fn, self._component
 
     def do_step(self, t: float, h: float) -> None:
         self.time = t
         status = self._do_step_fn(self._component, t, h, 1)
         if status:
-            self._check(status, "fmi2DoStep")
+            self.check_status(status, "fmi2DoStep")
         self.time = t + h
 
 
