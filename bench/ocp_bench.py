@@ -2,8 +2,8 @@
 
     OMP_NUM_THREADS=1 .venv/bin/python bench/ocp_bench.py                 # the table of docs/ocp.md
     OMP_NUM_THREADS=1 .venv/bin/python bench/ocp_bench.py --case 3.0:70:1.75:male --n 100
-Cases are speed:mass:height:sex[:amputee|:amputee-warm] (amputee: from the data guess; warm: first the same
-body's free-ankle stride, included in wall_s). wall_s also includes retried guesses.
+Cases are speed:mass:height:sex[:amputee|:amputee-cold] (amputee: first the same body's free-ankle stride,
+included in wall_s; cold: from the data guess directly). wall_s also includes retried guesses.
 Writes one JSON line per case to --out (default: stdout only).
 """
 
@@ -32,7 +32,7 @@ DEFAULT_CASES = [
     "3.0:55:1.60:female",
     "3.0:90:1.90:male",
     "3.0:70:1.75:male:amputee",
-    "3.0:70:1.75:male:amputee-warm",
+    "3.0:70:1.75:male:amputee-cold",
 ]
 
 
@@ -41,7 +41,7 @@ def run_case(case: str, n: int) -> dict:
     parts = case.split(":")
     speed, mass, height, sex = float(parts[0]), float(parts[1]), float(parts[2]), parts[3]
     amputee = len(parts) > 4 and parts[4].startswith("amputee")
-    warm = len(parts) > 4 and parts[4] == "amputee-warm"  # first the same body's free-ankle stride
+    cold = len(parts) > 4 and parts[4] == "amputee-cold"  # from the data guess, no free-ankle stride first
     sub = subject_parameters(mass, height, sex, amputation="right" if amputee else None)
     body = dict(sub.parameters, **DEFAULT_CONTACT)
     with warnings.catch_warnings():
@@ -55,7 +55,7 @@ def run_case(case: str, n: int) -> dict:
             n=n,
             amputation="right" if amputee else None,
             prosthesis=PROSTHESIS if amputee else None,
-            settings=default_settings(amputee_warm_start=warm),
+            settings=default_settings(amputee_warm_start=not cold),
         )
     except OcpSolveError as e:
         sol = e.solution
@@ -91,7 +91,7 @@ def run_case(case: str, n: int) -> dict:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument(
-        "--case", action="append", help="speed:mass:height:sex[:amputee|:amputee-warm] (repeatable)"
+        "--case", action="append", help="speed:mass:height:sex[:amputee|:amputee-cold] (repeatable)"
     )
     ap.add_argument("--n", type=int, default=100)
     ap.add_argument("--out", type=Path)

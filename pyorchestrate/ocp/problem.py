@@ -54,7 +54,7 @@ class OcpSettings:
     rate_stages: tuple[float, ...] = (0.0, 1.0, 1.0)  # missing entries = 1; all 1 when warm-started
     w_acceleration: float = 1e-3  # on sum over the leg segments of (qdd / 1000 rad/s^2)^2
     amputee_foot_weight: float = 0.05  # factor on the right-foot angle term in amputation mode
-    amputee_warm_start: bool = False  # amputation mode without `initial`: first solve the free-ankle stride
+    amputee_warm_start: bool = True  # amputation mode without `initial`: first solve the free-ankle stride
     scale_q: float = 1.0
     scale_qd: float = 5.0
     scale_qdd: float = 50.0
@@ -232,8 +232,8 @@ def solve_stride(
     targets = tracking_targets(cycle, n)
     warm_note = None
     if law is not None and initial is None and settings.amputee_warm_start:
-        # optional: the same body with a free right ankle as the start (measured at N = 100, 3.0 m/s: no
-        # better than the data guess since x_hip(0) is fixed and the guess has 16 harmonics, and slower)
+        # start from the same body's free-ankle stride: from the data guess directly the amputee solve is erratic
+        # (3.0 m/s: N = 100 140 iterations / 14 s, but N = 40 ~125 s of failed guesses and retries)
         t_warm = time.perf_counter()
         initial = solve_stride(body, cycle, speed=speed, stride_time=stride_time, n=n, settings=settings)
         warm_note = (
