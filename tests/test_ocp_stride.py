@@ -151,8 +151,8 @@ def test_user_csv_joint_angles_only(tmp_path):
 
 
 def test_export_drives_the_joint_controller_fmu(solved):
-    """The exported keys are the JointController FMU's parameters (the trunk ones are for its coming trunk
-    feedback), and the FMU's thetaRef and feed-forward torque (K = C = 0) reproduce the solution."""
+    """The exported keys are the JointController FMU's parameters, and the FMU's thetaRef, trunk reference
+    phiRef and feed-forward torque (K = C = 0, no trunk control) reproduce the solution."""
     from make_reference_csvs import Fmu, fmu_path
 
     if not fmu_path("JointController").exists():
@@ -161,9 +161,7 @@ def test_export_drives_the_joint_controller_fmu(solved):
     p = controller_export(sol).parameters
     f = Fmu("JointController")
     ctrl = {k.split(".", 1)[1]: v for k, v in p.items() if k.startswith("controller.")}
-    missing = sorted(k for k in ctrl if k not in f.vr)
-    assert all(k.startswith(("phi0", "phia[", "phib[")) for k in missing) and len(missing) == 13
-    ctrl = {k: v for k, v in ctrl.items() if k in f.vr}
+    assert sorted(k for k in ctrl if k not in f.vr) == []
     ctrl.update({f"K[{j}]": 0.0 for j in range(1, 7)} | {f"C[{j}]": 0.0 for j in range(1, 7)})
     s = f.slave()
     s.setupExperiment(startTime=0.0)
@@ -171,7 +169,7 @@ def test_export_drives_the_joint_controller_fmu(solved):
     s.enterInitializationMode()
     s.exitInitializationMode()
     h = sol.stride_time / sol.n
-    names = [f"thetaRef[{j}]" for j in range(1, 7)] + [f"tau0[{j}]" for j in range(1, 7)]
+    names = [f"thetaRef[{j}]" for j in range(1, 7)] + [f"tau0[{j}]" for j in range(1, 7)] + ["phiRef"]
     out = []
     for k in range(sol.n):
         if k:
@@ -181,7 +179,8 @@ def test_export_drives_the_joint_controller_fmu(solved):
     s.freeInstance()
     out = np.array(out)
     assert np.rad2deg(np.sqrt(np.mean((out[:, :6] - sol.theta) ** 2, axis=0))).max() <= 1.5
-    assert np.sqrt(np.mean((out[:, 6:] - sol.tau) ** 2, axis=0)).max() <= 0.1 * np.abs(sol.tau).max()
+    assert np.sqrt(np.mean((out[:, 6:12] - sol.tau) ** 2, axis=0)).max() <= 0.1 * np.abs(sol.tau).max()
+    assert np.rad2deg(np.abs(out[:, 12] - sol.q[:, 2]).max()) <= 1.0
 
 
 def test_implausible_stride_is_flagged(solved):
