@@ -20,6 +20,7 @@ from pyorchestrate.cosim.fmi import FMIError, FmuSlave
 from pyorchestrate.errors import UserError
 from pyorchestrate.running import RunInfo, Trajectory, summarize
 from pyorchestrate.running.falls import FallRule
+from pyorchestrate.running.simulation import strike_phase
 from pyorchestrate.running.trajectory import BODY_MASSES
 
 FMU_DIR = Path(__file__).resolve().parents[2] / "fmus"
@@ -160,19 +161,15 @@ def run_info(params: dict[str, float], amputation: str | None) -> RunInfo:
     """The facts of a monolithic run for the running summary (gait clock and body weight from the FMU's
     parameters, overridden by `params`)."""
     slave = _slave(fmu_path(amputation))
-    omega, phase = (
-        float(params.get(k, d))
-        for k, d in zip(
-            ("controller.omegaGait", "controller.phase"),
-            slave.get(["controller.omegaGait", "controller.phase"]),
-            strict=True,
-        )
-    )
+    names = ["controller.omegaGait", "controller.phase", "controller.psiStrikeR", "controller.psiStrikeL"]
+    values = {k: float(params.get(k, d)) for k, d in zip(names, slave.get(names), strict=True)}
+    omega, phase = values["controller.omegaGait"], values["controller.phase"]
     return RunInfo(
         body_weight_N=body_mass(params, amputation) * G,
         clock_period_s=2 * math.pi / omega if omega > 0 else None,
         clock_phase_rad=phase,
         prosthetic_joints=(3,) if amputation == "right" else (),
+        strike_phase=strike_phase(values),
     )
 
 

@@ -157,14 +157,14 @@ def _is_joint(key: str, joint: int, names: tuple[str, ...]) -> bool:
     return base in {f"controller.{n}" for n in names} and idx.split(",")[0].rstrip("]") == str(joint)
 
 
-def strike_time(sol) -> float:
-    """Time (s) in the stride at which the right foot touches down (its vertical force rises from 0, the
-    Body's contact flag), interpolated between the nodes."""
-    f = sol.grfR[:, 1]
+def strike_time(sol, side: int = 0) -> float:
+    """Time (s) in the stride at which the right (side 0) or left (1) foot touches down (its vertical force
+    rises from 0, the Body's contact flag), interpolated between the nodes."""
+    f = (sol.grfR if side == 0 else sol.grfL)[:, 1]
     n = f.size
     rises = [k for k in range(n) if f[k] > 0 and f[k - 1] <= 0]
     if not rises:
-        raise UserError("gait: the optimal-control stride has no right foot strike")
+        raise UserError(f"gait: the optimal-control stride has no {('right', 'left')[side]} foot strike")
     k = rises[0]
     h = sol.stride_time / n
     f1, f2 = f[k], f[(k + 1) % n]
@@ -443,6 +443,11 @@ def synthesize(
         t_strike = strike_time(sol)
         export = ocp.controller_export(retimed(sol, t_strike))
         export.parameters.update(start_state(sol, t_strike))
+        # where the references put each foot's strike (the running metrics' strike alignment)
+        export.parameters["controller.psiStrikeR"] = 0.0
+        export.parameters["controller.psiStrikeL"] = float(
+            2 * math.pi * ((strike_time(sol, 1) - t_strike) % sol.stride_time) / sol.stride_time
+        )
         if normal_sol is not None and normal_sol.success:
             # the disabled right ankle's reference is the normal ankle (the controller does not drive it)
             normal = ocp.controller_export(retimed(normal_sol, strike_time(normal_sol))).parameters

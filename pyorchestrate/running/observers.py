@@ -35,7 +35,14 @@ class TrajectoryObserver(Observer):
         return self.names
 
     #: parameters read at start (when the system has them): the gait clock and the body's masses
-    PARAMETERS = ("controller.omegaGait", "controller.phase", "controller.trunkEnable", "residual.vRef")
+    PARAMETERS = (
+        "controller.omegaGait",
+        "controller.phase",
+        "controller.trunkEnable",
+        "controller.psiStrikeR",
+        "controller.psiStrikeL",
+        "residual.vRef",
+    )
 
     def start(self, ctx: ObserverContext) -> None:
         from pyorchestrate.running.trajectory import BODY_MASSES

@@ -41,7 +41,15 @@ def run_info(system, params: Mapping[str, float], options: Mapping) -> RunInfo:
         start=options.get("start"),
         fall_rule=FallRule(**{k: options[k] for k in FALL_OPTIONS if k in options}),
         reference=options.get("reference"),
+        strike_phase=strike_phase(params),
     )
+
+
+def strike_phase(params: Mapping[str, float], prefix: str = "controller.") -> tuple[float, float]:
+    """(right, left) strike phases (cycles) of the controller's references, default the data's (0, 0.5)."""
+    r = params.get(f"{prefix}psiStrikeR", 0.0)
+    l = params.get(f"{prefix}psiStrikeL", math.pi)
+    return (r / (2 * math.pi)) % 1.0, (l / (2 * math.pi)) % 1.0
 
 
 class Simulation(CoSimulation):

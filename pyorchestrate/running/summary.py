@@ -33,8 +33,9 @@ def fall(tr: Trajectory, info: RunInfo) -> dict:
 
 
 def _strike_phase(tr: Trajectory, strikes: np.ndarray, info: RunInfo, offset: float) -> float | None:
-    """Mean phase (% of the cycle, + late) of the strikes after the first against the data's strike of that
-    foot (right 0 %, left 50 %) on the controller's clock, wrapped to [-50, 50)."""
+    """Mean phase (% of the cycle, + late) of the strikes after the first against the reference's strike of
+    that foot (`offset`, cycles; the data's: right 0 %, left 50 %) on the controller's clock, wrapped to
+    [-50, 50)."""
     ts = np.asarray(strikes[1:], dtype=float)
     shift = None if tr.phase_shift is None else np.interp(ts, tr.t, tr.phase_shift)
     ph = info.clock_phase(ts, shift)
@@ -74,11 +75,11 @@ def summarize(tr: Trajectory, info: RunInfo) -> dict:
         st = contacts.strides(t, tr.contact_r, tr.contact_l, info.clock_period_s, t_start)
         out["strides"] = st.count
         out["right_foot_strikes_s"] = st.right.tolist()
-        out["foot_strike_phase_pct"] = _strike_phase(tr, st.right, info, 0.0)
+        out["foot_strike_phase_pct"] = _strike_phase(tr, st.right, info, info.strike_phase[0])
         if tr.contact_l is not None:
             out["strides_left"] = st.count_left
             out["foot_strikes_s_left"] = st.left.tolist()
-            out["foot_strike_phase_pct_left"] = _strike_phase(tr, st.left, info, 0.5)
+            out["foot_strike_phase_pct_left"] = _strike_phase(tr, st.left, info, info.strike_phase[1])
         out["double_contacts"] = st.double_contacts
         out["contacts_per_stride"] = st.contacts_per_stride or None
     else:
@@ -89,7 +90,7 @@ def summarize(tr: Trajectory, info: RunInfo) -> dict:
     out["tracking_rms_strike_deg"] = None
     if ref is not None and st is not None and phase is not None and tr.contact_l is not None:
         out["tracking_rms_strike_deg"] = tracking.strike_aligned(
-            t, seg, ref, phase, st.right, st.left, t_start, use_hat
+            t, seg, ref, phase, st.right, st.left, t_start, use_hat, info.strike_phase
         )
     # prosthetic ankle (Eq. 7)
     for j in info.prosthetic_joints:

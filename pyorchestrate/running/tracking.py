@@ -94,14 +94,19 @@ def strike_aligned(
     strikes_left: np.ndarray,
     t_start: float,
     use_hat: bool = True,
+    strike_phase: tuple[float, float] = (0.0, 0.5),
 ) -> dict | None:
     """RMS per segment and overall (deg) with each stride normalised strike to strike (module doc).
     `clock_phase` is the controller's gait phase of each sample in cycles (0 = the data's right strike).
+    `strike_phase` is where the reference puts each foot's strike (cycles; the data's: right 0, left 0.5).
     Only whole strides that start at or after `t_start` count; None if a foot has none."""
     ref_at = _periodic_lookup(clock_phase, ref)
     sq = np.zeros(7)
     dur = np.zeros(7)
-    for cols, strikes, offset in ((RIGHT_ALIGNED, strikes_right, 0.0), (LEFT_ALIGNED, strikes_left, 0.5)):
+    for cols, strikes, offset in (
+        (RIGHT_ALIGNED, strikes_right, strike_phase[0]),
+        (LEFT_ALIGNED, strikes_left, strike_phase[1]),
+    ):
         s = np.asarray(strikes, dtype=float)
         s = s[s >= t_start - 1e-12]
         if len(s) < 2:

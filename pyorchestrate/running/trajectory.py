@@ -99,6 +99,8 @@ class RunInfo:
     start: float | None = None
     fall_rule: FallRule = field(default_factory=FallRule)
     reference: Callable[[np.ndarray], np.ndarray] | None = None
+    #: where in the reference cycle (cycles) each foot strikes: (right, left); the data's: (0, 0.5)
+    strike_phase: tuple[float, float] = (0.0, 0.5)
 
     def window_start(self, t0: float) -> float:
         """Start of the metrics window: `start`, else one clock period after t0 (the strides after the

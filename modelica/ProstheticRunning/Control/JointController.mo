@@ -34,6 +34,8 @@ model JointController "PD tracking of order-6 Fourier joint references (Eq. 3), 
   parameter Real kPhase(unit = "1/s", min = 0) = 0 "Phase-locking gain of the gait clock (correction in cycles per second per unit stance weight and sin of the phase error)";
   parameter Real psiStanceR(unit = "rad") = 1.2252 "Gait phase psi at the middle of the right stance";
   parameter Real psiStanceL(unit = "rad") = 4.3668 "Gait phase psi at the middle of the left stance";
+  parameter Real psiStrikeR(unit = "rad") = 0 "Gait phase psi at which the references put the right foot strike (read by the running metrics; no effect on the control)";
+  parameter Real psiStrikeL(unit = "rad") = 3.141592653589793 "Gait phase psi at which the references put the left foot strike (read by the running metrics; no effect on the control)";
   input Real theta[6](each start = 0, each unit = "rad") "Joint angles, model convention";
   input Real omega[6](each start = 0, each unit = "rad/s") "Joint angular velocities, model convention";
   input Real phiHAT(start = 0, unit = "rad") "HAT (trunk) world angle, Body q[3]";
