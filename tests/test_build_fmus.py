@@ -328,3 +328,30 @@ def test_model_exchange_interface(test_fmus):
     t, y = run.simulate(1.0, 0.01, ["phi"])
     assert np.max(np.abs(np.interp(t, me["time"], me["phi"]) - y[:, 0])) < 1e-6
     run.close()
+
+
+def test_same_sources_give_the_same_fmu_file_and_an_edit_changes_the_guid(tmp_path):
+    """Reproducible builds: the GUID is derived from the sources and settings, the zip has sorted members
+    with fixed timestamps and the binary does not carry the temporary build folder's name, so two builds
+    are byte-identical (same sha256, hence the same evaluation-cache key)."""
+    import hashlib
+    import shutil
+
+    from conftest import TEST_MODELS
+
+    from pyorchestrate.build import build_fmu
+    from pyorchestrate.build.frontend import dependencies, find_sources
+
+    def build(src_dir, name):
+        path = tmp_path / name
+        build_fmu(dependencies(find_sources(src_dir), "BuildTests.Pendulum"), "BuildTests.Pendulum", path)
+        return hashlib.sha256(path.read_bytes()).hexdigest(), read_model_description(str(path)).guid
+
+    first, second = build(TEST_MODELS, "a.fmu"), build(TEST_MODELS, "b.fmu")
+    assert first == second
+    edited = tmp_path / "models"
+    shutil.copytree(TEST_MODELS, edited)
+    mo = edited / "BuildTests" / "Pendulum.mo"
+    mo.write_text(mo.read_text().replace('"viscous damping"', '"viscous damping (edited)"', 1))
+    third = build(edited, "c.fmu")
+    assert third[1] != first[1] and third[0] != first[0]

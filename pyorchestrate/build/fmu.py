@@ -3,6 +3,7 @@ so a failed build leaves a previously built FMU untouched."""
 
 from __future__ import annotations
 
+import hashlib
 import os
 import re
 import shutil
@@ -49,13 +50,44 @@ def fmi_headers() -> Path:
 
 
 def compile_shared(srcdir: Path, sources: list[str], out_so: Path, cc: str = "gcc") -> list[str]:
-    cmd = [cc, *CFLAGS, *MODEL_CFLAGS, "-I", str(fmi_headers()), "-I", str(srcdir)]
-    cmd += [str(srcdir / s) for s in sources] + ["-o", str(out_so), "-lm"]
-    proc = subprocess.run(cmd, capture_output=True, text=True)
+    # run in srcdir with relative source names: the temporary folder's name must not end up in the binary
+    # (the symbol table records each source file as given), so the same sources give the same .so
+    cmd = [cc, *CFLAGS, *MODEL_CFLAGS, "-I", str(fmi_headers()), "-I", "."]
+    cmd += list(sources) + ["-o", str(Path(out_so).resolve()), "-lm"]
+    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=srcdir)
     if proc.returncode != 0:
         first = next((ln for ln in proc.stderr.splitlines() if "error" in ln), proc.stderr.strip()[:300])
         raise BuildError(f"{out_so.name}: C compilation failed: {first}")
     return cmd
+
+
+#: fixed timestamp of every member of a built FMU (the earliest a zip can store), so the archive is a
+#: function of its contents
+ZIP_DATE = (1980, 1, 1, 0, 0, 0)
+
+
+def model_guid(sources: list[frontend.SourceFile], model_name: str, ident: str, step: float, stop_time: float) -> str:
+    """A GUID that is a function of what the FMU is built from: the Modelica sources, the model, the build
+    settings and the converter (its Python files, C wrapper, pymoca/casadi versions). The same inputs give
+    the same GUID, hence the same FMU file and the same evaluation-cache key."""
+    from pyorchestrate.build.manifest import converter_hash
+
+    h = hashlib.sha256(converter_hash().encode())
+    h.update(repr((model_name, ident, float(step), float(stop_time))).encode())
+    for src in sorted(sources, key=lambda s: s.path.name):
+        h.update(src.path.name.encode() + b"\0" + src.text.encode() + b"\0")
+    return "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "pyorchestrate:" + h.hexdigest())) + "}"
+
+
+def write_zip(work: Path, target: Path) -> None:
+    """Zip the folder `work` into `target`: members sorted by path, fixed timestamps and permissions."""
+    members = sorted(p for p in work.rglob("*") if p.is_file())
+    with zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as zf:
+        for full in members:
+            info = zipfile.ZipInfo(full.relative_to(work).as_posix(), date_time=ZIP_DATE)
+            info.compress_type = zipfile.ZIP_DEFLATED
+            info.external_attr = (0o755 if full.suffix == ".so" else 0o644) << 16
+            zf.writestr(info, full.read_bytes())
 
 
 def build_fmu(
@@ -88,7 +120,7 @@ def build_fmu(
             f"{model_name}: causalised ODE does not satisfy the DAE (relative residual {err:.3g})"
         )
     fmu_path = Path(fmu_path)
-    guid = "{" + str(uuid.uuid4()) + "}"
+    guid = model_guid(sources, model_name, ident, step, stop_time)
     with tempfile.TemporaryDirectory(prefix="pyorch_build_") as tmp:
         work = Path(tmp)
         srcdir = work / "sources"
@@ -104,10 +136,6 @@ def build_fmu(
         compile_shared(srcdir, c_files, bindir / f"{ident}.so")
         fmu_path.parent.mkdir(parents=True, exist_ok=True)
         part = fmu_path.with_name(fmu_path.name + ".part")
-        with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as zf:
-            for root, _, files in os.walk(work):
-                for f in sorted(files):
-                    full = Path(root) / f
-                    zf.write(full, full.relative_to(work).as_posix())
+        write_zip(work, part)
         os.replace(part, fmu_path)
     return ode

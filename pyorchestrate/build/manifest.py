@@ -61,7 +61,8 @@ def read_manifest(path: Path) -> list[Entry]:
     return entries
 
 
-def _converter_hash() -> str:
+def converter_hash() -> str:
+    """sha256 of the converter: its Python files, the C wrapper and the pymoca/casadi versions."""
     h = hashlib.sha256()
     here = Path(__file__).parent
     for p in sorted(here.glob("*.py")) + sorted((here / "c").glob("*.c")):
@@ -104,7 +105,7 @@ def build_all(
             )
         entries = [e for e in entries if e.name in names]
     sources = frontend.find_sources(modelica_dir)
-    converter = _converter_hash()
+    converter = converter_hash()
     stamp_file = out_dir / ".stamps.json"
     stamps = json.loads(stamp_file.read_text()) if stamp_file.exists() else {}
     status = {}
