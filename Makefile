@@ -2,14 +2,14 @@
 PY      := .venv/bin/python
 VENV_OK := .venv/.installed
 
-.PHONY: setup fmus test lint format demo reproduce bench clean
+.PHONY: setup fmus test lint format demo reproduce bench clean install-test
 
 setup: $(VENV_OK)
 
-$(VENV_OK): pyproject.toml
+$(VENV_OK): pyproject.toml constraints.txt
 	test -x $(PY) || python3 -m venv .venv
 	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q -e '.[dev,dask]'
+	$(PY) -m pip install -q -c constraints.txt -e '.[dev,dask]'
 	touch $@
 
 fmus: setup
@@ -36,6 +36,10 @@ bench: fmus
 	$(PY) bench/build_bench.py
 	$(PY) bench/run.py
 	$(PY) bench/ga_workers.py
+
+# pip install the checkout into a throwaway venv and run `pyorchestrate demo` etc. from an empty folder
+install-test: setup
+	$(PY) -m pytest -q -m install tests/test_install.py
 
 clean:
 	rm -rf fmus/*.fmu build-cache results

@@ -22,11 +22,23 @@ COMMAND_MODULES = [
 ]
 
 
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("pyorchestrate")
+    except PackageNotFoundError:  # a checkout on PYTHONPATH without an install
+        from pyorchestrate import __version__
+
+        return __version__
+
+
 def make_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="pyorchestrate",
         description="Build running-model FMUs from Modelica, co-simulate them, and run GA studies.",
     )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMAND_MODULES:
         try:

@@ -759,5 +759,7 @@ def _subject_facts(system, slaves: Mapping[str, Slave], parameters: Mapping[str,
 
 
 def default_system_path(name: str) -> Path:
-    """systems/<name>.ssd in the source tree."""
-    return Path(__file__).resolve().parent.parent / "systems" / f"{name}.ssd"
+    """The shipped systems/<name>.ssd (checkout or installed package)."""
+    from pyorchestrate.resources import shipped
+
+    return shipped("systems") / f"{name}.ssd"

@@ -31,7 +31,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("system", help="SSP system structure file, e.g. systems/normal.ssd")
+    p.add_argument(
+        "system",
+        help="SSP system: an .ssd file, an .ssp archive, or a shipped system's name (systems/normal.ssd, normal)",
+    )
     p.add_argument("--stop", type=float, default=None, help="stop time [s] (default: the .ssd's, else 5)")
     p.add_argument("--step", type=float, default=1e-3, help="macro (communication) step [s] (default 1e-3)")
     p.add_argument(
@@ -76,6 +79,38 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--force", action="store_true", help="replace an existing --out directory (atomically)")
     p.add_argument("--no-figures", action="store_true", help="skip the figures hook")
     p.set_defaults(func=run)
+    e = sub.add_parser(
+        "export",
+        help="write a self-contained SSP archive (.ssp): the system, its FMUs and parameter sets (.ssv)",
+        description="Pack an SSP system with its FMUs and every parameter value (as .ssv parameter sets "
+        "referenced from the ParameterBindings) into one .ssp that other SSP tools open.",
+    )
+    e.add_argument("system", help="an .ssd, an .ssp or a shipped system's name")
+    e.add_argument("--out", required=True, help="the .ssp file to write")
+    e.add_argument("--set", action="append", default=[], metavar="UNIT.VAR=VALUE", help="as for run")
+    e.add_argument("--replace", action="append", default=[], metavar="UNIT=FMU", help="as for run")
+    e.add_argument("--force", action="store_true", help="replace an existing --out file")
+    e.set_defaults(func=export)
+
+
+def export(args: argparse.Namespace) -> int:
+    from pyorchestrate.system import System
+
+    out = Path(args.out)
+    if out.suffix.lower() != ".ssp":
+        raise UserError(f"--out {out}: expected a file name ending in .ssp")
+    if out.exists() and not args.force:
+        raise UserError(f"--out {out}: already exists; choose another file or pass --force")
+    system = System.load(args.system)
+    for unit, path in _pairs(args.replace, "--replace", "UNIT=path/to/unit.fmu"):
+        system.replace(unit, path)
+    for name, value in _pairs(args.set, "--set", "unit.variable=value, e.g. controller.K[1]=300"):
+        system.set(name, value)
+    system.check()
+    system.export_ssp(out)
+    n = sum(len(c.parameters) for c in system.components.values())
+    print(f"{out}: {len(system.components)} FMUs, {n} parameter values, {out.stat().st_size / 1e6:.1f} MB")
+    return 0
 
 
 def _pairs(items: list[str], what: str, example: str) -> list[tuple[str, str]]:

@@ -11,6 +11,9 @@ from __future__ import annotations
 
 import math
 import os
+import shutil
+import tempfile
+import weakref
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -352,3 +355,109 @@ def pack_ssp(ssd_path: str | os.PathLike, ssp_path: str | os.PathLike, *, includ
                     b.source = arc
         xml = etree.tostring(ssd_element(ssd), xml_declaration=True, encoding="UTF-8", pretty_print=True)
         zf.writestr("SystemStructure.ssd", xml)
+
+
+# ------------------------------------------------------------------------------------------------ ssp
+SSP_ROOT = "SystemStructure.ssd"
+ZIP_DATE = (1980, 1, 1, 0, 0, 0)
+
+
+class UnpackedSsp:
+    """A temporary folder holding an unpacked .ssp. The process that unpacked it removes it when this object
+    is garbage collected or at exit; copies (deepcopy shares the object, pickle sends a non-owning handle to
+    worker processes) never remove it."""
+
+    def __init__(self, path: str | os.PathLike, owner: bool = True):
+        self.path = Path(path)
+        self._finalizer = weakref.finalize(self, shutil.rmtree, str(self.path), True) if owner else None
+
+    def cleanup(self) -> None:
+        if self._finalizer is not None:
+            self._finalizer()
+
+    def __deepcopy__(self, memo):
+        return self
+
+    def __copy__(self):
+        return self
+
+    def __reduce__(self):
+        return (UnpackedSsp, (str(self.path), False))
+
+    def __repr__(self) -> str:
+        return f"UnpackedSsp({str(self.path)!r})"
+
+
+def unpack_ssp(ssp_path: str | os.PathLike) -> UnpackedSsp:
+    """Unpack an .ssp archive (SystemStructure.ssd at its root) into a new temporary folder."""
+    ssp_path = Path(ssp_path)
+    if not ssp_path.is_file():
+        raise UserError(f"{ssp_path}: SSP archive (.ssp) not found")
+    try:
+        zf = zipfile.ZipFile(ssp_path)
+    except zipfile.BadZipFile:
+        raise UserError(
+            f"{ssp_path}: not a zip archive (an .ssp is a zip with SystemStructure.ssd)"
+        ) from None
+    with zf:
+        names = zf.namelist()
+        if SSP_ROOT not in names:
+            raise UserError(f"{ssp_path}: no {SSP_ROOT} at the archive's root")
+        for n in names:
+            if n.startswith(("/", "\\")) or ".." in Path(n).parts:
+                raise UserError(f"{ssp_path}: member {n!r} points outside the archive")
+        out = UnpackedSsp(tempfile.mkdtemp(prefix=f"pyorch_ssp_{ssp_path.stem}_"))
+        try:
+            zf.extractall(out.path)
+        except BaseException:
+            out.cleanup()
+            raise
+    return out
+
+
+def _zip_member(zf: zipfile.ZipFile, arcname: str, data: bytes) -> None:
+    info = zipfile.ZipInfo(arcname, date_time=ZIP_DATE)
+    info.compress_type = zipfile.ZIP_DEFLATED
+    info.external_attr = 0o644 << 16
+    zf.writestr(info, data)
+
+
+def _xml(root: etree._Element) -> bytes:
+    return etree.tostring(root, xml_declaration=True, encoding="UTF-8", pretty_print=True)
+
+
+def write_ssp(ssd: Ssd, fmus: dict[str, Path], ssp_path: str | os.PathLike) -> None:
+    """A self-contained .ssp: SystemStructure.ssd, each component's FMU as resources/<file>.fmu and each
+    parameter binding's values as resources/<name>.ssv (referenced by the ParameterBinding's source, so
+    SSP tools that apply parameter sets, e.g. OMSimulator, use them). `fmus`: component name -> FMU file.
+    Members are written in a fixed order with fixed timestamps; the file is replaced atomically."""
+    ssp_path = Path(ssp_path)
+    members: dict[str, bytes] = {}
+    by_file: dict[Path, str] = {}
+    for comp in ssd.components:
+        fmu = Path(fmus[comp.name]).resolve()
+        if not fmu.is_file():
+            raise UserError(f"component '{comp.name}': FMU {fmu} not found (build it: pyorchestrate build)")
+        arc = by_file.get(fmu)
+        if arc is None:
+            arc = f"resources/{fmu.name}"
+            k = 2
+            while arc in members:  # two different files of the same name
+                arc = f"resources/{fmu.stem}_{k}.fmu"
+                k += 1
+            by_file[fmu] = arc
+            members[arc] = fmu.read_bytes()
+        comp.source = arc
+        for b in comp.bindings:
+            if not b.source:
+                continue
+            arc = f"resources/{Path(b.source).name}"
+            members[arc] = _xml(_ssv_element(Path(b.source).stem, b.values))
+            b.source = arc
+    members[SSP_ROOT] = _xml(ssd_element(ssd))
+    ssp_path.parent.mkdir(parents=True, exist_ok=True)
+    part = ssp_path.with_name(ssp_path.name + ".part")
+    with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as zf:
+        for arc in [SSP_ROOT, *sorted(k for k in members if k != SSP_ROOT)]:
+            _zip_member(zf, arc, members[arc])
+    os.replace(part, ssp_path)

@@ -26,9 +26,10 @@ from typing import Any
 
 import numpy as np
 
+from pyorchestrate.compat import trapezoid
 from pyorchestrate.errors import UserError
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parent.parent  # the checkout; shipped files come from pyorchestrate.resources
 SEGMENTS = ["HAT", "thighR", "shankR", "footR", "thighL", "shankL", "footL"]
 GATE_LIMIT_DEG = 1.0  # a gait that changes more than this at half the step is flagged
 
@@ -58,7 +59,15 @@ def _log(msg: str) -> None:
 
 
 def system_path(name: str) -> Path:
-    return ROOT / "systems" / f"{name}.ssd"
+    from pyorchestrate.resources import shipped
+
+    return shipped("systems") / f"{name}.ssd"
+
+
+def _shipped_scenario(name: str) -> Path:
+    from pyorchestrate.resources import shipped
+
+    return shipped("scenarios") / name
 
 
 def base_parameters(amputation: str | None) -> dict[str, float]:
@@ -115,10 +124,10 @@ def impulse_balance(result) -> dict[str, float | None]:
     fy = sum(np.asarray(result[c])[sel] for c in ("body.grfR[2]", "body.grfL[2]", "body.resApplied[2]"))
     p = np.asarray(result["body.momentum[2]"])[sel]
     duration = float(tt[-1] - tt[0])
-    impulse = float(np.trapezoid(fy, tt)) - bw * duration
+    impulse = float(trapezoid(fy, tt)) - bw * duration
     return {
         "impulse_error_bw": (impulse - float(p[-1] - p[0])) / (bw * duration),
-        "mean_vertical_force_bw": float(np.trapezoid(fy, tt)) / (bw * duration),
+        "mean_vertical_force_bw": float(trapezoid(fy, tt)) / (bw * duration),
     }
 
 
@@ -276,7 +285,7 @@ def reproduce(
     ) -> dict[str, float]:
         """GA over the scenario's variables from `base`, then its validity gate; the best parameters."""
         t0 = time.perf_counter()
-        sc = _scenario(ROOT / "scenarios" / scenario, base, settings, seed, settings.opt_stop)
+        sc = _scenario(_shipped_scenario(scenario), base, settings, seed, settings.opt_stop)
         best = optimise(stage, sc, out / stage)
         stages[stage] = {
             "variables": {k: best[k] for k in sc.names},
@@ -302,7 +311,7 @@ def reproduce(
     # 5. sensitivity (Fig. 9)
     from pyorchestrate.optimize.scenario import load_scenario
 
-    sens = load_scenario(ROOT / "scenarios" / "sensitivity.toml").sweep
+    sens = load_scenario(_shipped_scenario("sensitivity.toml")).sweep
     factors = list(sens.factors) if sens else [0.8, 1.0, 1.2]
     names = list(sens.parameters) if sens else ["sach.acoef", "sach.bcoef", "sach.ccoef"]
     sens_dirs, sens_rows = {}, []

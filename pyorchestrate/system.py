@@ -7,7 +7,11 @@
     slaves = system.instantiate()                       # {name: FmuSlave}, for pyorchestrate.master
 
 Parameters are applied in SSP order: the component's ParameterBindings (.ssv files, later ones win),
-then values given with `set`. FMU paths in the .ssd are relative to the .ssd file.
+then values given with `set`. FMU paths in the .ssd are relative to the .ssd file; a `../fmus/X.fmu` that
+is not there is the project FMU wherever `pyorchestrate build` put it (pyorchestrate.resources).
+`System.load` also reads `.ssp` archives (unpacked into a temporary folder the System owns; removed when
+the last copy of it is garbage collected or at exit) and a bare shipped name (`systems/normal.ssd` from any
+folder, or `normal`).
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
 
+from pyorchestrate import resources
 from pyorchestrate.errors import UserError
 from pyorchestrate.fmi import FmuSlave, Interface, Variable, read_interface
 from pyorchestrate.ssp import (
@@ -98,16 +103,29 @@ class System:
         self.description: str | None = None
         self._interfaces: dict[str, Interface] = {}
         self.dropped_parameters: dict[str, list[str]] = {}  # per replaced unit: old parameter-set entries
+        self.ssd_file: Path | None = path  # the .ssd read (inside the unpacked archive for an .ssp)
+        self._archive = None  # the unpacked .ssp folder this system's FMUs live in (owned, cleaned up)
 
     # ------------------------------------------------------------------------------- load / save
     @classmethod
     def load(cls, path: str | os.PathLike) -> System:
-        """Read an .ssd and its .ssv parameter sets; checks that every component and connection is sane."""
-        path = Path(path)
-        if path.suffix.lower() != ".ssd":
-            raise UserError(f"{path}: expected an SSP system structure file (.ssd)")
-        ssd = read_ssd(path)
+        """Read an .ssd (or an .ssp archive) and its .ssv parameter sets; checks that every component and
+        connection is sane. A name that is no local file but a shipped system resolves to that one."""
+        path = resources.find_system(path)
+        archive = None
+        if path.suffix.lower() == ".ssp":
+            from pyorchestrate.ssp import unpack_ssp
+
+            archive = unpack_ssp(path)
+            ssd_file = archive.path / "SystemStructure.ssd"
+        elif path.suffix.lower() == ".ssd":
+            ssd_file = path
+        else:
+            raise UserError(f"{path}: expected an SSP system structure file (.ssd) or an SSP archive (.ssp)")
+        ssd = read_ssd(ssd_file)
         sysobj = cls(ssd.name, path.resolve())
+        sysobj._archive = archive
+        sysobj.ssd_file = ssd_file.resolve()
         sysobj.description = ssd.description
         sysobj.start_time = ssd.start_time or 0.0
         sysobj.stop_time = ssd.stop_time
@@ -115,7 +133,7 @@ class System:
             sysobj.components[c.name] = Component(
                 name=c.name,
                 source=c.source,
-                path=(path.parent / c.source).resolve(),
+                path=resources.resolve_fmu_source(ssd_file.parent, c.source),
                 bindings=c.bindings,
                 connectors=c.connectors,
             )
@@ -159,6 +177,14 @@ class System:
         for c in clone.components.values():
             c.source = os.path.relpath(c.path, path.parent)
         write_ssd(clone.to_ssd(ssv_prefix or path.stem), path)
+
+    def export_ssp(self, path: str | os.PathLike) -> None:
+        """Write a self-contained .ssp of the system as it stands (replacements and set values included):
+        the FMUs and one parameter set (.ssv) per unit with its effective values, referenced from the
+        .ssd's ParameterBindings."""
+        from pyorchestrate.ssp import write_ssp
+
+        write_ssp(self.to_ssd(), {n: c.path for n, c in self.components.items()}, path)
 
     def copy(self) -> System:
         """An independent copy (parameters, replacements); interfaces are shared read-only data."""
@@ -268,7 +294,7 @@ class System:
         changes then. Values from the system's parameter sets (.ssv bindings) were written for the old FMU:
         those the new FMU has are kept, the others are dropped and listed in `dropped_parameters[unit]`."""
         comp = self._component(unit)
-        new_path = Path(fmu_path).resolve()
+        new_path = resources.locate_fmu(fmu_path)
         new = read_interface(new_path)
         old: Interface | None = None
         if comp.path.is_file():
@@ -318,7 +344,8 @@ class System:
         comp.bindings = kept_bindings
         self.dropped_parameters[unit] = sorted(set(dropped))
         comp.path = new_path
-        comp.source = os.path.relpath(new_path, self.path.parent) if self.path else str(new_path)
+        base = self.ssd_file.parent if self.ssd_file else None
+        comp.source = os.path.relpath(new_path, base) if base else str(new_path)
         self._interfaces[unit] = new
 
     # ------------------------------------------------------------------------------- running

@@ -6,15 +6,30 @@ import argparse
 import time
 from pathlib import Path
 
+from pyorchestrate import resources
 from pyorchestrate.build.manifest import build_all
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("build", help="build the FMUs listed in the manifest from the Modelica sources")
     p.add_argument("names", nargs="*", help="only these FMUs (default: all)")
-    p.add_argument("--manifest", type=Path, default=Path("fmus/manifest.toml"), help="build manifest")
-    p.add_argument("--modelica", type=Path, default=Path("modelica"), help="folder with the .mo sources")
-    p.add_argument("--out", type=Path, default=Path("fmus"), help="where the .fmu files go")
+    p.add_argument(
+        "--manifest", type=Path, default=None, help="build manifest (default: the shipped fmus/manifest.toml)"
+    )
+    p.add_argument(
+        "--modelica",
+        type=Path,
+        default=None,
+        help="folder with the .mo sources (default: the shipped modelica/)",
+    )
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help=f"where the .fmu files go (default: ${resources.FMU_DIR_ENV}, else the checkout's fmus/, else the "
+        "installed package's fmus/ if writable, else ~/.cache/pyorchestrate/fmus); other commands find the "
+        f"FMUs there when ${resources.FMU_DIR_ENV} names the same folder",
+    )
     p.add_argument("--force", action="store_true", help="rebuild even if up to date")
     p.add_argument("-q", "--quiet", action="store_true")
     p.set_defaults(func=run)
@@ -22,7 +37,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
-    status = build_all(args.manifest, args.modelica, args.out, args.names or None, args.force, not args.quiet)
+    manifest = args.manifest or resources.manifest()
+    modelica = args.modelica or resources.shipped("modelica")
+    out = args.out or resources.fmu_dir()
+    status = build_all(manifest, modelica, out, args.names or None, args.force, not args.quiet)
     built = sum(v == "built" for v in status.values())
-    print(f"{built} built, {len(status) - built} up to date, {time.perf_counter() - t0:.1f} s")
+    print(f"{built} built, {len(status) - built} up to date, {time.perf_counter() - t0:.1f} s -> {out}")
     return 0

@@ -66,7 +66,9 @@ def compile_shared(srcdir: Path, sources: list[str], out_so: Path, cc: str = "gc
 ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 
 
-def model_guid(sources: list[frontend.SourceFile], model_name: str, ident: str, step: float, stop_time: float) -> str:
+def model_guid(
+    sources: list[frontend.SourceFile], model_name: str, ident: str, step: float, stop_time: float
+) -> str:
     """A GUID that is a function of what the FMU is built from: the Modelica sources, the model, the build
     settings and the converter (its Python files, C wrapper, pymoca/casadi versions). The same inputs give
     the same GUID, hence the same FMU file and the same evaluation-cache key."""

@@ -17,9 +17,10 @@ from typing import Any
 
 import numpy as np
 
+from pyorchestrate import resources
+from pyorchestrate.compat import trapezoid
 from pyorchestrate.errors import UserError
 
-FMU_DIR = Path(__file__).resolve().parents[2] / "fmus"
 G = 9.81
 #: communication step of the evaluator (the FMU's internal RK4 step is the parameter `internalStepSize`)
 COMM_STEP = 1e-3
@@ -52,9 +53,9 @@ OUTPUTS = (
 def fmu_path(amputation: str | None) -> Path:
     """The monolithic FMU for the normal runner (None) or the right below-knee amputee ("right")."""
     if amputation is None:
-        return FMU_DIR / "MonolithicNormal.fmu"
+        return resources.fmu("MonolithicNormal")
     if amputation == "right":
-        return FMU_DIR / "MonolithicAmputee.fmu"
+        return resources.fmu("MonolithicAmputee")
     raise UserError(
         f"gait: amputation: expected None or 'right' (the monolithic amputee), got {amputation!r}"
     )
@@ -247,7 +248,7 @@ def metrics(tr: Trajectory, stop_time: float, amputation: str | None = None) -> 
         # trapezoid of the sampled forces minus the weight, against the momentum change, per BW x duration
         tw, dur = t[whole], float(t[whole][-1] - t[whole][0])
         dp = float(tr["momentum[2]"][whole][-1] - tr["momentum[2]"][whole][0])
-        impulse_error = (float(np.trapezoid(fy[whole], tw)) - bw * dur - dp) / (bw * dur)
+        impulse_error = (float(trapezoid(fy[whole], tw)) - bw * dur - dp) / (bw * dur)
     # where in the reference cycle each foot lands, against the data's strike of that foot (right 0 %, left
     # 50 %), strikes after the first, wrapped to [-50, 50) % (as the co-simulation's StrideCounter reports)
     strike_phase = []

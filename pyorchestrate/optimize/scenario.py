@@ -273,8 +273,11 @@ class _Ctx:
 
 
 def load_scenario(path: str | Path) -> Scenario:
-    """Read and validate a scenario TOML file."""
-    path = Path(path)
+    """Read and validate a scenario TOML file (a shipped scenario's name, e.g. scenarios/sach.toml or sach,
+    resolves to the shipped file when no such local file exists)."""
+    from pyorchestrate.resources import find_scenario
+
+    path = find_scenario(path)
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:

@@ -18,10 +18,11 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike
 
+from pyorchestrate import resources
 from pyorchestrate.errors import UserError
 
-#: the repository's built Body FMU (defaults come from its modelDescription when a run lacks parameters)
-DEFAULT_BODY_FMU = Path(__file__).resolve().parents[2] / "fmus" / "Body.fmu"
+#: the project's built Body FMU (pyorchestrate.resources.fmu_dir(), read when this module is imported) (defaults come from its modelDescription when a run lacks parameters)
+DEFAULT_BODY_FMU = resources.fmu("Body")
 #: body parameters the drawing needs (FMI names, [1] = right, [2] = left)
 GEOMETRY_PARAMETERS: tuple[str, ...] = (
     "cHAT",

@@ -1,0 +1,3 @@
+within ProstheticRunning;
+package Body "The 9-DOF running body"
+end Body;

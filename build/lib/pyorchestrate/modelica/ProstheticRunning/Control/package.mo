@@ -1,0 +1,3 @@
+within ProstheticRunning;
+package Control "Joint controllers"
+end Control;

@@ -1,0 +1,3 @@
+within ProstheticRunning;
+package Examples "Small runnable examples"
+end Examples;

@@ -1,0 +1,3 @@
+within ProstheticRunning;
+package Prosthesis "Prosthetic ankle units"
+end Prosthesis;

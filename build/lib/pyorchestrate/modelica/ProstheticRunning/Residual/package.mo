@@ -1,0 +1,3 @@
+within ProstheticRunning;
+package Residual "Pelvis residual (assist) actuators"
+end Residual;

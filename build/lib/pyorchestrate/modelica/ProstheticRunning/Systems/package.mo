@@ -1,0 +1,3 @@
+within ProstheticRunning;
+package Systems "Monolithic models that instantiate the units"
+end Systems;

@@ -1,0 +1,3 @@
+within ProstheticRunning;
+package Utilities "Channel utilities"
+end Utilities;

@@ -1,0 +1,137 @@
+"""`pyorchestrate optimize` and `pyorchestrate sweep`: the command-line faces of optimize.run."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from pyorchestrate.errors import UserError
+
+
+def _int_at_least(minimum: int):  # noqa: ANN202 - argparse type factory
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+        if v < minimum:
+            raise argparse.ArgumentTypeError(f"expected an integer >= {minimum}, got {v}")
+        return v
+
+    return parse
+
+
+def _floats(text: str) -> list[float]:
+    try:
+        return [float(t) for t in text.split(",") if t.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
+
+
+def expand_params(text: str) -> list[str]:
+    """'sach.a,b,c' -> ['sach.a', 'sach.b', 'sach.c']: a bare name takes the previous name's unit."""
+    out: list[str] = []
+    unit = None
+    for item in (t.strip() for t in text.split(",")):
+        if not item:
+            continue
+        if "." in item.split("[")[0]:
+            unit = item.split(".", 1)[0]
+            out.append(item)
+        elif unit is None:
+            raise UserError(f"--params: {item!r} has no unit; write it as unit.parameter (e.g. sach.a)")
+        else:
+            out.append(f"{unit}.{item}")
+    return out
+
+
+def _add_run_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scenario", type=Path, help="scenario TOML file (see docs/optimize.md)")
+    p.add_argument("--out", type=Path, required=True, help="output folder")
+    p.add_argument(
+        "--workers",
+        type=_int_at_least(0),
+        default=None,
+        help="worker processes (0 = evaluate in this process); default: the scenario's",
+    )
+    p.add_argument(
+        "--dask",
+        metavar="ADDRESS",
+        default=None,
+        help="evaluate on a dask.distributed scheduler at ADDRESS ('local' starts a LocalCluster)",
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress bar and no per-generation lines")
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add `optimize` and `sweep` to the pyorchestrate CLI."""
+    p = subparsers.add_parser(
+        "optimize",
+        help="GA / pattern search over FMU parameters of a scenario",
+        description="Optimise the scenario's [variables] with its [algorithm] (ga | pattern | ga+pattern). "
+        "Writes checkpoint.pkl after every generation, log.csv, evaluations.jsonl, result.json and an "
+        "evaluation cache into --out. A killed run continues with --resume and ends where an unbroken "
+        "run would.",
+    )
+    _add_run_options(p)
+    p.add_argument("--seed", type=_int_at_least(0), default=None, help="random seed; default: the scenario's")
+    p.add_argument("--resume", action="store_true", help="continue the run whose checkpoint is in --out")
+    p.set_defaults(func=_optimize)
+
+    s = subparsers.add_parser(
+        "sweep",
+        help="scale-factor sweep of parameters (e.g. SACH stiffness x 0.8, 1.0, 1.2), summaries collected",
+        description="Run the scenario with PARAMS scaled by each factor (all together, or --each alone) "
+        "around a base (--base result.json of an optimisation, else [parameters] / variable starts). "
+        "Writes sweep.csv and sweep.json into --out.",
+    )
+    _add_run_options(s)
+    s.add_argument(
+        "--params",
+        type=str,
+        default=None,
+        help="comma-separated parameters, e.g. sach.acoef,bcoef,ccoef; default: the scenario's [sweep]",
+    )
+    s.add_argument("--factors", type=_floats, default=None, help="comma-separated factors, e.g. 0.8,1.0,1.2")
+    s.add_argument(
+        "--each", action="store_true", help="scale one parameter at a time instead of all together"
+    )
+    s.add_argument("--base", type=Path, default=None, help="result.json whose best parameters are the base")
+    s.set_defaults(func=_sweep)
+
+
+def _optimize(args: argparse.Namespace) -> int:
+    from pyorchestrate.optimize.run import optimize
+
+    optimize(
+        args.scenario,
+        args.out,
+        workers=args.workers,
+        seed=args.seed,
+        resume=args.resume,
+        dask=args.dask,
+        progress=not args.quiet,
+        echo=None if args.quiet else print,
+    )
+    return 0
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    from pyorchestrate.optimize.run import sweep
+
+    params = expand_params(args.params) if args.params else None
+    records = sweep(
+        args.scenario,
+        args.out,
+        parameters=params,
+        factors=args.factors,
+        mode="each" if args.each else None,
+        base=args.base,
+        workers=args.workers,
+        dask=args.dask,
+        echo=None if args.quiet else print,
+    )
+    failed = sum(r["status"] != "ok" for r in records)
+    if failed and not args.quiet:
+        print(f"{failed} of {len(records)} runs failed (objective set to the penalty)")
+    return 0

@@ -1,0 +1,101 @@
+"""The pymoo Problem of a scenario: a batch `_evaluate` that goes through the evaluation cache and an
+injected runner, and turns every failed evaluation (error, crash, timeout, NaN) into the scenario's penalty.
+
+The problem is a batch (not elementwise) pymoo `Problem` so that a whole generation reaches the runner at
+once and can be spread over its workers. The runner, the cache and the logging hook are excluded from
+pickling (`exclude_from_serialization`), so a checkpoint of the algorithm never holds worker processes,
+FMU handles or open files; re-`attach()` them after loading.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from pymoo.core.problem import Problem
+
+from pyorchestrate.optimize.cache import EvaluationCache, cache_key
+from pyorchestrate.optimize.runners import EvalResult, Runner
+from pyorchestrate.optimize.scenario import Scenario
+
+EvaluatedHook = Callable[[np.ndarray, list[EvalResult], list[float]], None]
+
+
+class OptimizationProblem(Problem):
+    """Single-objective problem over the scenario's variables; F = objective, or the penalty on failure."""
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        runner: Runner | None = None,
+        cache: EvaluationCache | None = None,
+        fingerprint: str = "",
+        on_evaluated: EvaluatedHook | None = None,
+    ) -> None:
+        super().__init__(
+            n_var=scenario.n_var,
+            n_obj=1,
+            xl=scenario.lower,
+            xu=scenario.upper,
+            exclude_from_serialization=["runner", "cache", "on_evaluated"],
+        )
+        self.scenario = scenario
+        self.penalty = float(scenario.penalty)
+        self.fingerprint = fingerprint
+        self.runner = runner
+        self.cache = cache
+        self.on_evaluated = on_evaluated
+        self.counts = {"evaluations": 0, "fresh": 0, "cached": 0, "failed": 0}
+        self.best: dict[str, Any] | None = None  # {"f", "x", "status", "info"} of the best evaluation so far
+
+    def attach(
+        self, runner: Runner, cache: EvaluationCache | None = None, on_evaluated: EvaluatedHook | None = None
+    ) -> OptimizationProblem:
+        """Connect the runner (and cache, hook) that evaluations go through; needed after unpickling."""
+        self.runner, self.cache, self.on_evaluated = runner, cache, on_evaluated
+        return self
+
+    def value(self, r: EvalResult) -> float:
+        """The objective value the algorithm sees: f for a good evaluation, else the penalty."""
+        return r.f if r.ok else self.penalty
+
+    def _evaluate(self, X: np.ndarray, out: dict[str, Any], *args: Any, **kwargs: Any) -> None:
+        results = self.evaluate_batch(X)
+        out["F"] = np.array([[self.value(r)] for r in results], dtype=np.float64)
+
+    def evaluate_batch(self, X: np.ndarray) -> list[EvalResult]:
+        """Evaluate rows of X: cache hits first, the rest (deduplicated) through the runner, in order."""
+        if self.runner is None:
+            raise RuntimeError("OptimizationProblem has no runner (unpickled?): call attach(runner) first")
+        X = np.atleast_2d(np.asarray(X, dtype=np.float64))
+        keys = [cache_key(x, self.fingerprint) for x in X]
+        results: list[EvalResult | None] = [None] * len(X)
+        todo: dict[str, list[int]] = {}
+        for i, k in enumerate(keys):
+            hit = self.cache.get(k) if self.cache is not None and k not in todo else None
+            if hit is not None:
+                results[i] = hit
+            else:
+                todo.setdefault(k, []).append(i)
+        if todo:
+            fresh = self.runner.map([X[idx[0]] for idx in todo.values()])
+            for idx, r in zip(todo.values(), fresh, strict=True):
+                for i in idx:
+                    results[i] = r
+            if self.cache is not None:
+                self.cache.put_many(
+                    [(k, X[idx[0]], r) for (k, idx), r in zip(todo.items(), fresh, strict=True)]
+                )
+        done = [r for r in results if r is not None]
+        values = [self.value(r) for r in done]
+        self.counts["evaluations"] += len(done)
+        self.counts["fresh"] += len(todo)
+        self.counts["cached"] += sum(r.cached for r in done)
+        self.counts["failed"] += sum(not r.ok for r in done)
+        for x, r, v in zip(X, done, values, strict=True):
+            if self.best is None or v < self.best["f"]:
+                self.best = {"f": v, "x": x.copy(), "status": r.status, "info": r.info}
+        if self.on_evaluated is not None:
+            self.on_evaluated(X, done, values)
+        return done

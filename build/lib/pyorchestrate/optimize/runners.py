@@ -1,0 +1,539 @@
+"""Runners: evaluate a batch of parameter vectors with a task spec, results always in input order.
+
+- `SerialRunner`: in this process (no protection against a crashing FMU; for debugging and tiny jobs).
+- `PoolRunner`: persistent worker processes (spawn by default). Each unpickles the task spec, calls
+  `setup()` once (loads its FMUs) and reuses it; recycled after `recycle_after` evaluations; an evaluation
+  running past `timeout` gets its worker killed; a worker that dies (segfault, `os._exit`) or hangs gives
+  that individual status "crash"/"timeout" (the problem turns it into the penalty) and is replaced.
+- `DaskRunner`: the same interface on `distributed` (a scheduler address, or a LocalCluster).
+
+Because the GA runs in the parent and a result depends only on x, any number of workers gives the same
+results as one: the order of completion never reaches the algorithm.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import logging
+import math
+import multiprocessing as mp
+import os
+import pickle
+import signal
+import time
+import traceback
+from collections import deque
+from dataclasses import dataclass, field
+from multiprocessing.connection import Connection, wait
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pyorchestrate.errors import UserError
+
+STATUSES = ("ok", "error", "crash", "timeout", "nonfinite")
+
+
+@dataclass
+class EvalResult:
+    """One evaluation: objective value (NaN when it failed), info/summary dict, status and duration."""
+
+    f: float
+    info: dict[str, Any] = field(default_factory=dict)
+    status: str = "ok"  # one of STATUSES
+    seconds: float = 0.0
+    cached: bool = False
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+
+def jsonable(obj: Any) -> Any:
+    """Turn an info dict into plain JSON types (numpy scalars/arrays, paths, tuples); others -> str."""
+    if isinstance(obj, dict):
+        return {str(k): jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return jsonable(obj.tolist())
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        return float(obj)
+    if obj is None or isinstance(obj, str):
+        return obj
+    if isinstance(obj, Path):
+        return str(obj)
+    return str(obj)
+
+
+def evaluate_one(task: Any, x: np.ndarray) -> EvalResult:
+    """Call the task on x; an exception or a non-finite value becomes a failed result, never a raise."""
+    t0 = time.perf_counter()
+    try:
+        f, info = task(x)
+        f = float(f)
+        status = "ok" if math.isfinite(f) else "nonfinite"
+        info = jsonable(dict(info or {}))
+    except Exception as exc:  # a failed simulation is a result, not a crash of the optimiser
+        f, status = math.nan, "error"
+        info = {"error": f"{type(exc).__name__}: {exc}".splitlines()[0]}
+    return EvalResult(f, info, status, time.perf_counter() - t0)
+
+
+def describe_exit(code: int | None) -> str:
+    """'signal SIGSEGV' / 'exit code 3' for a dead process's exitcode."""
+    if code is None:
+        return "still running"
+    if code < 0:
+        try:
+            return f"signal {signal.Signals(-code).name}"
+        except ValueError:
+            return f"signal {-code}"
+    return f"exit code {code}"
+
+
+class Runner:
+    """Base class: `map(X)` evaluates rows of X with the task, returning EvalResults in input order."""
+
+    def __init__(self, task: Any) -> None:
+        self.task = task
+        self.stats = {"evaluations": 0, "crash": 0, "timeout": 0, "error": 0, "workers_started": 0}
+
+    @property
+    def n_workers(self) -> int:
+        return 1
+
+    def map(self, X: np.ndarray | list[np.ndarray]) -> list[EvalResult]:
+        raise NotImplementedError
+
+    def close(self) -> None:
+        """Stop workers and release FMUs; the runner can be used again (workers restart)."""
+
+    def __enter__(self) -> Runner:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def _count(self, results: list[EvalResult]) -> None:
+        self.stats["evaluations"] += len(results)
+        for r in results:
+            if r.status in ("crash", "timeout", "error"):
+                self.stats[r.status] += 1
+
+
+class SerialRunner(Runner):
+    """Evaluates in this process; `setup()` once, `close()` + `setup()` again every `recycle_after` runs."""
+
+    def __init__(self, task: Any, recycle_after: int = 0) -> None:
+        super().__init__(task)
+        self.recycle_after = recycle_after
+        self._ready = False
+        self._n = 0
+
+    def map(self, X: np.ndarray | list[np.ndarray]) -> list[EvalResult]:
+        out = []
+        for x in X:
+            if not self._ready:
+                self.task.setup()
+                self._ready, self._n = True, 0
+                self.stats["workers_started"] += 1
+            out.append(evaluate_one(self.task, np.asarray(x, dtype=np.float64)))
+            self._n += 1
+            if self.recycle_after and self._n >= self.recycle_after:
+                self.close()
+        self._count(out)
+        return out
+
+    def close(self) -> None:
+        if self._ready:
+            getattr(self.task, "close", lambda: None)()
+            self._ready = False
+
+
+# ==================================================================================================
+# persistent process pool
+# ==================================================================================================
+
+
+def _die_with_parent() -> None:
+    """Linux: have the kernel SIGKILL this worker when its parent dies (e.g. the optimiser was killed)."""
+    with contextlib.suppress(Exception):
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG = 1
+
+
+def _pool_worker(conn: Connection, task_bytes: bytes) -> None:
+    """Worker process: unpickle the task, setup() once, then answer (index, x) requests until None."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+    _die_with_parent()
+    try:
+        task = pickle.loads(task_bytes)
+        task.setup()
+    except BaseException as exc:
+        conn.send(
+            (
+                "setup_error",
+                (type(exc).__name__, str(exc).splitlines()[0] if str(exc) else "", traceback.format_exc()),
+            )
+        )
+        return
+    conn.send(("ready", os.getpid()))
+    try:
+        while True:
+            try:
+                msg = conn.recv()
+            except EOFError:
+                break
+            if msg is None:
+                break
+            index, x = msg
+            r = evaluate_one(task, x)
+            conn.send(("result", (index, r.f, r.info, r.status, r.seconds)))
+    finally:
+        with contextlib.suppress(Exception):
+            getattr(task, "close", lambda: None)()
+
+
+class _Slot:
+    """Parent-side view of one worker process."""
+
+    def __init__(self, proc: Any, conn: Connection) -> None:
+        self.proc = proc
+        self.conn = conn
+        self.started = time.monotonic()
+        self.ready = False
+        self.job: int | None = None
+        self.job_t0 = 0.0
+        self.n_done = 0
+        self.pid: int | None = None
+
+
+class PoolRunner(Runner):
+    """Persistent worker processes that each set the task up once; crash/hang-tolerant, order-preserving.
+
+    workers: number of processes; timeout: seconds per evaluation (None = no limit); recycle_after:
+    restart a worker after that many evaluations (0 = never); start_method: "spawn" or "forkserver"
+    (not "fork": FMU libraries and threads in the parent do not survive a fork).
+    """
+
+    def __init__(
+        self,
+        task: Any,
+        workers: int = 2,
+        timeout: float | None = None,
+        recycle_after: int = 0,
+        start_method: str = "spawn",
+        setup_timeout: float = 600.0,
+        max_setup_failures: int = 3,
+    ) -> None:
+        super().__init__(task)
+        if workers < 1:
+            raise ValueError("PoolRunner needs at least one worker")
+        self.workers = workers
+        self.timeout = timeout
+        self.recycle_after = recycle_after
+        self.setup_timeout = setup_timeout
+        self.max_setup_failures = max_setup_failures
+        self._ctx = mp.get_context(start_method)
+        try:
+            self._task_bytes = pickle.dumps(task)
+        except Exception as exc:
+            raise TypeError(
+                f"the task spec {type(task).__name__} cannot be pickled for worker processes: {exc}"
+            ) from exc
+        self._slots: list[_Slot] = []
+        self._setup_failures = 0
+
+    @property
+    def n_workers(self) -> int:
+        return self.workers
+
+    def worker_pids(self) -> list[int | None]:
+        """Process ids of the current workers (None while a worker is still starting)."""
+        return [s.pid for s in self._slots]
+
+    # ----------------------------------------------------------------------------------------------
+    def _spawn(self) -> _Slot:
+        parent, child = self._ctx.Pipe(duplex=True)
+        proc = self._ctx.Process(target=_pool_worker, args=(child, self._task_bytes), daemon=True)
+        proc.start()
+        child.close()
+        self.stats["workers_started"] += 1
+        return _Slot(proc, parent)
+
+    def _kill(self, slot: _Slot) -> None:
+        with contextlib.suppress(Exception):
+            slot.proc.kill()
+        slot.proc.join(5)
+        with contextlib.suppress(Exception):
+            slot.conn.close()
+
+    def _retire(self, slot: _Slot) -> None:
+        """Ask a worker to stop (it closes its FMUs), kill it if it does not within 5 s."""
+        with contextlib.suppress(Exception):
+            slot.conn.send(None)
+        slot.proc.join(5)
+        if slot.proc.is_alive():
+            self._kill(slot)
+        with contextlib.suppress(Exception):
+            slot.conn.close()
+
+    def _setup_failed(self, why: str) -> None:
+        self._setup_failures += 1
+        if self._setup_failures >= self.max_setup_failures:
+            self.close()
+            raise RuntimeError(
+                f"worker failed to set up the task {self._setup_failures} times in a row: {why}"
+            )
+
+    def map(self, X: np.ndarray | list[np.ndarray]) -> list[EvalResult]:
+        X = [np.asarray(x, dtype=np.float64) for x in X]
+        n = len(X)
+        results: list[EvalResult | None] = [None] * n
+        queue = deque(range(n))
+        remaining = n
+        while len(self._slots) < self.workers:
+            self._slots.append(self._spawn())
+        while remaining:
+            for s in self._slots:  # hand out work to idle, ready workers
+                if s.ready and s.job is None and queue:
+                    i = queue.popleft()
+                    s.conn.send((i, X[i]))
+                    s.job, s.job_t0 = i, time.monotonic()
+            now = time.monotonic()
+            deadlines = [s.job_t0 + self.timeout for s in self._slots if s.job is not None and self.timeout]
+            deadlines += [s.started + self.setup_timeout for s in self._slots if not s.ready]
+            wait_s = max(0.0, min(deadlines) - now) if deadlines else None
+            wait([s.conn for s in self._slots] + [s.proc.sentinel for s in self._slots], wait_s)
+
+            for k, s in enumerate(list(self._slots)):
+                replace = False
+                try:
+                    while s.conn.poll():
+                        kind, payload = s.conn.recv()
+                        if kind == "ready":
+                            s.ready, s.pid, self._setup_failures = True, payload, 0
+                        elif kind == "result":
+                            i, f, info, status, secs = payload
+                            results[i] = EvalResult(f, info, status, secs)
+                            remaining -= 1
+                            s.job = None
+                            s.n_done += 1
+                        elif kind == "setup_error":
+                            typ, msg, tb = payload
+                            self.close()
+                            if typ == "UserError":
+                                raise UserError(msg)
+                            raise RuntimeError(f"task setup failed in a worker: {typ}: {msg}\n{tb}")
+                except (EOFError, OSError):
+                    pass  # the process died; its sentinel tells below
+                now = time.monotonic()
+                if s.proc.exitcode is not None or (not s.proc.is_alive()):
+                    s.proc.join(1)
+                    why = describe_exit(s.proc.exitcode)
+                    if s.job is not None:
+                        results[s.job] = EvalResult(
+                            math.nan, {"error": f"worker process died ({why})"}, "crash", now - s.job_t0
+                        )
+                        remaining -= 1
+                    elif not s.ready:
+                        self._setup_failed(f"worker died during setup ({why})")
+                    replace = True
+                    self._kill(s)
+                elif s.job is not None and self.timeout and now - s.job_t0 > self.timeout:
+                    self._kill(s)
+                    results[s.job] = EvalResult(
+                        math.nan,
+                        {"error": f"evaluation exceeded {self.timeout:g} s; worker killed"},
+                        "timeout",
+                        now - s.job_t0,
+                    )
+                    remaining -= 1
+                    replace = True
+                elif not s.ready and now - s.started > self.setup_timeout:
+                    self._kill(s)
+                    self._setup_failed(f"setup took longer than {self.setup_timeout:g} s")
+                    replace = True
+                elif s.job is None and self.recycle_after and s.n_done >= self.recycle_after:
+                    self._retire(s)
+                    replace = True
+                if replace:
+                    self._slots[k] = self._spawn()
+        out = [r for r in results if r is not None]
+        assert len(out) == n
+        self._count(out)
+        return out
+
+    def close(self) -> None:
+        slots, self._slots = self._slots, []
+        for s in slots:
+            with contextlib.suppress(Exception):
+                s.conn.send(None)
+        deadline = time.monotonic() + 5
+        for s in slots:
+            s.proc.join(max(0.0, deadline - time.monotonic()))
+            if s.proc.is_alive():
+                self._kill(s)
+            with contextlib.suppress(Exception):
+                s.conn.close()
+
+
+# ==================================================================================================
+# dask
+# ==================================================================================================
+
+_DASK_RUNNERS: dict[tuple[str, int], Runner] = {}  # in each dask worker: (token, thread) -> its runner
+
+
+def _dask_evaluate(
+    task_bytes: bytes, token: str, x: np.ndarray, timeout: float | None, recycle_after: int
+) -> tuple:
+    """Runs on a dask worker: each worker thread keeps a one-process PoolRunner (so a segfault or a hang
+    kills only that child, never the dask worker) and reuses it for every evaluation of this task."""
+    import threading
+
+    key = (token, threading.get_ident())
+    runner = _DASK_RUNNERS.get(key)
+    if runner is None:
+        task = pickle.loads(task_bytes)
+        runner = PoolRunner(task, 1, timeout, recycle_after)
+        _DASK_RUNNERS[key] = runner
+    try:
+        try:
+            r = runner.map([x])[0]
+        except AssertionError:  # daemonic dask worker (distributed.worker.daemon = True): no children
+            runner.close()
+            runner = _DASK_RUNNERS[key] = SerialRunner(runner.task, recycle_after)
+            r = runner.map([x])[0]
+    except Exception as exc:  # setup failed (missing FMU ...): the parent raises it for the user
+        _DASK_RUNNERS.pop(key, None)
+        return ("setup_error", str(exc), type(exc).__name__, traceback.format_exc())
+    return ("result", r.f, r.info, r.status, r.seconds)
+
+
+def _dask_cleanup(token: str) -> int:
+    """Runs on every dask worker at close(): stop this task's evaluation processes (frees their FMUs)."""
+    keys = [k for k in _DASK_RUNNERS if k[0] == token]
+    for k in keys:
+        with contextlib.suppress(Exception):
+            _DASK_RUNNERS.pop(k).close()
+    return len(keys)
+
+
+class DaskRunner(Runner):
+    """Evaluations on a dask.distributed cluster: `address` of a scheduler, or a LocalCluster of `workers`.
+
+    Each dask worker thread keeps one persistent evaluation process (a one-worker PoolRunner), so the task
+    is set up once per thread, a crash or hang is contained and timed out per evaluation as in
+    PoolRunner, and recycling works the same. Remote workers must allow child processes
+    (`distributed.worker.daemon: false`); daemonic ones fall back to evaluating in the worker itself.
+    A dask worker lost while evaluating (e.g. out of memory) gives status "crash".
+    """
+
+    def __init__(
+        self,
+        task: Any,
+        address: str | None = None,
+        workers: int = 2,
+        timeout: float | None = None,
+        recycle_after: int = 0,
+    ) -> None:
+        super().__init__(task)
+        self.address = address
+        self.workers = workers
+        self.timeout = timeout
+        self.recycle_after = recycle_after
+        self._task_bytes = pickle.dumps(task)
+        self._token = os.urandom(8).hex()
+        self._client: Any = None
+        self._cluster: Any = None
+
+    def _start(self) -> None:
+        import dask
+        from distributed import Client, LocalCluster
+
+        if self.address:
+            try:
+                self._client = Client(self.address, timeout=30)
+            except OSError as exc:
+                raise UserError(f"--dask {self.address}: cannot connect to the scheduler ({exc})") from None
+        else:
+            with dask.config.set({"distributed.worker.daemon": False}):
+                self._cluster = LocalCluster(
+                    n_workers=self.workers,
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=None,
+                    silence_logs=logging.CRITICAL,  # failures are reported per evaluation, not as log noise
+                )
+            self._client = Client(self._cluster)
+
+    @property
+    def n_workers(self) -> int:
+        if self._client is None:
+            return self.workers
+        return max(1, sum(w["nthreads"] for w in self._client.scheduler_info()["workers"].values()))
+
+    def map(self, X: np.ndarray | list[np.ndarray]) -> list[EvalResult]:
+        if self._client is None:
+            self._start()
+        X = [np.asarray(x, dtype=np.float64) for x in X]
+        futures = [
+            self._client.submit(
+                _dask_evaluate, self._task_bytes, self._token, x, self.timeout, self.recycle_after, pure=False
+            )
+            for x in X
+        ]
+        out: list[EvalResult] = []
+        for fut in futures:  # gathered in input order
+            try:
+                kind, *rest = fut.result()
+            except Exception as exc:  # KilledWorker: the dask worker itself died running it
+                out.append(
+                    EvalResult(math.nan, {"error": f"{type(exc).__name__}: {exc}".splitlines()[0]}, "crash")
+                )
+                continue
+            if kind == "setup_error":
+                msg, typ, tb = rest
+                for f in futures:
+                    f.cancel()
+                if typ == "UserError":
+                    raise UserError(msg)
+                raise RuntimeError(f"task setup failed on a dask worker: {typ}: {msg}\n{tb}")
+            f, info, status, secs = rest
+            out.append(EvalResult(f, info, status, secs))
+        self._count(out)
+        return out
+
+    def close(self) -> None:
+        if self._client is not None:
+            with contextlib.suppress(Exception):
+                self._client.run(_dask_cleanup, self._token)
+            with contextlib.suppress(Exception):
+                self._client.close()
+        if self._cluster is not None:
+            with contextlib.suppress(Exception):
+                self._cluster.close()
+        self._client = self._cluster = None
+
+
+def make_runner(
+    task: Any,
+    workers: int,
+    timeout: float | None = None,
+    recycle_after: int = 0,
+    dask_address: str | None = None,
+) -> Runner:
+    """workers = 0: in-process SerialRunner; >= 1: PoolRunner; dask_address ("local" = LocalCluster)."""
+    if dask_address:
+        address = None if dask_address == "local" else dask_address
+        return DaskRunner(task, address, max(1, workers), timeout, recycle_after)
+    if workers == 0:
+        return SerialRunner(task, recycle_after)
+    return PoolRunner(task, workers, timeout, recycle_after)

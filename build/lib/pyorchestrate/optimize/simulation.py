@@ -1,0 +1,175 @@
+"""Task specs over the co-simulation master: the seam between the optimiser and the FMU systems.
+
+`SimulationTask` loads the scenario's SSP system in each worker once (`setup()` extracts and instantiates
+the FMUs through `pyorchestrate.master.Simulation`), runs it for every parameter vector (the master resets
+the FMUs between runs) and turns the run's summary into an objective value with `score(summary)`.
+A study objective is a subclass with a `score()`; `SummaryObjective` ("summary") is the generic one:
+
+    [objective]
+    name = "summary"
+    weights = { eq4_integral_rad2s = 1.0, time_lost_s = 1.0, residual_rms_N = 1.0e-4 }
+    options = { metrics = { max_hat_deg = 60.0 }, replace = { sach = "../fmus/LinearSpring.fmu" } }
+
+F = sum of weight x summary value; dotted keys reach into nested values (`tracking_rms_deg.overall`);
+`time_lost_s` is the simulated time a fall cut off (0 for a full run). A run that fails (FMI error, the
+body blew up) is an evaluation error and gets the scenario's penalty.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from typing import Any
+
+from pyorchestrate.errors import UserError
+from pyorchestrate.optimize.objectives import ScenarioTask, file_sha256, register_objective
+from pyorchestrate.optimize.scenario import Scenario
+
+_DROP = ("parameters", "fmus", "fmi_warnings")  # large or redundant with x / the fingerprint
+
+
+class SimulationFailed(RuntimeError):
+    """The co-simulation stopped with an error (status 'failed'); the evaluation gets the penalty."""
+
+
+def lookup(summary: dict[str, Any], key: str) -> Any:
+    """summary['a']['b'] for key 'a.b' (a top-level key containing dots wins)."""
+    if key in summary:
+        return summary[key]
+    value: Any = summary
+    for part in key.split("."):
+        if not isinstance(value, dict) or part not in value:
+            raise KeyError(key)
+        value = value[part]
+    return value
+
+
+class SimulationTask(ScenarioTask):
+    """Runs the scenario's system (stop_time, step_size) with the parameter overrides of x.
+
+    Options: `metrics` (passed to the master's default observers, e.g. fall-detection thresholds) and
+    `replace` ({unit = "path/to/other.fmu"}, swapped after an interface check). Subclasses implement
+    `score(summary) -> float`; the info dict of each evaluation is the run's summary (minus bulky keys).
+    """
+
+    transient = ("sim",)
+    OPTIONS = frozenset({"metrics", "replace"})
+    USES: frozenset[str] = frozenset()  # which of subject / speed / reference a subclass interprets
+
+    def __init__(self, scenario: Scenario) -> None:
+        super().__init__(scenario)
+        where = scenario.path or "<scenario>"
+        if scenario.system is None:
+            raise UserError(f"{where}: system: objective {scenario.objective!r} needs a system (.ssd file)")
+        for field in ("subject", "speed", "reference"):
+            if getattr(scenario, field) is not None and field not in self.USES:
+                raise UserError(
+                    f"{where}: {field}: objective {scenario.objective!r} does not use it (the system's "
+                    f"parameter sets define subject and reference); remove it"
+                )
+        for k in scenario.options:
+            if k not in self.OPTIONS:
+                raise UserError(
+                    f"{where}: objective.options.{k}: unknown option for objective "
+                    f"{scenario.objective!r} (expected one of: {', '.join(sorted(self.OPTIONS))})"
+                )
+        metrics = scenario.options.get("metrics", {})
+        replace = scenario.options.get("replace", {})
+        if not isinstance(metrics, dict) or not isinstance(replace, dict):
+            raise UserError(f"{where}: objective.options: 'metrics' and 'replace' must be tables")
+        self.metrics = dict(metrics)
+        self.replace = {unit: str(scenario.resolve(p)) for unit, p in replace.items()}
+        self._check_names()
+
+    def load_system(self) -> Any:
+        """The SSP system with the `replace` swaps applied (parses files only; no FMU is instantiated)."""
+        from pyorchestrate.system import System
+
+        system = System.load(self.scenario.system)
+        for unit, path in self.replace.items():
+            system.replace(unit, path)
+        return system
+
+    def _check_names(self) -> None:
+        """Every optimised, tied and fixed name must be a parameter of the system: fail now, not per run."""
+        where = self.scenario.path or "<scenario>"
+        system = self.load_system()
+        x = [v.start if v.start is not None else v.lower for v in self.scenario.variables]
+        for name, value in self.scenario.overrides(x).items():
+            try:
+                system.set(name, value)
+            except UserError as exc:
+                raise UserError(f"{where}: {name}: {exc}") from None
+
+    def setup(self) -> None:
+        from pyorchestrate.master import Simulation
+
+        self.sim = Simulation(self.load_system(), self.scenario.parameters, record=[], metrics=self.metrics)
+        self.sim.slaves()  # extract and instantiate the FMUs now, once per worker
+
+    def close(self) -> None:
+        if self.sim is not None:
+            self.sim.close()
+            self.sim = None
+
+    def run(self, overrides: dict[str, float]) -> tuple[float, dict[str, Any]]:
+        if self.sim is None:
+            self.setup()
+        stop = self.scenario.stop_time
+        summary = self.sim.run(stop, self.scenario.step_size, overrides=overrides).summary
+        if summary.get("status") == "failed":
+            raise SimulationFailed(summary.get("error") or "simulation failed")
+        info = {k: v for k, v in summary.items() if k not in _DROP}
+        info["time_lost_s"] = (
+            max(0.0, stop - float(summary.get("end_time") or 0.0)) if summary.get("fell") else 0.0
+        )
+        return float(self.score(info)), info
+
+    def score(self, summary: dict[str, Any]) -> float:
+        """The objective value of one run's summary (lower is better)."""
+        raise NotImplementedError(f"{type(self).__name__}.score")
+
+    def fingerprint(self) -> str:
+        """Scenario hash + the system file + every unit's effective parameters + every FMU's sha256."""
+        system = self.load_system()
+        h = hashlib.sha256(super().fingerprint().encode())
+        h.update(file_sha256(system.path).encode())
+        for name, comp in sorted(system.components.items()):
+            h.update(name.encode())
+            h.update(json.dumps(comp.parameters, sort_keys=True).encode())
+            h.update(file_sha256(comp.path).encode())
+        return h.hexdigest()
+
+
+class SummaryObjective(SimulationTask):
+    """F = sum(weight[k] * summary[k]) over the scenario's `[objective] weights` (dotted summary keys)."""
+
+    def __init__(self, scenario: Scenario) -> None:
+        super().__init__(scenario)
+        if not scenario.weights:
+            raise UserError(
+                f"{scenario.path or '<scenario>'}: objective.weights: objective 'summary' needs "
+                f"weights on summary values, e.g. {{ eq4_integral_rad2s = 1.0, time_lost_s = 1.0 }}"
+            )
+
+    def score(self, summary: dict[str, Any]) -> float:
+        total = 0.0
+        for key, weight in self.scenario.weights.items():
+            try:
+                value = lookup(summary, key)
+            except KeyError:
+                raise KeyError(
+                    f"the run summary has no {key!r} (available: {', '.join(sorted(summary))})"
+                ) from None
+            if isinstance(value, bool):
+                value = float(value)
+            if not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ValueError(f"summary value {key!r} is {value!r}, not a finite number")
+            total += weight * value
+        return total
+
+
+register_objective(
+    "summary", SummaryObjective, "co-simulation of the system; F = weighted sum of summary values"
+)

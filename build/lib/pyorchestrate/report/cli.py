@@ -1,0 +1,64 @@
+"""CLI commands `pyorchestrate report` (figures + HTML page of a result directory) and `pyorchestrate
+sensitivity-figure` (Fig. 9 from several result directories)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from pyorchestrate.errors import UserError
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    """Regenerate result_dir/figures/ and write the run's HTML report."""
+    from pyorchestrate.report.figures import read_index
+    from pyorchestrate.report.html import run_report
+
+    out = run_report(args.result_dir, args.out, gif=not args.no_gif)
+    for entry in read_index(args.result_dir):
+        state = "written" if entry["written"] else entry["note"]
+        print(f"  {entry['file']:<22} {state}")
+    print(f"report: {out}")
+    return 0
+
+
+def _run_pair(text: str) -> tuple[str, Path]:
+    label, sep, path = text.partition("=")
+    if not sep or not label or not path:
+        raise UserError(f"--run {text!r}: expected LABEL=RESULT_DIR (e.g. --run '-20 %=results/k0.8')")
+    return label, Path(path)
+
+
+def cmd_sensitivity(args: argparse.Namespace) -> int:
+    """Fig. 9 from labelled result directories."""
+    from pyorchestrate.report.figures import sensitivity_figure
+
+    runs = dict(_run_pair(r) for r in args.run)
+    print(sensitivity_figure(runs, args.out))
+    return 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add `report` and `sensitivity-figure` to the pyorchestrate CLI."""
+    p = sub.add_parser(
+        "report",
+        help="figures and a self-contained HTML report of a result directory",
+        description="Write RESULT_DIR/figures/*.png, the stick-figure GIF, figures/index.json and "
+        "RESULT_DIR/report.html (or --out) from result.csv and summary.json.",
+    )
+    p.add_argument("result_dir", type=Path, help="a directory written by `pyorchestrate run`")
+    p.add_argument("--out", type=Path, default=None, help="HTML file (default RESULT_DIR/report.html)")
+    p.add_argument(
+        "--no-gif", action="store_true", help="skip the animated stick figure (the slowest figure)"
+    )
+    p.set_defaults(func=cmd_report)
+
+    s = sub.add_parser(
+        "sensitivity-figure",
+        help="prosthetic ankle angle of several runs against the normal reference (Fig. 9)",
+        description="Fold the prosthetic ankle angle of each run over its strides and plot the stride means "
+        "against the reference ± 1 SD.",
+    )
+    s.add_argument("--run", action="append", required=True, metavar="LABEL=DIR", help="one run (repeatable)")
+    s.add_argument("--out", type=Path, required=True, help="PNG file to write")
+    s.set_defaults(func=cmd_sensitivity)

@@ -1,0 +1,132 @@
+"""Where the shipped files are: the one place that locates modelica/, systems/, scenarios/, the build
+manifest, the reference results and the built FMUs, in a checkout or in an installed package.
+
+* In a checkout (the package folder sits next to pyproject.toml and fmus/manifest.toml) everything is the
+  checkout's own top-level folder, and FMUs are built into `<checkout>/fmus`.
+* Installed (`pip install .` or a wheel), the same folders ship as package data under
+  `site-packages/pyorchestrate/{modelica,systems,scenarios,fmus}` (pyproject.toml maps the top-level
+  folders there). FMUs are built into that `fmus/` folder when it is writable, else into the user cache
+  `$XDG_CACHE_HOME/pyorchestrate/fmus` (`~/.cache/...`).
+* `PYORCHESTRATE_FMU_DIR` (or `pyorchestrate build --out DIR`) names another folder for the FMUs.
+
+An .ssd that points at `../fmus/X.fmu` (the shipped systems do) resolves to `fmu_dir()/X.fmu`, and a
+system or scenario named as in the checkout (`systems/normal.ssd`, `normal`, `scenarios/sach.toml`) that
+does not exist as a local file resolves to the shipped one.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+PACKAGE = Path(__file__).resolve().parent
+KINDS = ("modelica", "systems", "scenarios", "fmus")
+FMU_DIR_ENV = "PYORCHESTRATE_FMU_DIR"
+SUFFIX = {"systems": ".ssd", "scenarios": ".toml"}
+
+
+def checkout_root() -> Path | None:
+    """The source checkout this package runs from, or None when it is installed."""
+    root = PACKAGE.parent
+    if (root / "pyproject.toml").is_file() and (root / "fmus" / "manifest.toml").is_file():
+        return root
+    return None
+
+
+def shipped(kind: str) -> Path:
+    """The folder of one kind of shipped file: 'modelica', 'systems', 'scenarios' or 'fmus'."""
+    if kind not in KINDS:
+        raise ValueError(f"unknown resource kind {kind!r}; expected one of {KINDS}")
+    root = checkout_root()
+    return (root if root is not None else PACKAGE) / kind
+
+
+def manifest() -> Path:
+    """The build manifest (fmus/manifest.toml)."""
+    return shipped("fmus") / "manifest.toml"
+
+
+def reference_dir() -> Path:
+    """Reference results of each FMU (fmus/reference/*.csv)."""
+    return shipped("fmus") / "reference"
+
+
+def user_cache() -> Path:
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "pyorchestrate" / "fmus"
+
+
+def _writable(folder: Path) -> bool:
+    probe = folder if folder.exists() else folder.parent
+    return os.access(probe, os.W_OK | os.X_OK)
+
+
+def fmu_dir() -> Path:
+    """Where FMUs are built and looked up: $PYORCHESTRATE_FMU_DIR, else the checkout's fmus/, else the
+    installed package's fmus/ if writable, else the user cache."""
+    env = os.environ.get(FMU_DIR_ENV)
+    if env:
+        return Path(env).expanduser().resolve()
+    pkg = shipped("fmus")
+    if checkout_root() is not None or _writable(pkg):
+        return pkg
+    return user_cache()
+
+
+def fmu(name: str) -> Path:
+    """A project FMU by manifest name (Body, SACHSpring, ...)."""
+    return fmu_dir() / f"{name}.fmu"
+
+
+def locate_fmu(path: str | os.PathLike) -> Path:
+    """An FMU path as given (absolute after resolving) when the file exists; a path `.../fmus/X.fmu` that
+    does not exist is the project FMU `fmu_dir()/X.fmu` (wherever the FMUs were built)."""
+    path = Path(path).expanduser().resolve()
+    if path.is_file():
+        return path
+    if path.parent.name == "fmus" and path.suffix == ".fmu":
+        return fmu_dir() / path.name
+    return path
+
+
+def resolve_fmu_source(ssd_dir: str | os.PathLike, source: str) -> Path:
+    """The FMU an .ssd component's `source` (relative to the .ssd's folder) means; see locate_fmu."""
+    return locate_fmu(Path(ssd_dir) / source)
+
+
+def find(kind: str, name: str | os.PathLike) -> Path:
+    """A user-given system/scenario path: the local file when it exists, else the shipped file of that name
+    (`systems/normal.ssd`, `normal.ssd` and `normal` all name the shipped normal system); unchanged when
+    neither exists, so the caller's 'not found' names what the user typed."""
+    path = Path(name)
+    if path.exists() or path.is_absolute():
+        return path
+    parts = path.parts
+    if len(parts) == 2 and parts[0] == kind:
+        parts = parts[1:]
+    if len(parts) != 1:
+        return path
+    stem = parts[0]
+    for cand in (stem, stem + SUFFIX.get(kind, "")):
+        shipped_path = shipped(kind) / cand
+        if shipped_path.is_file():
+            return shipped_path
+    return path
+
+
+def find_system(name: str | os.PathLike) -> Path:
+    return find("systems", name)
+
+
+def find_scenario(name: str | os.PathLike) -> Path:
+    return find("scenarios", name)
+
+
+def ensure_fmus(names: list[str] | None = None, verbose: bool = False) -> Path:
+    """Build the manifest's FMUs into fmu_dir() if they are missing or stale (incremental; nothing to do
+    when up to date). Returns the FMU folder."""
+    from pyorchestrate.build.manifest import build_all
+
+    out = fmu_dir()
+    build_all(manifest(), shipped("modelica"), out, names, verbose=verbose)
+    return out

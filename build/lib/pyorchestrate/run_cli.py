@@ -1,0 +1,309 @@
+"""`pyorchestrate run`: co-simulate an SSP system and write DIR/result.csv, DIR/summary.json (and figures).
+
+    pyorchestrate run systems/amputee_right.ssd --stop 5 --step 1e-3 \\
+        --replace sach=fmus/LinearSpring.fmu --set sach.stiffness=300 --out results/linear
+
+Everything the user gives is checked before the run starts (one-line error, exit 2). Results are written
+into a temporary directory next to DIR and renamed into place, so DIR is either the old complete result or
+the new one, never a mixture; an existing DIR is only replaced with --force.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import math
+import os
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+from pyorchestrate.errors import UserError
+from pyorchestrate.provenance import versions
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "run",
+        help="co-simulate an SSP system (.ssd) and write result.csv + summary.json",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument(
+        "system",
+        help="SSP system: an .ssd file, an .ssp archive, or a shipped system's name (systems/normal.ssd, normal)",
+    )
+    p.add_argument("--stop", type=float, default=None, help="stop time [s] (default: the .ssd's, else 5)")
+    p.add_argument("--step", type=float, default=1e-3, help="macro (communication) step [s] (default 1e-3)")
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="UNIT.VAR=VALUE",
+        help="set a parameter or start value, e.g. controller.K[1]=300 (repeatable)",
+    )
+    p.add_argument(
+        "--replace",
+        action="append",
+        default=[],
+        metavar="UNIT=FMU",
+        help="swap a unit's FMU, e.g. sach=fmus/LinearSpring.fmu (interface checked; repeatable)",
+    )
+    p.add_argument(
+        "--input",
+        action="append",
+        default=[],
+        metavar="CSV",
+        help="time series driving inputs: a 'time' column and one column per unit.variable (linear "
+        "interpolation, last value held); a driven input is disconnected from its SSP connection (repeatable)",
+    )
+    p.add_argument("--algorithm", choices=("gauss-seidel", "jacobi"), default="gauss-seidel")
+    p.add_argument(
+        "--no-input-derivatives",
+        action="store_true",
+        help="hold inputs constant over a step instead of interpolating them with the sources' output derivatives",
+    )
+    p.add_argument(
+        "--record-interval", type=float, default=2e-3, help="result.csv sample interval [s] (default 2e-3)"
+    )
+    p.add_argument(
+        "--record",
+        nargs="+",
+        default=None,
+        metavar="UNIT.VAR",
+        help="variables to record (default: all outputs)",
+    )
+    p.add_argument("--out", required=True, help="result directory (must not exist unless --force)")
+    p.add_argument("--force", action="store_true", help="replace an existing --out directory (atomically)")
+    p.add_argument("--no-figures", action="store_true", help="skip the figures hook")
+    p.set_defaults(func=run)
+    e = sub.add_parser(
+        "export",
+        help="write a self-contained SSP archive (.ssp): the system, its FMUs and parameter sets (.ssv)",
+        description="Pack an SSP system with its FMUs and every parameter value (as .ssv parameter sets "
+        "referenced from the ParameterBindings) into one .ssp that other SSP tools open.",
+    )
+    e.add_argument("system", help="an .ssd, an .ssp or a shipped system's name")
+    e.add_argument("--out", required=True, help="the .ssp file to write")
+    e.add_argument("--set", action="append", default=[], metavar="UNIT.VAR=VALUE", help="as for run")
+    e.add_argument("--replace", action="append", default=[], metavar="UNIT=FMU", help="as for run")
+    e.add_argument("--force", action="store_true", help="replace an existing --out file")
+    e.set_defaults(func=export)
+
+
+def export(args: argparse.Namespace) -> int:
+    from pyorchestrate.system import System
+
+    out = Path(args.out)
+    if out.suffix.lower() != ".ssp":
+        raise UserError(f"--out {out}: expected a file name ending in .ssp")
+    if out.exists() and not args.force:
+        raise UserError(f"--out {out}: already exists; choose another file or pass --force")
+    system = System.load(args.system)
+    for unit, path in _pairs(args.replace, "--replace", "UNIT=path/to/unit.fmu"):
+        system.replace(unit, path)
+    for name, value in _pairs(args.set, "--set", "unit.variable=value, e.g. controller.K[1]=300"):
+        system.set(name, value)
+    system.check()
+    system.export_ssp(out)
+    n = sum(len(c.parameters) for c in system.components.values())
+    print(f"{out}: {len(system.components)} FMUs, {n} parameter values, {out.stat().st_size / 1e6:.1f} MB")
+    return 0
+
+
+def _pairs(items: list[str], what: str, example: str) -> list[tuple[str, str]]:
+    out = []
+    for item in items:
+        key, eq, value = item.partition("=")
+        if not eq or not key.strip() or not value.strip():
+            raise UserError(f"{what} '{item}': expected {example}")
+        out.append((key.strip(), value.strip()))
+    return out
+
+
+def _finite(x):
+    """JSON-safe copy: non-finite floats become None (JSON has no NaN)."""
+    if isinstance(x, float):
+        return x if math.isfinite(x) else None
+    if isinstance(x, dict):
+        return {str(k): _finite(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_finite(v) for v in x]
+    if hasattr(x, "item"):  # numpy scalars
+        return _finite(x.item())
+    return x
+
+
+def _figures_hook():
+    """pyorchestrate.report.figures.run_figures if that module exists, else None."""
+    try:
+        from pyorchestrate.report.figures import run_figures
+    except ModuleNotFoundError as exc:
+        if exc.name in ("pyorchestrate.report", "pyorchestrate.report.figures"):
+            return None
+        raise
+    return run_figures
+
+
+def prepare(args: argparse.Namespace):
+    """Load and check everything the user gave (no simulation yet): returns (Simulation, stop, out)."""
+    from pyorchestrate.master import Simulation, step_count
+    from pyorchestrate.system import System
+
+    if not (math.isfinite(args.step) and args.step > 0):
+        raise UserError(f"--step {args.step}: expected a finite number > 0 (seconds)")
+    if args.record_interval is not None and not (
+        math.isfinite(args.record_interval) and args.record_interval > 0
+    ):
+        raise UserError(f"--record-interval {args.record_interval}: expected a finite number > 0 (seconds)")
+    out = Path(args.out)
+    if out.exists() and not args.force:
+        raise UserError(
+            f"--out {out}: already exists; choose another directory or pass --force to replace it"
+        )
+    if out.exists() and not out.is_dir():
+        raise UserError(f"--out {out}: exists and is not a directory")
+    system = System.load(args.system)
+    for unit, path in _pairs(args.replace, "--replace", "UNIT=path/to/unit.fmu"):
+        system.replace(unit, path)
+        if system.dropped_parameters.get(unit):
+            print(
+                f"note: {unit}: the system's values for {', '.join(system.dropped_parameters[unit])} belong to the "
+                f"replaced FMU and are not used by {Path(path).name}",
+                file=sys.stderr,
+            )
+    for name, value in _pairs(args.set, "--set", "unit.variable=value, e.g. controller.K[1]=300"):
+        system.set(name, value)
+    system.check()
+    stop = args.stop if args.stop is not None else (system.stop_time or 5.0)
+    step_count(system.start_time, stop, args.step)  # validates stop/step
+    record = args.record
+    if record is not None:
+        for name in record:
+            unit, _, var = name.partition(".")
+            if unit not in system.components or var not in system.interface(unit).variables:
+                raise UserError(f"--record {name}: no such unit.variable in {args.system}")
+    from pyorchestrate.manipulators import TimeSeriesInput
+
+    inputs = [TimeSeriesInput.from_csv(path) for path in args.input]
+    for ts in inputs:
+        for target in ts.targets:
+            unit, _, var = target.partition(".")
+            v = system.interface(unit).variables.get(var) if unit in system.components else None
+            if v is None or v.causality not in ("input", "parameter"):
+                raise UserError(
+                    f"{ts.source}: column '{target}' is not an input (unit.variable) of {args.system}"
+                )
+    sim = Simulation(
+        system,
+        algorithm=args.algorithm,
+        record=record,
+        record_interval=args.record_interval,
+        input_derivatives=not args.no_input_derivatives,
+    )
+    sim.cli_inputs = inputs
+    return sim, stop, out
+
+
+def write_run_dir(
+    result, out: Path, *, figures: bool = True, gif: bool = True, extra: dict | None = None
+) -> dict:
+    """result.csv, summary.json and (unless figures=False) the figures of one run into `out`, written in
+    a temporary folder next to it and moved into place (an existing `out` is replaced only after the new
+    one is complete). Returns the summary as written."""
+    out = Path(out)
+    parent = out.resolve().parent
+    parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=parent))
+    try:
+        result.to_csv(tmp / "result.csv")
+        summary = dict(result.summary)
+        summary.update(extra or {})
+        summary["created"] = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
+        summary["versions"] = versions()
+        summary["figures"] = None
+
+        def write_summary() -> None:
+            with open(tmp / "summary.json", "w") as fh:
+                json.dump(_finite(summary), fh, indent=2)
+                fh.write("\n")
+
+        write_summary()  # the figures hook sees result.csv and summary.json
+        hook = _figures_hook() if figures else None
+        if hook is not None:
+            try:
+                hook(tmp) if gif else hook(tmp, gif=False)
+                figs = [p for p in tmp.rglob("*") if p.suffix in (".png", ".svg", ".gif", ".html")]
+                summary["figures"] = sorted(str(p.relative_to(tmp)) for p in figs)
+            except Exception as exc:  # figures never cost the run its results
+                summary["figures"] = f"failed: {type(exc).__name__}: {exc}"
+                print(f"warning: figures failed: {exc}", file=sys.stderr)
+            write_summary()
+        _move_into_place(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return summary
+
+
+def run(args: argparse.Namespace) -> int:
+    sim, stop, out = prepare(args)
+    with sim:
+        result = sim.run(stop, args.step, manipulators=sim.cli_inputs)
+    extra = {
+        "command": ["pyorchestrate", "run", *sys.argv[2:]] if sys.argv[1:2] == ["run"] else None,
+        "inputs": [str(Path(p).resolve()) for p in args.input],
+    }
+    summary = write_run_dir(result, out, figures=not args.no_figures, extra=extra)
+    _print_summary(summary, out)
+    if summary.get("gait_lost"):
+        print(
+            f"warning: the legs left the gait (tracking RMS {summary['tracking_rms_deg']['overall']:.1f} deg); "
+            "the metrics describe a broken gait",
+            file=sys.stderr,
+        )
+    if summary["status"] == "failed":
+        print(f"error: run failed: {summary['error']}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _move_into_place(tmp: Path, out: Path) -> None:
+    """Rename tmp to out; an existing out is first renamed aside and removed only after the swap."""
+    if not out.exists():
+        os.replace(tmp, out)
+        return
+    old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.resolve().parent))
+    os.rmdir(old)
+    os.replace(out, old)
+    try:
+        os.replace(tmp, out)
+    except BaseException:
+        os.replace(old, out)  # put the previous result back
+        raise
+    shutil.rmtree(old, ignore_errors=True)
+
+
+def _fmt(x, spec: str = ".3g") -> str:
+    return "n/a" if x is None else format(x, spec)
+
+
+def _print_summary(s: dict, out: Path) -> None:
+    track = s.get("tracking_rms_deg") or {}
+    lines = [
+        f"{s['system']}: {s['status']} at t={s['end_time']:.3f} s"
+        + (f" (fell: {s['fall_reason']})" if s.get("fell") else ""),
+        f"  strides {_fmt(s.get('strides'), 'd') if s.get('strides') is not None else 'n/a'}, "
+        f"tracking RMS {_fmt(track.get('overall'))} deg"
+        + (
+            f", prosthetic ankle RMS {_fmt(s.get('ankle_rms_deg'))} deg"
+            if s.get("ankle_rms_deg") is not None
+            else ""
+        ),
+        f"  residual peak {_fmt(s.get('residual_peak_N'))} N ({_fmt(100 * s['residual_peak_bw'] if s.get('residual_peak_bw') is not None else None)} % BW), "
+        f"RMS {_fmt(s.get('residual_rms_N'))} N; vGRF peak {_fmt(s.get('grf_peak_bw'))} BW",
+        f"  wall {s['wall_time_s']:.2f} s, {_fmt(s.get('realtime_factor'))}x real time -> {out}/",
+    ]
+    print("\n".join(lines))

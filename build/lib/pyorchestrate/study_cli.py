@@ -1,0 +1,61 @@
+"""`pyorchestrate demo` and `pyorchestrate reproduce`: the main job and the whole study (pyorchestrate.study)."""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import os
+from pathlib import Path
+
+from pyorchestrate.errors import UserError
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("demo", help="run the normal runner and the right-leg amputee; print their summaries")
+    p.add_argument(
+        "--out", type=Path, default=Path("results/demo"), help="output folder (each run replaced whole)"
+    )
+    p.add_argument("--stop", type=float, default=10.0, help="simulated seconds per run (default 10)")
+    p.set_defaults(func=_demo)
+    p = sub.add_parser(
+        "reproduce",
+        help="the whole study: both GAs, validity gates, sensitivity sweep, open loop, figures, report.html",
+    )
+    p.add_argument("--out", type=Path, required=True, help="output folder (must be new or empty)")
+    p.add_argument("--quick", action="store_true", help="small population, few generations, short runs (CI)")
+    p.add_argument("--seed", type=int, default=1, help="GA seed (default 1)")
+    p.add_argument("--workers", type=int, default=None, help="worker processes (default 2)")
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="if --out exists, move it aside to OUT.old-<time> first (nothing is deleted)",
+    )
+    p.set_defaults(func=_reproduce)
+
+
+def _demo(args: argparse.Namespace) -> int:
+    from pyorchestrate.study import demo
+
+    if not (args.stop > 0):
+        raise UserError(f"--stop {args.stop}: expected a number of seconds > 0")
+    summaries = demo(args.out, args.stop)
+    print(f"results, figures and summaries in {args.out}/normal and {args.out}/amputee")
+    return 0 if all(s["status"] != "failed" for s in summaries) else 1
+
+
+def _reproduce(args: argparse.Namespace) -> int:
+    from pyorchestrate.study import reproduce
+
+    if args.workers is not None and args.workers < 0:
+        raise UserError(f"--workers {args.workers}: expected 0 (in process) or more")
+    out = args.out
+    if out.exists() and any(out.iterdir()):
+        if not args.force:
+            raise UserError(f"--out {out}: exists and is not empty; choose a new folder or pass --force")
+        aside = out.with_name(f"{out.name}.old-{datetime.datetime.now():%Y%m%d-%H%M%S}")
+        os.replace(out, aside)
+        print(f"moved the previous {out} to {aside}")
+    study = reproduce(out, quick=args.quick, seed=args.seed, workers=args.workers)
+    for key, t in study["targets"].items():
+        print(f"  {key}: {'met' if t['met'] else 'NOT met'} ({t['value']})")
+    return 0
