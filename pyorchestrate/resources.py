@@ -122,6 +122,18 @@ def find_scenario(name: str | os.PathLike) -> Path:
     return find("scenarios", name)
 
 
+def system_fmus(*systems: str) -> list[str]:
+    """Manifest names of the FMUs the shipped systems (by name, e.g. 'normal') use."""
+    from pyorchestrate.ssp import read_ssd
+
+    names: list[str] = []
+    for s in systems:
+        for comp in read_ssd(shipped("systems") / f"{s}.ssd").components:
+            if Path(comp.source).stem not in names:
+                names.append(Path(comp.source).stem)
+    return names
+
+
 def ensure_fmus(names: list[str] | None = None, verbose: bool = False) -> Path:
     """Build the manifest's FMUs into fmu_dir() if they are missing or stale (incremental; nothing to do
     when up to date). Returns the FMU folder."""

@@ -8,7 +8,7 @@ import os
 from pathlib import Path
 
 from pyorchestrate.errors import UserError
-from pyorchestrate.resources import ensure_fmus
+from pyorchestrate.resources import ensure_fmus, system_fmus
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -39,7 +39,7 @@ def _demo(args: argparse.Namespace) -> int:
 
     if not (args.stop > 0):
         raise UserError(f"--stop {args.stop}: expected a number of seconds > 0")
-    ensure_fmus()
+    ensure_fmus(system_fmus("normal", "amputee_right"))
     summaries = demo(args.out, args.stop)
     print(f"results, figures and summaries in {args.out}/normal and {args.out}/amputee")
     return 0 if all(s["status"] != "failed" for s in summaries) else 1

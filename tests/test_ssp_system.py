@@ -269,3 +269,101 @@ def test_missing_fmu_is_reported(tmp_path):
     with pytest.raises(UserError, match="component 'residual': FMU .*NoSuchUnit.fmu not found") as err:
         s.check()
     assert "body" not in str(err.value).split(":", 1)[1]  # only the missing one is reported
+
+
+def _gait_system(name: str) -> System:
+    from pyorchestrate.gait import gait_parameters
+
+    system = System.load(SYSTEMS / f"{name}.ssd")
+    amp = None if name == "normal" else "right"
+    for k, v in gait_parameters(3.0, amputation=amp).items():
+        if k.split(".")[0] in system.components:
+            system.set(k, v)
+    return system
+
+
+@needs_fmus
+def test_exported_ssp_is_self_contained_and_loads_back(tmp_path):
+    """`export` writes the FMUs and one .ssv per unit (every effective value, --set included), referenced
+    from the ParameterBindings; the archive validates; loading it back gives the same system, from an
+    unpacked copy that is removed when the System goes away."""
+    import gc
+    import pickle
+    import zipfile
+
+    system = _gait_system("amputee_right")
+    system.set("sach.acoef", 123.0)
+    ssp = tmp_path / "amp.ssp"
+    system.export_ssp(ssp)
+    with zipfile.ZipFile(ssp) as zf:
+        names = zf.namelist()
+        assert names[0] == "SystemStructure.ssd"
+        assert {f"resources/{p.path.name}" for p in system.components.values()} <= set(names)
+        assert all(i.date_time == (1980, 1, 1, 0, 0, 0) for i in zf.infolist())
+        zf.extractall(tmp_path / "x")
+    for f in [tmp_path / "x" / "SystemStructure.ssd", *sorted((tmp_path / "x" / "resources").glob("*.ssv"))]:
+        assert validate(f) == [], f
+    ssd = read_ssd(tmp_path / "x" / "SystemStructure.ssd")
+    assert all(b.source.startswith("resources/") for c in ssd.components for b in c.bindings)
+    loaded = System.load(ssp)
+    for unit, comp in system.components.items():
+        assert loaded.components[unit].parameters == comp.parameters
+        assert loaded.components[unit].path.read_bytes() == comp.path.read_bytes()
+    assert loaded.components["sach"].parameters["acoef"] == 123.0
+    assert loaded.connections == system.connections
+    unpacked = loaded.components["body"].path.parent
+    assert unpacked.is_dir() and ssp not in unpacked.parents
+    clone = pickle.loads(pickle.dumps(loaded))  # what a GA worker gets: does not own the folder
+    del clone
+    gc.collect()
+    assert unpacked.is_dir()
+    del loaded
+    gc.collect()
+    assert not unpacked.parent.exists()
+    with pytest.raises(UserError, match="no SystemStructure.ssd"):
+        zipfile.ZipFile(tmp_path / "bad.ssp", "w").close()
+        System.load(tmp_path / "bad.ssp")
+
+
+@needs_fmus
+def test_fmpys_ssp_simulator_runs_our_exported_ssp_like_our_jacobi_mode(tmp_path):
+    """The exported .ssp run by fmpy.ssp.simulation.simulate_ssp (a Jacobi loop). FMPy ignores the .ssd's
+    ParameterBindings, so the parameters it gets are read back from the archive's .ssv files by FMPy's own
+    SSP reader and passed as its `parameter_set` ("unit.variable"). FMPy starts every connection at 0 (our
+    master exchanges the initialised outputs first), so the first step differs; over 1 s of the normal
+    runner the body's segment angles then agree within 0.16 deg and the pelvis position within 0.4 mm
+    (measured 0.153 deg, 0.35 mm)."""
+    import types
+
+    import numpy as np
+    from fmpy.ssp.simulation import simulate_ssp
+    from fmpy.ssp.ssd import find_components
+    from fmpy.ssp.ssd import read_ssd as fmpy_read_ssd
+
+    from pyorchestrate.master import Simulation
+
+    ssp = tmp_path / "normal.ssp"
+    _gait_system("normal").export_ssp(ssp)
+    params = [
+        types.SimpleNamespace(name=f"{c.name}.{p.name}", value=float(p.value))
+        for c in find_components(fmpy_read_ssd(str(ssp)).system)
+        for b in c.parameterBindings
+        for ps in b.parameterValues
+        for p in ps.parameters
+    ]
+    assert len(params) > 200
+    h, stop = 1e-3, 1.0
+    theirs = simulate_ssp(
+        str(ssp), stop_time=stop, step_size=h, parameter_set=types.SimpleNamespace(parameters=params)
+    )
+    q = [f"body.q[{i}]" for i in range(1, 10)]
+    with Simulation(System.load(ssp), algorithm="jacobi", record=q, record_interval=h) as sim:
+        ours = sim.run(stop, h)
+    assert ours.summary["status"] == "completed"
+    # FMPy labels row k with the time the step started and stores the values after it: ours at t_{k+1}
+    k = min(len(theirs), len(ours.time) - 1)
+    assert k >= 999
+    after = theirs["time"][:k] + h >= 0.02
+    diff = {n: np.abs(ours[n][1 : k + 1] - theirs[n][:k])[after].max() for n in q}
+    assert max(np.degrees(diff[n]) for n in q[2:]) < 0.16
+    assert max(diff["body.q[1]"], diff["body.q[2]"]) < 4e-4

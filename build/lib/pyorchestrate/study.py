@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from pyorchestrate.compat import trapezoid
 from pyorchestrate.errors import UserError
 
 ROOT = Path(__file__).resolve().parent.parent  # the checkout; shipped files come from pyorchestrate.resources
@@ -123,10 +124,10 @@ def impulse_balance(result) -> dict[str, float | None]:
     fy = sum(np.asarray(result[c])[sel] for c in ("body.grfR[2]", "body.grfL[2]", "body.resApplied[2]"))
     p = np.asarray(result["body.momentum[2]"])[sel]
     duration = float(tt[-1] - tt[0])
-    impulse = float(np.trapezoid(fy, tt)) - bw * duration
+    impulse = float(trapezoid(fy, tt)) - bw * duration
     return {
         "impulse_error_bw": (impulse - float(p[-1] - p[0])) / (bw * duration),
-        "mean_vertical_force_bw": float(np.trapezoid(fy, tt)) / (bw * duration),
+        "mean_vertical_force_bw": float(trapezoid(fy, tt)) / (bw * duration),
     }
 
 

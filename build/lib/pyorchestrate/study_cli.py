@@ -8,6 +8,7 @@ import os
 from pathlib import Path
 
 from pyorchestrate.errors import UserError
+from pyorchestrate.resources import ensure_fmus, system_fmus
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -38,6 +39,7 @@ def _demo(args: argparse.Namespace) -> int:
 
     if not (args.stop > 0):
         raise UserError(f"--stop {args.stop}: expected a number of seconds > 0")
+    ensure_fmus(system_fmus("normal", "amputee_right"))
     summaries = demo(args.out, args.stop)
     print(f"results, figures and summaries in {args.out}/normal and {args.out}/amputee")
     return 0 if all(s["status"] != "failed" for s in summaries) else 1
@@ -55,6 +57,7 @@ def _reproduce(args: argparse.Namespace) -> int:
         aside = out.with_name(f"{out.name}.old-{datetime.datetime.now():%Y%m%d-%H%M%S}")
         os.replace(out, aside)
         print(f"moved the previous {out} to {aside}")
+    ensure_fmus()
     study = reproduce(out, quick=args.quick, seed=args.seed, workers=args.workers)
     for key, t in study["targets"].items():
         print(f"  {key}: {'met' if t['met'] else 'NOT met'} ({t['value']})")

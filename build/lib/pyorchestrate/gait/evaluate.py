@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from pyorchestrate import resources
+from pyorchestrate.compat import trapezoid
 from pyorchestrate.errors import UserError
 
 G = 9.81
@@ -247,7 +248,7 @@ def metrics(tr: Trajectory, stop_time: float, amputation: str | None = None) -> 
         # trapezoid of the sampled forces minus the weight, against the momentum change, per BW x duration
         tw, dur = t[whole], float(t[whole][-1] - t[whole][0])
         dp = float(tr["momentum[2]"][whole][-1] - tr["momentum[2]"][whole][0])
-        impulse_error = (float(np.trapezoid(fy[whole], tw)) - bw * dur - dp) / (bw * dur)
+        impulse_error = (float(trapezoid(fy[whole], tw)) - bw * dur - dp) / (bw * dur)
     # where in the reference cycle each foot lands, against the data's strike of that foot (right 0 %, left
     # 50 %), strikes after the first, wrapped to [-50, 50) % (as the co-simulation's StrideCounter reports)
     strike_phase = []

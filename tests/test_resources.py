@@ -1,0 +1,91 @@
+"""pyorchestrate.resources: one place that finds the shipped files (checkout or installed) and the FMUs,
+and the names users give for shipped systems and scenarios."""
+
+from __future__ import annotations
+
+import shutil
+import tomllib
+from pathlib import Path
+
+import pytest
+
+from pyorchestrate import resources
+from pyorchestrate.optimize.scenario import load_scenario
+from pyorchestrate.system import System
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_in_a_checkout_the_top_level_folders_are_used():
+    assert resources.checkout_root() == ROOT
+    for kind in resources.KINDS:
+        assert resources.shipped(kind) == ROOT / kind
+    assert resources.manifest() == ROOT / "fmus" / "manifest.toml"
+    assert resources.reference_dir().is_dir()
+
+
+def test_fmu_dir_env_checkout_package_and_user_cache(monkeypatch, tmp_path):
+    monkeypatch.delenv(resources.FMU_DIR_ENV, raising=False)
+    assert resources.fmu_dir() == ROOT / "fmus"
+    monkeypatch.setenv(resources.FMU_DIR_ENV, str(tmp_path / "mine"))
+    assert resources.fmu_dir() == tmp_path / "mine"
+    monkeypatch.delenv(resources.FMU_DIR_ENV)
+    # installed: the package's fmus/ when writable, else the user cache
+    monkeypatch.setattr(resources, "checkout_root", lambda: None)
+    monkeypatch.setattr(resources, "_writable", lambda folder: True)
+    assert resources.fmu_dir() == resources.PACKAGE / "fmus"
+    monkeypatch.setattr(resources, "_writable", lambda folder: False)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    assert resources.fmu_dir() == tmp_path / "cache" / "pyorchestrate" / "fmus"
+
+
+@pytest.mark.parametrize("given", ["systems/normal.ssd", "normal.ssd", "normal"])
+def test_a_shipped_system_is_found_from_any_folder(given, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert resources.find_system(given) == ROOT / "systems" / "normal.ssd"
+    assert System.load(given).path == ROOT / "systems" / "normal.ssd"
+
+
+def test_a_local_file_wins_and_an_unknown_name_is_reported_as_given(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "systems").mkdir()
+    local = tmp_path / "systems" / "normal.ssd"
+    shutil.copy(ROOT / "systems" / "normal.ssd", local)
+    assert resources.find_system("systems/normal.ssd") == Path("systems/normal.ssd")
+    assert resources.find_system("systems/nope.ssd") == Path("systems/nope.ssd")
+    assert resources.find_scenario("sach") == ROOT / "scenarios" / "sach.toml"
+    assert load_scenario("scenarios/sach.toml").system == ROOT / "systems" / "amputee_right.ssd"
+
+
+def test_ssd_fmu_sources_resolve_to_wherever_the_fmus_were_built(tmp_path, monkeypatch):
+    """A shipped .ssd says ../fmus/Body.fmu; copied elsewhere (or installed with FMUs in the user cache) the
+    component still means the project's Body FMU in fmu_dir()."""
+    built = tmp_path / "built"
+    monkeypatch.setenv(resources.FMU_DIR_ENV, str(built))
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    for f in (ROOT / "systems").glob("normal*"):
+        shutil.copy(f, elsewhere / f.name)
+    system = System.load(elsewhere / "normal.ssd")
+    assert system.components["body"].path == built / "Body.fmu"
+    # a source that exists relative to the .ssd is used as it is
+    (elsewhere.parent / "fmus").mkdir()
+    (elsewhere.parent / "fmus" / "Body.fmu").write_bytes(b"")
+    assert (
+        System.load(elsewhere / "normal.ssd").components["body"].path
+        == elsewhere.parent / "fmus" / "Body.fmu"
+    )
+
+
+def test_every_python_package_is_listed_for_the_wheel():
+    """pyproject.toml lists the packages explicitly (the package-dir mapping of the top-level folders needs
+    it): a new subpackage must be added there or the installed package lacks it."""
+    cfg = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    listed = set(cfg["packages"])
+    found = {
+        ".".join(p.parent.relative_to(ROOT).parts) for p in (ROOT / "pyorchestrate").rglob("__init__.py")
+    }
+    assert found <= listed, sorted(found - listed)
+    assert {f"pyorchestrate.{k}" for k in resources.KINDS} <= listed
+    for k in resources.KINDS:
+        assert cfg["package-dir"][f"pyorchestrate.{k}"] == k
