@@ -367,3 +367,63 @@ def test_fmpys_ssp_simulator_runs_our_exported_ssp_like_our_jacobi_mode(tmp_path
     diff = {n: np.abs(ours[n][1 : k + 1] - theirs[n][:k])[after].max() for n in q}
     assert max(np.degrees(diff[n]) for n in q[2:]) < 0.16
     assert max(diff["body.q[1]"], diff["body.q[2]"]) < 4e-4
+
+
+def _foreign(fmu: Path, out: Path, edit) -> Path:
+    """A copy of `fmu` whose modelDescription.xml went through edit(text) -> text (a 'foreign' FMU)."""
+    import zipfile
+
+    with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as dst:
+        for info in src.infolist():
+            data = src.read(info)
+            if info.filename == "modelDescription.xml":
+                data = edit(data.decode()).encode()
+            dst.writestr(info, data)
+    return out
+
+
+@needs_fmus
+def test_foreign_fmu_without_declared_units_is_accepted_with_a_warning(tmp_path, capsys):
+    """A foreign FMU that declares no unit for a connected variable is taken with one warning line; a
+    declared, different unit stays an interface mismatch."""
+    no_units = _foreign(
+        FMUS / "LinearSpring.fmu",
+        tmp_path / "NoUnits.fmu",
+        lambda t: t.replace(' unit="N.m"', "").replace(' unit="rad"', ""),
+    )
+    s = System.load(SYSTEMS / "amputee_right.ssd")
+    s.replace("sach", no_units)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("warning: sach: NoUnits.fmu declares no unit for")
+    assert "'theta' (rad)" in err[0] and "'tau0' (N.m)" in err[0]
+    assert s.components["sach"].path == no_units
+    wrong = _foreign(
+        FMUS / "LinearSpring.fmu", tmp_path / "KiloNewton.fmu", lambda t: t.replace('"N.m"', '"kN.m"')
+    )
+    with pytest.raises(UserError, match="'tau0' has unit 'kN.m', expected 'N.m'"):
+        System.load(SYSTEMS / "amputee_right.ssd").replace("sach", wrong)
+
+
+@needs_fmus
+def test_unit_without_output_derivatives_warns_that_its_outputs_are_held(tmp_path, capsys):
+    from pyorchestrate.master import Simulation
+
+    held = _foreign(
+        FMUS / "LinearSpring.fmu",
+        tmp_path / "NoDerivatives.fmu",
+        lambda t: t.replace('maxOutputDerivativeOrder="1"', 'maxOutputDerivativeOrder="0"'),
+    )
+    s = System.load(SYSTEMS / "amputee_right.ssd")
+    s.replace("sach", held)
+    assert s.held_outputs() == ["sach"]
+    with Simulation(s) as sim:
+        assert sim.run(0.01, 1e-3).summary["status"] == "completed"
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [
+        "warning: sach: NoDerivatives.fmu exports no output derivatives; its outputs are held constant over "
+        "each step (the other units' outputs are interpolated)"
+    ]
+    with Simulation(s, algorithm="jacobi") as sim:  # no interpolation, nothing to warn about
+        sim.run(0.01, 1e-3)
+    assert capsys.readouterr().err == ""
+    assert System.load(SYSTEMS / "amputee_right.ssd").held_outputs() == []
