@@ -195,3 +195,22 @@ def test_figures_hook_sees_the_results_and_cannot_lose_them(tmp_path, capsys, mo
     assert rc == 0 and "figures failed" in err
     s = json.loads((out / "summary.json").read_text())
     assert s["figures"].startswith("failed: ValueError") and s["status"] == "completed"
+
+
+def test_result_csv_is_compact_and_reads_back_within_its_digits(tmp_path):
+    """result.csv: time exact, values to 7 significant digits (half the size of full repr); reading it back
+    gives every value within 5e-7 of its magnitude."""
+    import numpy as np
+
+    from pyorchestrate.observers import write_csv
+
+    rng = np.random.default_rng(1)
+    t = np.arange(2000) * 2e-3 + 1000.0  # long runs: the time column must not round
+    data = rng.normal(size=(2000, 30)) * 10.0 ** rng.integers(-4, 4, size=30)
+    write_csv(tmp_path / "short.csv", t, [f"c{i}" for i in range(30)], data)
+    write_csv(tmp_path / "full.csv", t, [f"c{i}" for i in range(30)], data, digits=None)
+    back = np.loadtxt(tmp_path / "short.csv", delimiter=",", skiprows=1)
+    np.testing.assert_array_equal(back[:, 0], t)
+    np.testing.assert_allclose(back[:, 1:], data, rtol=5e-7, atol=0)
+    assert (tmp_path / "short.csv").stat().st_size < 0.6 * (tmp_path / "full.csv").stat().st_size
+    np.testing.assert_array_equal(np.loadtxt(tmp_path / "full.csv", delimiter=",", skiprows=1)[:, 1:], data)
