@@ -42,7 +42,7 @@ def write_csv(
     digits: int | None = CSV_DIGITS,
 ) -> None:
     """time (exact, repr) + columns as CSV with `digits` significant digits (None: full repr), one header row."""
-    fmt = "{:.%sg}".replace("%s", str(digits)) if digits else None
+    fmt = f"{{:.{digits}g}}" if digits else None
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["time", *columns])
