@@ -78,3 +78,19 @@ def test_unknown_summary_key_is_an_evaluation_error_naming_it() -> None:
     r = SerialRunner(make_task(scen)).map([[400.0, 20.0]])[0]
     assert r.status == "error" and math.isnan(r.f)
     assert "no 'eq9_integral'" in r.info["error"]
+
+
+def test_a_scenario_may_name_an_ssp_archive_and_workers_run_it(tmp_path) -> None:
+    """`system = "x.ssp"`: the archive is unpacked once (owned by the parent process), a worker process gets
+    the same folder and gives the same objective as the .ssd it was exported from."""
+    from pyorchestrate.system import System
+
+    System.load(SYSTEM).export_ssp(tmp_path / "normal.ssp")
+    scen = SCEN.replace(f'system = "{SYSTEM}"', 'system = "normal.ssp"')
+    task = make_task(parse_scenario(scen, tmp_path / "t.toml"))
+    X = np.array([[400.0, 20.0]])
+    with PoolRunner(task, workers=1) as pool:
+        pooled = pool.map(X)
+    plain = SerialRunner(make_task(parse_scenario(SCEN, ROOT / "scenarios" / "t.toml"))).map(X)
+    assert pooled[0].status == "ok", pooled[0].info
+    assert pooled[0].f == plain[0].f
