@@ -336,6 +336,7 @@ def test_same_sources_give_the_same_fmu_file_and_an_edit_changes_the_guid(tmp_pa
     are byte-identical (same sha256, hence the same evaluation-cache key)."""
     import hashlib
     import shutil
+    import time
 
     from conftest import TEST_MODELS
 
@@ -347,7 +348,9 @@ def test_same_sources_give_the_same_fmu_file_and_an_edit_changes_the_guid(tmp_pa
         build_fmu(dependencies(find_sources(src_dir), "BuildTests.Pendulum"), "BuildTests.Pendulum", path)
         return hashlib.sha256(path.read_bytes()).hexdigest(), read_model_description(str(path)).guid
 
-    first, second = build(TEST_MODELS, "a.fmu"), build(TEST_MODELS, "b.fmu")
+    first = build(TEST_MODELS, "a.fmu")
+    time.sleep(1.1)  # a build time in the file would show now
+    second = build(TEST_MODELS, "b.fmu")
     assert first == second
     edited = tmp_path / "models"
     shutil.copytree(TEST_MODELS, edited)
