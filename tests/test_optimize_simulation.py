@@ -94,3 +94,21 @@ def test_a_scenario_may_name_an_ssp_archive_and_workers_run_it(tmp_path) -> None
     plain = SerialRunner(make_task(parse_scenario(SCEN, ROOT / "scenarios" / "t.toml"))).map(X)
     assert pooled[0].status == "ok", pooled[0].info
     assert pooled[0].f == plain[0].f
+
+
+def test_optimize_cli_runs_a_scenario_on_an_ssp_given_with_system(tmp_path) -> None:
+    import json
+
+    from pyorchestrate.cli import main
+    from pyorchestrate.system import System
+
+    System.load(SYSTEM).export_ssp(tmp_path / "normal.ssp")
+    scen = SCEN.replace("stop_time = 0.4", "stop_time = 0.1") + (
+        '[algorithm]\nmethod = "ga"\npop_size = 2\nn_gen = 1\nseed = 1\nworkers = 0\n'
+    )
+    (tmp_path / "s.toml").write_text(scen)
+    out = tmp_path / "out"
+    args = ["optimize", str(tmp_path / "s.toml"), "--system", str(tmp_path / "normal.ssp")]
+    assert main([*args, "--out", str(out), "--quiet"]) == 0
+    result = json.loads((out / "result.json").read_text())
+    assert "normal.ssp" in json.dumps(result)
