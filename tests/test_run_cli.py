@@ -214,3 +214,23 @@ def test_result_csv_is_compact_and_reads_back_within_its_digits(tmp_path):
     np.testing.assert_allclose(back[:, 1:], data, rtol=5e-7, atol=0)
     assert (tmp_path / "short.csv").stat().st_size < 0.6 * (tmp_path / "full.csv").stat().st_size
     np.testing.assert_array_equal(np.loadtxt(tmp_path / "full.csv", delimiter=",", skiprows=1)[:, 1:], data)
+
+
+def test_version_option(capsys):
+    import pyorchestrate
+    from pyorchestrate.cli import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(["--version"])
+    assert exc.value.code == 0
+    assert capsys.readouterr().out.strip() == f"pyorchestrate {pyorchestrate.__version__}"
+
+
+def test_export_refuses_a_non_ssp_name_and_an_existing_file(tmp_path, capsys):
+    from pyorchestrate.cli import main
+
+    assert main(["export", "normal", "--out", str(tmp_path / "x.zip")]) == 2
+    assert "expected a file name ending in .ssp" in capsys.readouterr().err
+    (tmp_path / "x.ssp").write_bytes(b"")
+    assert main(["export", "normal", "--out", str(tmp_path / "x.ssp")]) == 2
+    assert "already exists" in capsys.readouterr().err

@@ -658,6 +658,8 @@ class Simulation:
         """The instantiated slaves (created on first use)."""
         if self._slaves is None:
             self._slaves = self.system.instantiate()
+            if self.input_derivatives and self.algorithm == "gauss-seidel":
+                self.system.warn_held_outputs()
         return self._slaves
 
     def run(

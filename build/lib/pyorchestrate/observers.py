@@ -29,13 +29,26 @@ JOINTS = ("hipR", "kneeR", "ankleR", "hipL", "kneeL", "ankleL")
 BODY_MASSES = ("mHAT", "mThigh[1]", "mThigh[2]", "mShank[1]", "mShank[2]", "mFoot[1]", "mFoot[2]")
 
 
-def write_csv(path: str | os.PathLike, time: np.ndarray, columns: Sequence[str], data: np.ndarray) -> None:
-    """time + columns as CSV, full float precision (repr), one header row."""
+#: significant digits of the values in result.csv (time is written exactly): 7 is float32's resolution,
+#: ~1e-7 relative, far below what the report and the metrics resolve; full repr() doubles the file
+CSV_DIGITS = 7
+
+
+def write_csv(
+    path: str | os.PathLike,
+    time: np.ndarray,
+    columns: Sequence[str],
+    data: np.ndarray,
+    digits: int | None = CSV_DIGITS,
+) -> None:
+    """time (exact, repr) + columns as CSV with `digits` significant digits (None: full repr), one header row."""
+    fmt = f"{{:.{digits}g}}" if digits else None
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["time", *columns])
         for t, row in zip(time, data, strict=True):
-            w.writerow([repr(float(t)), *(repr(float(x)) for x in row)])
+            vals = (repr(float(x)) for x in row) if fmt is None else (fmt.format(x) for x in row.tolist())
+            w.writerow([repr(float(t)), *vals])
 
 
 class _Integral:

@@ -19,6 +19,7 @@ from __future__ import annotations
 import copy
 import math
 import os
+import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -47,6 +48,11 @@ def settable(v: Variable) -> bool:
     if v.variability == "constant" or v.causality == "independent":
         return False
     return v.causality in SETTABLE or v.initial in ("exact", "approx")
+
+
+def warn(message: str) -> None:
+    """A one-line warning on stderr (what the command line shows; tests read it with capsys)."""
+    print(f"warning: {message}", file=sys.stderr)
 
 
 class Connection(NamedTuple):
@@ -300,6 +306,7 @@ class System:
         if comp.path.is_file():
             old = self.interface(unit)
         problems: list[str] = []
+        undeclared: list[str] = []
         used: dict[str, str] = {}
         for c in self.connections:
             if c.start_element == unit:
@@ -318,8 +325,11 @@ class System:
             if ov is not None:
                 if nv.variability != ov.variability:
                     problems.append(f"'{var}' has variability {nv.variability}, expected {ov.variability}")
-                if (nv.unit or "") != (ov.unit or ""):
-                    problems.append(f"'{var}' has unit '{nv.unit or '1'}', expected '{ov.unit or '1'}'")
+                if nv.unit is None or ov.unit is None:
+                    if nv.unit != ov.unit:  # one side declares no unit: accepted, with a warning
+                        undeclared.append(f"'{var}' ({nv.unit or ov.unit})")
+                elif nv.unit != ov.unit:
+                    problems.append(f"'{var}' has unit '{nv.unit}', expected '{ov.unit}'")
                 if nv.type != ov.type:
                     problems.append(f"'{var}' is {nv.type}, expected {ov.type}")
         for var in comp.overrides:
@@ -334,6 +344,11 @@ class System:
             raise UserError(
                 f"cannot replace unit '{unit}' with {new_path.name}: {len(problems)} interface mismatch(es): "
                 + "; ".join(problems)
+            )
+        if undeclared:
+            warn(
+                f"{unit}: {new_path.name} declares no unit for {', '.join(undeclared)} where "
+                f"{'the other FMU' if old else 'the system'} does; taken as the same unit"
             )
         dropped: list[str] = []
         kept_bindings = []
@@ -364,6 +379,29 @@ class System:
                 s.close()
             raise
         return slaves
+
+    def held_outputs(self) -> list[str]:
+        """Units that feed an input able to interpolate (canInterpolateInputs) but export no output
+        derivatives (maxOutputDerivativeOrder 0): with input interpolation on, the inputs they feed are
+        held constant over each communication step."""
+        held: list[str] = []
+        for c in self.connections:
+            src, dst = self.interface(c.start_element), self.interface(c.end_element)
+            if (
+                src.max_output_derivative_order < 1
+                and dst.can_interpolate_inputs
+                and c.start_element not in held
+            ):
+                held.append(c.start_element)
+        return held
+
+    def warn_held_outputs(self) -> None:
+        """One warning line per unit of held_outputs()."""
+        for unit in self.held_outputs():
+            warn(
+                f"{unit}: {self.components[unit].path.name} exports no output derivatives; its outputs are "
+                "held constant over each step (the other units' outputs are interpolated)"
+            )
 
     def sha256(self) -> dict[str, str]:
         """SHA-256 of each component's FMU file."""

@@ -8,6 +8,7 @@ causality="output", initial="exact", so they are one variable that can be given 
 from __future__ import annotations
 
 import datetime
+import os
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
@@ -165,7 +166,15 @@ def model_description(
     init_unknowns = "\n".join(f'      <Unknown index="{i}"/>' for i in sorted(y_idx + der_idx))
     files = "\n".join(f'        <File name="{s}"/>' for s in sources)
     unit_defs = "\n".join(f"    <Unit name={quoteattr(u)}/>" for u in sorted(units))
-    now = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
+    # no build time by default (the same sources give the same file); SOURCE_DATE_EPOCH, the reproducible-
+    # builds convention, stamps a chosen date
+    epoch = os.environ.get("SOURCE_DATE_EPOCH")
+    stamp = (
+        "\n  generationDateAndTime="
+        + f'"{datetime.datetime.fromtimestamp(int(epoch), datetime.UTC):%Y-%m-%dT%H:%M:%SZ}"'
+        if epoch
+        else ""
+    )
     caps = 'canGetAndSetFMUstate="true" canSerializeFMUstate="true" canNotUseMemoryManagementFunctions="true"'
     return f"""<?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription
@@ -173,8 +182,7 @@ def model_description(
   modelName={quoteattr(ode.name)}
   description={quoteattr(ode.description)}
   guid="{guid}"
-  generationTool="pyorchestrate {__version__} (pymoca {pymoca.__version__}, casadi {ca.__version__})"
-  generationDateAndTime="{now}"
+  generationTool="pyorchestrate {__version__} (pymoca {pymoca.__version__}, casadi {ca.__version__})"{stamp}
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
   <ModelExchange modelIdentifier="{ident}" {caps}>

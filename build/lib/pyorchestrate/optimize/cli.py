@@ -60,7 +60,22 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
         default=None,
         help="evaluate on a dask.distributed scheduler at ADDRESS ('local' starts a LocalCluster)",
     )
+    p.add_argument(
+        "--system",
+        default=None,
+        help="run the scenario on this system instead of its own: an .ssd, an .ssp archive or a shipped name",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar and no per-generation lines")
+
+
+def _scenario(args: argparse.Namespace):
+    """The scenario file, with --system swapped in when given."""
+    if args.system is None:
+        return args.scenario
+    from pyorchestrate.optimize.scenario import load_scenario
+    from pyorchestrate.resources import find_system
+
+    return load_scenario(args.scenario).replace(system=find_system(args.system).resolve())
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -104,7 +119,7 @@ def _optimize(args: argparse.Namespace) -> int:
     from pyorchestrate.optimize.run import optimize
 
     optimize(
-        args.scenario,
+        _scenario(args),
         args.out,
         workers=args.workers,
         seed=args.seed,
@@ -121,7 +136,7 @@ def _sweep(args: argparse.Namespace) -> int:
 
     params = expand_params(args.params) if args.params else None
     records = sweep(
-        args.scenario,
+        _scenario(args),
         args.out,
         parameters=params,
         factors=args.factors,
