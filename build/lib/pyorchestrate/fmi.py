@@ -269,6 +269,19 @@ def _logger_callback(kind):
     return _LOGGER_FN
 
 
+class _LibraryFunctions(dict):
+    """name -> the FMU library's ctypes function (FMPy < 0.3.28 sets their argtypes on these objects); a
+    dict, as FMPy's own _functions, for the native loop."""
+
+    def __init__(self, dll):
+        super().__init__()
+        self._dll = dll
+
+    def __missing__(self, name: str):
+        f = self[name] = getattr(self._dll, name)
+        return f
+
+
 class FmuSlave(Slave):
     """An FMI 2.0 CS FMU: extracted once, instantiated once, reset between runs; raw ctypes fast path."""
 
@@ -314,7 +327,9 @@ class FmuSlave(Slave):
         except Exception:  # no native proxy: messages are not formatted but calls still work
             pass
         self._callbacks = cb
-        self._fn = self._fmu._functions
+        # FMPy >= 0.3.28 keeps the raw ctypes functions in _functions; older ones have them as attributes of
+        # the library (the same objects, argtypes set), which FMPy versions that accept numpy 1.x need
+        self._fn = getattr(self._fmu, "_functions", None) or _LibraryFunctions(self._fmu.dll)
         self._do_step_fn = self._fn["fmi2DoStep"]
         self._get_fn = self._fn["fmi2GetReal"]
         self._set_fn = self._fn["fmi2SetReal"]
