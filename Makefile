@@ -2,7 +2,7 @@
 PY      := .venv/bin/python
 VENV_OK := .venv/.installed
 
-.PHONY: setup fmus test lint format demo reproduce bench clean install-test
+.PHONY: setup fmus test lint format demo reproduce bench clean install-test lowest-test
 
 setup: $(VENV_OK)
 
@@ -40,6 +40,16 @@ bench: fmus
 # pip install the checkout into a throwaway venv and run `pyorchestrate demo` etc. from an empty folder
 install-test: setup
 	$(PY) -m pytest -q -m install tests/test_install.py
+
+# the lowest dependency versions pyproject.toml admits (constraints-lowest.txt), in .venv-lowest
+LOWEST_TESTS := tests/test_ssp_system.py tests/test_resources.py tests/test_run_cli.py tests/test_master_fmu.py \
+	tests/test_optimize_simulation.py tests/test_optimize_driver.py tests/test_report_figures.py \
+	tests/test_report_strides.py tests/test_gait_runner.py tests/test_build_fmus.py tests/test_data_fourier.py \
+	tests/test_units_control.py
+lowest-test: fmus
+	rm -rf .venv-lowest && python3 -m venv .venv-lowest
+	.venv-lowest/bin/python -m pip install -q -c constraints-lowest.txt '.[dev]'
+	.venv-lowest/bin/python -m pytest -q -p no:cacheprovider -m 'not slow' $(LOWEST_TESTS)
 
 clean:
 	rm -rf fmus/*.fmu build-cache results
