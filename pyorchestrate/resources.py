@@ -124,7 +124,7 @@ def find_scenario(name: str | os.PathLike) -> Path:
 
 def system_fmus(*systems: str) -> list[str]:
     """Manifest names of the FMUs the shipped systems (by name, e.g. 'normal') use."""
-    from pyorchestrate.ssp import read_ssd
+    from pyorchestrate.cosim.ssp import read_ssd
 
     names: list[str] = []
     for s in systems:

@@ -18,7 +18,7 @@ ROOT = Path(__file__).resolve().parents[1]
 pytestmark = pytest.mark.install
 
 README_SNIPPET = """
-from pyorchestrate.master import Simulation
+from pyorchestrate.running import Simulation
 from pyorchestrate.gait import gait_parameters
 sim = Simulation("systems/amputee_right.ssd", gait_parameters(3.0, amputation="right"))
 res = sim.run(0.3, 1e-3)

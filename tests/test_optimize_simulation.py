@@ -83,7 +83,7 @@ def test_unknown_summary_key_is_an_evaluation_error_naming_it() -> None:
 def test_a_scenario_may_name_an_ssp_archive_and_workers_run_it(tmp_path) -> None:
     """`system = "x.ssp"`: the archive is unpacked once (owned by the parent process), a worker process gets
     the same folder and gives the same objective as the .ssd it was exported from."""
-    from pyorchestrate.system import System
+    from pyorchestrate.cosim.system import System
 
     System.load(SYSTEM).export_ssp(tmp_path / "normal.ssp")
     scen = SCEN.replace(f'system = "{SYSTEM}"', 'system = "normal.ssp"')
@@ -100,7 +100,7 @@ def test_optimize_cli_runs_a_scenario_on_an_ssp_given_with_system(tmp_path) -> N
     import json
 
     from pyorchestrate.cli import main
-    from pyorchestrate.system import System
+    from pyorchestrate.cosim.system import System
 
     System.load(SYSTEM).export_ssp(tmp_path / "normal.ssp")
     scen = SCEN.replace("stop_time = 0.4", "stop_time = 0.1") + (

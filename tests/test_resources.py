@@ -10,8 +10,8 @@ from pathlib import Path
 import pytest
 
 from pyorchestrate import resources
+from pyorchestrate.cosim.system import System
 from pyorchestrate.optimize.scenario import load_scenario
-from pyorchestrate.system import System
 
 ROOT = Path(__file__).resolve().parents[1]
 

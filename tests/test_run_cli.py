@@ -86,7 +86,7 @@ def test_existing_out_is_refused_then_replaced_atomically_with_force(tmp_path, c
 
 
 def test_failure_during_the_run_leaves_no_partial_directory(tmp_path, capsys, monkeypatch):
-    import pyorchestrate.master as master
+    import pyorchestrate.cosim.simulation as master
 
     def boom(self, *a, **k):
         raise RuntimeError("disk full")
@@ -202,7 +202,7 @@ def test_result_csv_is_compact_and_reads_back_within_its_digits(tmp_path):
     gives every value within 5e-7 of its magnitude."""
     import numpy as np
 
-    from pyorchestrate.observers import write_csv
+    from pyorchestrate.cosim.observer import write_csv
 
     rng = np.random.default_rng(1)
     t = np.arange(2000) * 2e-3 + 1000.0  # long runs: the time column must not round

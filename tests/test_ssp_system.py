@@ -8,8 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from pyorchestrate.errors import UserError
-from pyorchestrate.ssp import (
+from pyorchestrate.cosim.ssp import (
     Ssd,
     SsdBinding,
     SsdComponent,
@@ -21,7 +20,8 @@ from pyorchestrate.ssp import (
     validate,
     write_ssd,
 )
-from pyorchestrate.system import System
+from pyorchestrate.cosim.system import System
+from pyorchestrate.errors import UserError
 
 ROOT = Path(__file__).resolve().parents[1]
 SYSTEMS = ROOT / "systems"
@@ -239,7 +239,7 @@ def test_replace_lists_every_mismatch_and_changes_nothing(tmp_path):
 
 @needs_fmus
 def test_replace_with_a_compatible_unit_runs(tmp_path):
-    from pyorchestrate.master import Simulation
+    from pyorchestrate.running import Simulation
 
     s = System.load(SYSTEMS / "amputee_right.ssd")
     ssv = set(s.components["sach"].parameters)
@@ -340,7 +340,7 @@ def test_fmpys_ssp_simulator_runs_our_exported_ssp_like_our_jacobi_mode(tmp_path
     from fmpy.ssp.ssd import find_components
     from fmpy.ssp.ssd import read_ssd as fmpy_read_ssd
 
-    from pyorchestrate.master import Simulation
+    from pyorchestrate.running import Simulation
 
     ssp = tmp_path / "normal.ssp"
     _gait_system("normal").export_ssp(ssp)
@@ -406,7 +406,7 @@ def test_foreign_fmu_without_declared_units_is_accepted_with_a_warning(tmp_path,
 
 @needs_fmus
 def test_unit_without_output_derivatives_warns_that_its_outputs_are_held(tmp_path, capsys):
-    from pyorchestrate.master import Simulation
+    from pyorchestrate.running import Simulation
 
     held = _foreign(
         FMUS / "LinearSpring.fmu",

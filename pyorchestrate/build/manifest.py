@@ -65,7 +65,7 @@ def converter_hash() -> str:
     """sha256 of the converter: its Python files, the C wrapper and the pymoca/casadi versions."""
     h = hashlib.sha256()
     here = Path(__file__).parent
-    for p in sorted(here.glob("*.py")) + sorted((here / "c").glob("*.c")):
+    for p in sorted(here.glob("*.py")) + sorted((here / "c").glob("*.[ch]")):
         h.update(p.name.encode())
         h.update(p.read_bytes())
     h.update(f"pymoca {pymoca.__version__} casadi {casadi.__version__}".encode())

@@ -26,9 +26,8 @@ from pathlib import Path
 from typing import NamedTuple
 
 from pyorchestrate import resources
-from pyorchestrate.errors import UserError
-from pyorchestrate.fmi import FmuSlave, Interface, Variable, read_interface
-from pyorchestrate.ssp import (
+from pyorchestrate.cosim.fmi import FmuSlave, Interface, Variable, read_interface
+from pyorchestrate.cosim.ssp import (
     Ssd,
     SsdBinding,
     SsdComponent,
@@ -38,6 +37,7 @@ from pyorchestrate.ssp import (
     read_ssd,
     write_ssd,
 )
+from pyorchestrate.errors import UserError
 
 SETTABLE = ("parameter", "input")
 
@@ -120,7 +120,7 @@ class System:
         path = resources.find_system(path)
         archive = None
         if path.suffix.lower() == ".ssp":
-            from pyorchestrate.ssp import unpack_ssp
+            from pyorchestrate.cosim.ssp import unpack_ssp
 
             archive = unpack_ssp(path)
             ssd_file = archive.path / "SystemStructure.ssd"
@@ -188,7 +188,7 @@ class System:
         """Write a self-contained .ssp of the system as it stands (replacements and set values included):
         the FMUs and one parameter set (.ssv) per unit with its effective values, referenced from the
         .ssd's ParameterBindings."""
-        from pyorchestrate.ssp import write_ssp
+        from pyorchestrate.cosim.ssp import write_ssp
 
         write_ssp(self.to_ssd(), {n: c.path for n, c in self.components.items()}, path)
 
@@ -405,7 +405,7 @@ class System:
 
     def sha256(self) -> dict[str, str]:
         """SHA-256 of each component's FMU file."""
-        from pyorchestrate.fmi import sha256_file
+        from pyorchestrate.cosim.fmi import sha256_file
 
         return {name: sha256_file(c.path) for name, c in self.components.items()}
 
