@@ -39,6 +39,7 @@ bench: fmus
 
 # pip install the checkout into a throwaway venv and run `pyorchestrate demo` etc. from an empty folder
 install-test: setup
+	rm -rf build   # setuptools would ship stale modules left in build/lib by an earlier build
 	$(PY) -m pytest -q -m install tests/test_install.py
 
 # the lowest dependency versions pyproject.toml admits (constraints-lowest.txt), in .venv-lowest

@@ -4,7 +4,6 @@ and the names users give for shipped systems and scenarios."""
 from __future__ import annotations
 
 import shutil
-import tomllib
 from pathlib import Path
 
 import pytest
@@ -77,15 +76,16 @@ def test_ssd_fmu_sources_resolve_to_wherever_the_fmus_were_built(tmp_path, monke
     )
 
 
-def test_every_python_package_is_listed_for_the_wheel():
-    """pyproject.toml lists the packages explicitly (the package-dir mapping of the top-level folders needs
-    it): a new subpackage must be added there or the installed package lacks it."""
-    cfg = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
-    listed = set(cfg["packages"])
-    found = {
-        ".".join(p.parent.relative_to(ROOT).parts) for p in (ROOT / "pyorchestrate").rglob("__init__.py")
-    }
-    assert found <= listed, sorted(found - listed)
-    assert {f"pyorchestrate.{k}" for k in resources.KINDS} <= listed
-    for k in resources.KINDS:
-        assert cfg["package-dir"][f"pyorchestrate.{k}"] == k
+def test_the_shipped_folders_are_mapped_into_the_package():
+    """setup.py maps exactly the folders resources knows into pyorchestrate.<folder> (the wheel's content
+    is checked by tests/test_install.py)."""
+    import ast
+
+    tree = ast.parse((ROOT / "setup.py").read_text())
+    folders = next(
+        ast.literal_eval(n.value)
+        for n in ast.walk(tree)
+        if isinstance(n, ast.Assign) and getattr(n.targets[0], "id", "") == "DATA_FOLDERS"
+    )
+    assert tuple(folders) == resources.KINDS
+    assert all((ROOT / k).is_dir() for k in folders)

@@ -1,3 +1,0 @@
-within ProstheticRunning;
-package Body "The 9-DOF running body"
-end Body;

@@ -1,3 +1,0 @@
-within ProstheticRunning;
-package Control "Joint controllers"
-end Control;

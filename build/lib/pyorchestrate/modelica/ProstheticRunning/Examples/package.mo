@@ -1,3 +1,0 @@
-within ProstheticRunning;
-package Examples "Small runnable examples"
-end Examples;

@@ -1,3 +1,0 @@
-within ProstheticRunning;
-package Prosthesis "Prosthetic ankle units"
-end Prosthesis;

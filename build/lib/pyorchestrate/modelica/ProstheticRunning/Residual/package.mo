@@ -1,3 +1,0 @@
-within ProstheticRunning;
-package Residual "Pelvis residual (assist) actuators"
-end Residual;

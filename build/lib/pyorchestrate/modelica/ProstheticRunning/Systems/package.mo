@@ -1,3 +1,0 @@
-within ProstheticRunning;
-package Systems "Monolithic models that instantiate the units"
-end Systems;

@@ -1,3 +1,0 @@
-within ProstheticRunning;
-package Utilities "Channel utilities"
-end Utilities;
