@@ -9,6 +9,7 @@ import argparse
 import importlib
 import sys
 
+from pyorchestrate import resources  # noqa: F401  shipped system names and the FMU folder, for the core
 from pyorchestrate.errors import UserError
 
 # subcommand modules, in the order `--help` lists them

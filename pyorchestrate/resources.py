@@ -19,6 +19,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+from pyorchestrate.cosim import paths
+
 PACKAGE = Path(__file__).resolve().parent
 KINDS = ("modelica", "systems", "scenarios", "fmus")
 FMU_DIR_ENV = "PYORCHESTRATE_FMU_DIR"
@@ -148,3 +150,8 @@ def ensure_fmus(names: list[str] | None = None, verbose: bool = False) -> Path:
     if built:
         print(f"built {', '.join(built)} in {out}", flush=True)
     return out
+
+
+# the co-simulation core resolves system names and FMU paths through these (imported by the running layer,
+# the command line and the optimiser, so every entry point has them)
+paths.set_resolvers(find_system=find_system, locate_fmu=locate_fmu)

@@ -14,6 +14,9 @@ import zipfile
 from importlib import resources
 from pathlib import Path
 
+import casadi
+import pymoca
+
 from pyorchestrate.build import causalize, emit, frontend
 from pyorchestrate.errors import BuildError
 
@@ -65,6 +68,17 @@ def compile_shared(srcdir: Path, sources: list[str], out_so: Path, cc: str = "gc
     return cmd
 
 
+def converter_hash() -> str:
+    """sha256 of the converter: its Python files, the C wrapper and the pymoca/casadi versions."""
+    h = hashlib.sha256()
+    here = Path(__file__).parent
+    for p in sorted(here.glob("*.py")) + sorted((here / "c").glob("*.[ch]")):
+        h.update(p.name.encode())
+        h.update(p.read_bytes())
+    h.update(f"pymoca {pymoca.__version__} casadi {casadi.__version__}".encode())
+    return h.hexdigest()
+
+
 #: fixed timestamp of every member of a built FMU (the earliest a zip can store), so the archive is a
 #: function of its contents
 ZIP_DATE = (1980, 1, 1, 0, 0, 0)
@@ -76,8 +90,6 @@ def model_guid(
     """A GUID that is a function of what the FMU is built from: the Modelica sources, the model, the build
     settings and the converter (its Python files, C wrapper, pymoca/casadi versions). The same inputs give
     the same GUID, hence the same FMU file and the same evaluation-cache key."""
-    from pyorchestrate.build.manifest import converter_hash
-
     h = hashlib.sha256(converter_hash().encode())
     h.update(repr((model_name, ident, float(step), float(stop_time))).encode())
     for src in sorted(sources, key=lambda s: s.path.name):

@@ -13,9 +13,6 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-import casadi
-import pymoca
-
 from pyorchestrate.build import fmu as fmu_mod
 from pyorchestrate.build import frontend
 from pyorchestrate.errors import BuildError
@@ -61,15 +58,8 @@ def read_manifest(path: Path) -> list[Entry]:
     return entries
 
 
-def converter_hash() -> str:
-    """sha256 of the converter: its Python files, the C wrapper and the pymoca/casadi versions."""
-    h = hashlib.sha256()
-    here = Path(__file__).parent
-    for p in sorted(here.glob("*.py")) + sorted((here / "c").glob("*.[ch]")):
-        h.update(p.name.encode())
-        h.update(p.read_bytes())
-    h.update(f"pymoca {pymoca.__version__} casadi {casadi.__version__}".encode())
-    return h.hexdigest()
+#: sha256 of the converter (kept here for callers of the manifest module)
+converter_hash = fmu_mod.converter_hash
 
 
 def _file_hash(path: Path) -> str:

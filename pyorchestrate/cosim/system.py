@@ -8,7 +8,8 @@
 
 Parameters are applied in SSP order: the component's ParameterBindings (.ssv files, later ones win),
 then values given with `set`. FMU paths in the .ssd are relative to the .ssd file; a `../fmus/X.fmu` that
-is not there is the project FMU wherever `pyorchestrate build` put it (pyorchestrate.resources).
+is not there is the project FMU wherever `pyorchestrate build` put it (pyorchestrate.resources, through
+the core's pyorchestrate.cosim.paths hook).
 `System.load` also reads `.ssp` archives (unpacked into a temporary folder the System owns; removed when
 the last copy of it is garbage collected or at exit) and a bare shipped name (`systems/normal.ssd` from any
 folder, or `normal`).
@@ -25,7 +26,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
 
-from pyorchestrate import resources
+from pyorchestrate.cosim import paths
 from pyorchestrate.cosim.fmi import FmuSlave, Interface, Variable, read_interface
 from pyorchestrate.cosim.ssp import (
     Ssd,
@@ -117,7 +118,7 @@ class System:
     def load(cls, path: str | os.PathLike) -> System:
         """Read an .ssd (or an .ssp archive) and its .ssv parameter sets; checks that every component and
         connection is sane. A name that is no local file but a shipped system resolves to that one."""
-        path = resources.find_system(path)
+        path = paths.find_system(path)
         archive = None
         if path.suffix.lower() == ".ssp":
             from pyorchestrate.cosim.ssp import unpack_ssp
@@ -139,7 +140,7 @@ class System:
             sysobj.components[c.name] = Component(
                 name=c.name,
                 source=c.source,
-                path=resources.resolve_fmu_source(ssd_file.parent, c.source),
+                path=paths.resolve_fmu_source(ssd_file.parent, c.source),
                 bindings=c.bindings,
                 connectors=c.connectors,
             )
@@ -300,7 +301,7 @@ class System:
         changes then. Values from the system's parameter sets (.ssv bindings) were written for the old FMU:
         those the new FMU has are kept, the others are dropped and listed in `dropped_parameters[unit]`."""
         comp = self._component(unit)
-        new_path = resources.locate_fmu(fmu_path)
+        new_path = paths.locate_fmu(fmu_path)
         new = read_interface(new_path)
         old: Interface | None = None
         if comp.path.is_file():

@@ -4,6 +4,7 @@ ground forces (`grf`), impulse balance and joint work (`balance`), gates and the
 and the summary that combines them (`summary`, keys in `schema`). `Simulation` runs a runner's system on
 the co-simulation core with these observers."""
 
+from pyorchestrate import resources  # noqa: F401  shipped system names and the FMU folder, for the core
 from pyorchestrate.running.simulation import RunResult, Simulation, prosthetic_joints
 from pyorchestrate.running.summary import GAIT_LOST_DEG, summarize
 from pyorchestrate.running.trajectory import RunInfo, Trajectory
