@@ -89,3 +89,19 @@ def test_the_shipped_folders_are_mapped_into_the_package():
     )
     assert tuple(folders) == resources.KINDS
     assert all((ROOT / k).is_dir() for k in folders)
+
+
+def test_the_core_takes_paths_literally_unless_resources_registers(tmp_path, monkeypatch):
+    """pyorchestrate.cosim knows nothing of the project's folders: without the resolvers that
+    pyorchestrate.resources registers, a shipped name is just a missing file."""
+    from pyorchestrate.cosim import paths
+    from pyorchestrate.errors import UserError
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(paths, "_find_system", None)
+    monkeypatch.setattr(paths, "_locate_fmu", None)
+    with pytest.raises(UserError, match="normal.ssd"):
+        System.load("systems/normal.ssd")
+    monkeypatch.undo()
+    monkeypatch.chdir(tmp_path)
+    assert System.load("systems/normal.ssd").path == ROOT / "systems" / "normal.ssd"
