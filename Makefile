@@ -46,7 +46,7 @@ install-test: setup
 LOWEST_TESTS := tests/test_ssp_system.py tests/test_resources.py tests/test_run_cli.py tests/test_master_fmu.py \
 	tests/test_optimize_simulation.py tests/test_optimize_driver.py tests/test_report_figures.py \
 	tests/test_report_strides.py tests/test_gait_runner.py tests/test_build_fmus.py tests/test_data_fourier.py \
-	tests/test_units_control.py
+	tests/test_units_control.py tests/test_running_layer.py
 lowest-test: fmus
 	rm -rf .venv-lowest && python3 -m venv .venv-lowest
 	.venv-lowest/bin/python -m pip install -q -c constraints-lowest.txt '.[dev]'

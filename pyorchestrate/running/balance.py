@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from pyorchestrate.compat import trapezoid
+
 IMPULSE_LIMIT = 0.02  # impulse-momentum mismatch allowed, as a fraction of body weight x time
 
 
@@ -26,7 +28,7 @@ def impulse(
     if tt.size < 2:
         return none
     duration = float(tt[-1] - tt[0])
-    f_int = float(np.trapezoid(fy[sel], tt))
+    f_int = float(trapezoid(fy[sel], tt))
     out: dict[str, float | None] = {
         "mean_vertical_force_bw": f_int / (bw * duration),
         "impulse_error_bw": None,

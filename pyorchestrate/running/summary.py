@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 
+from pyorchestrate.compat import trapezoid
 from pyorchestrate.running import balance, contacts, grf, residuals, tracking
 from pyorchestrate.running.gates import verdict
 from pyorchestrate.running.trajectory import RunInfo, Trajectory
@@ -125,7 +126,7 @@ def summarize(tr: Trajectory, info: RunInfo) -> dict:
     if tr.qd is not None and window is not None:
         a, b, _ = window
         sel = (t >= a) & (t <= b)
-        out["mean_speed_ms"] = float(np.trapezoid(tr.qd[sel, 0], t[sel]) / (b - a))
+        out["mean_speed_ms"] = float(trapezoid(tr.qd[sel, 0], t[sel]) / (b - a))
     overall = (out.get("tracking_rms_deg") or {}).get("overall")
     out["gait_lost"] = bool(overall is not None and math.isfinite(overall) and overall > GAIT_LOST_DEG)
     out.update(verdict(out))

@@ -17,6 +17,7 @@ import math
 
 import numpy as np
 
+from pyorchestrate.compat import trapezoid
 from pyorchestrate.data.conventions import JOINTS, SEGMENTS
 
 #: segment columns (of the 7) aligned on each foot's strikes
@@ -41,7 +42,7 @@ def _trapz_mean_sq(t: np.ndarray, e2: np.ndarray) -> tuple[np.ndarray, float]:
     """(∫ e² dt per column, duration) by the trapezoidal rule."""
     if t.size < 2:
         return np.zeros(e2.shape[1:]), 0.0
-    return np.trapezoid(e2, t, axis=0), float(t[-1] - t[0])
+    return trapezoid(e2, t, axis=0), float(t[-1] - t[0])
 
 
 def clock_aligned(
