@@ -36,6 +36,7 @@ bench: fmus
 	$(PY) bench/build_bench.py
 	$(PY) bench/run.py
 	$(PY) bench/ga_workers.py
+	$(PY) bench/soak.py
 
 # pip install the checkout into a throwaway venv and run `pyorchestrate demo` etc. from an empty folder
 install-test: setup

@@ -8,8 +8,12 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+import traceback
 
-from pyorchestrate import resources  # noqa: F401  shipped system names and the FMU folder, for the core
+from pyorchestrate import (
+    outdir,
+    resources,  # noqa: F401  shipped system names and the FMU folder, for the core
+)
 from pyorchestrate.errors import UserError
 
 # subcommand modules, in the order `--help` lists them
@@ -17,6 +21,7 @@ COMMAND_MODULES = [
     "pyorchestrate.build.cli",
     "pyorchestrate.data.cli",
     "pyorchestrate.running.cli",
+    "pyorchestrate.gait.cli",
     "pyorchestrate.optimize.cli",
     "pyorchestrate.report.cli",
     "pyorchestrate.study.cli",
@@ -40,6 +45,9 @@ def make_parser() -> argparse.ArgumentParser:
         description="Build running-model FMUs from Modelica, co-simulate them, and run GA studies.",
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
+    parser.add_argument(
+        "--debug", action="store_true", help="show the Python traceback of a failure (for bug reports)"
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMAND_MODULES:
         importlib.import_module(name).register(sub)
@@ -52,14 +60,36 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 1
+    outdir.install_signal_handlers()
+    outdir.sweep()  # temporary folders of processes that were killed
     try:
         return int(args.func(args) or 0)
     except UserError as exc:
+        if args.debug:
+            traceback.print_exc()
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except SystemExit as exc:
+        if outdir.interrupted():
+            print("terminated", file=sys.stderr)
+        raise exc
+    except Exception as exc:  # every other failure: one line, the traceback only with --debug
+        if args.debug:
+            traceback.print_exc()
+        hint = "" if args.debug else " (pyorchestrate --debug ... shows the traceback)"
+        print(f"error: {one_line(exc)}{hint}", file=sys.stderr)
+        return 1
+
+
+def one_line(exc: BaseException) -> str:
+    """'Type: first line of the message' (no traceback), e.g. for an unexpected OSError."""
+    if isinstance(exc, OSError) and exc.filename is not None:
+        return f"{exc.filename}: {exc.strerror or type(exc).__name__}"
+    text = str(exc).strip().splitlines()
+    return f"{type(exc).__name__}: {text[0]}" if text else type(exc).__name__
 
 
 if __name__ == "__main__":

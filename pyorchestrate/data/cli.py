@@ -12,6 +12,7 @@ from pathlib import Path
 
 from pyorchestrate.data.fourier import FMU_ORDER
 from pyorchestrate.errors import UserError
+from pyorchestrate.outdir import check_writable
 
 
 def write_json_atomic(path: Path, obj: object) -> None:
@@ -41,6 +42,9 @@ def cmd_reference(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise UserError(f"--out {out}: exists and is not a directory")
+    check_writable(out)
+    if (out / "reference.json").exists() and not getattr(args, "force", False):
+        raise UserError(f"--out {out}: already holds a reference.json; choose another folder or pass --force")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         ref = reference_for_speed(args.speed, data=args.data, order=args.order, subject=subject)
@@ -65,6 +69,7 @@ def cmd_subject(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.is_dir():
         raise UserError(f"--out {out}: is a directory; expected a .json file path")
+    check_writable(out.parent if str(out.parent) else Path("."))
     write_json_atomic(out, subj.to_json_dict())
     print(f"wrote {out}: {len(subj.parameters)} Body parameters, total mass {subj.total_mass:.2f} kg")
     return 0
@@ -87,6 +92,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--subject", metavar="FILE.json", help="subject file for leg lengths (default: 70.9 kg, 1.77 m male)"
     )
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    p.add_argument("--force", action="store_true", help="replace the reference.json already in DIR")
     p.set_defaults(func=cmd_reference)
 
     s = subparsers.add_parser(

@@ -1,6 +1,7 @@
 """The run directory: result.csv, summary.json and the figures of one run, written by every command that
 runs a system (`run`, `sweep`, `demo`, `reproduce`). It is written in a temporary folder next to the
-target and renamed into place, so the target is either the old complete result or the new one."""
+target and renamed into place, so the target is either the old complete result or the new one; an
+interrupted run (SIGINT/SIGTERM, also while figures are drawn) publishes nothing."""
 
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ import sys
 import tempfile
 from pathlib import Path
 
+from pyorchestrate import outdir
 from pyorchestrate.provenance import versions
 
 
@@ -36,9 +38,8 @@ def write_run_dir(
     a temporary folder next to it and moved into place (an existing `out` is replaced only after the new
     one is complete). Returns the summary as written."""
     out = Path(out)
-    parent = out.resolve().parent
-    parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=parent))
+    out.resolve().parent.mkdir(parents=True, exist_ok=True)
+    tmp = outdir.publish_tempdir(out)  # .NAME.tmp-PID-*: removed on exit, swept when its process is gone
     try:
         result.to_csv(tmp / "result.csv")
         summary = dict(result.summary)
@@ -61,12 +62,15 @@ def write_run_dir(
                 figs = [p for p in tmp.rglob("*") if p.suffix in (".png", ".svg", ".gif", ".html")]
                 summary["figures"] = sorted(str(p.relative_to(tmp)) for p in figs)
             except Exception as exc:  # figures never cost the run its results
+                outdir.raise_if_interrupted()  # ... but an interrupted run is not published
                 summary["figures"] = f"failed: {type(exc).__name__}: {exc}"
                 print(f"warning: figures failed: {exc}", file=sys.stderr)
             write_summary()
+        outdir.raise_if_interrupted()
+        outdir.apply_umask(tmp)  # mkdtemp makes 0700; a result gets the mode a plain mkdir would
         _move_into_place(tmp, out)
     except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
+        outdir.remove_tempdir(tmp)
         raise
     return summary
 
@@ -76,7 +80,7 @@ def _move_into_place(tmp: Path, out: Path) -> None:
     if not out.exists():
         os.replace(tmp, out)
         return
-    old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.resolve().parent))
+    old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-{os.getpid()}-", dir=out.resolve().parent))
     os.rmdir(old)
     os.replace(out, old)
     try:

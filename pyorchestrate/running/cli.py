@@ -15,6 +15,7 @@ import math
 import sys
 from pathlib import Path
 
+from pyorchestrate import outdir
 from pyorchestrate.errors import UserError
 
 
@@ -137,6 +138,7 @@ def prepare(args: argparse.Namespace):
         )
     if out.exists() and not out.is_dir():
         raise UserError(f"--out {out}: exists and is not a directory")
+    outdir.check_writable(out)
     system = System.load(args.system)
     for unit, path in _pairs(args.replace, "--replace", "UNIT=path/to/unit.fmu"):
         system.replace(unit, path)
@@ -179,6 +181,11 @@ def prepare(args: argparse.Namespace):
 
 
 def run(args: argparse.Namespace) -> int:
+    with outdir.claimed(args.out, force=args.force):
+        return _run(args)
+
+
+def _run(args: argparse.Namespace) -> int:
     from pyorchestrate.report.rundir import write_run_dir
 
     sim, stop, out, inputs = prepare(args)
