@@ -19,8 +19,7 @@ pytestmark = pytest.mark.install
 
 README_SNIPPET = """
 from pyorchestrate.running import Simulation
-from pyorchestrate.gait import gait_parameters
-sim = Simulation("systems/amputee_right.ssd", gait_parameters(3.0, amputation="right"))
+sim = Simulation("systems/amputee_right.ssd")
 res = sim.run(0.3, 1e-3)
 print("snippet", res.summary["status"], len(res["body.q[2]"]))
 """

@@ -272,14 +272,8 @@ def test_missing_fmu_is_reported(tmp_path):
 
 
 def _gait_system(name: str) -> System:
-    from pyorchestrate.gait import gait_parameters
-
-    system = System.load(SYSTEMS / f"{name}.ssd")
-    amp = None if name == "normal" else "right"
-    for k, v in gait_parameters(3.0, amputation=amp).items():
-        if k.split(".")[0] in system.components:
-            system.set(k, v)
-    return system
+    """A shipped system: its .ssv parameter sets hold the synthesised gait."""
+    return System.load(SYSTEMS / f"{name}.ssd")
 
 
 @needs_fmus
@@ -331,8 +325,8 @@ def test_fmpys_ssp_simulator_runs_our_exported_ssp_like_our_jacobi_mode(tmp_path
     ParameterBindings, so the parameters it gets are read back from the archive's .ssv files by FMPy's own
     SSP reader and passed as its `parameter_set` ("unit.variable"). FMPy starts every connection at 0 (our
     master exchanges the initialised outputs first), so the first step differs; over 1 s of the normal
-    runner the body's segment angles then agree within 0.16 deg and the pelvis position within 0.4 mm
-    (measured 0.153 deg, 0.35 mm)."""
+    runner the body's segment angles then agree within 0.3 deg and the pelvis position within 1.2 mm
+    (measured 0.240 deg, 0.96 mm)."""
     import types
 
     import numpy as np
@@ -365,8 +359,8 @@ def test_fmpys_ssp_simulator_runs_our_exported_ssp_like_our_jacobi_mode(tmp_path
     assert k >= 999
     after = theirs["time"][:k] + h >= 0.02
     diff = {n: np.abs(ours[n][1 : k + 1] - theirs[n][:k])[after].max() for n in q}
-    assert max(np.degrees(diff[n]) for n in q[2:]) < 0.16
-    assert max(diff["body.q[1]"], diff["body.q[2]"]) < 4e-4
+    assert max(np.degrees(diff[n]) for n in q[2:]) < 0.3
+    assert max(diff["body.q[1]"], diff["body.q[2]"]) < 1.2e-3
 
 
 def _foreign(fmu: Path, out: Path, edit) -> Path:

@@ -28,14 +28,14 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-import pyorchestrate
+from pyorchestrate import resources
 from pyorchestrate.build import causalize, frontend
 from pyorchestrate.errors import UserError
 
 BODY_MODEL = "ProstheticRunning.Body.Body"
 SACH_MODEL = "ProstheticRunning.Prosthesis.SACHSpring"
 LOCK_MODEL = "ProstheticRunning.Prosthesis.LockUnit"
-MODELICA_ROOT = Path(pyorchestrate.__file__).resolve().parent.parent / "modelica"
+MODELICA_ROOT = resources.shipped("modelica")
 NQ, NTAU, NRES = 9, 6, 3
 #: joint incidence of Body.mo: theta = D' phi (phi = q[3:9]); rows segments, columns joints
 JOINT_INCIDENCE = np.array(
@@ -220,7 +220,7 @@ def _ankle_units(root: Path) -> tuple[causalize.Ode, causalize.Ode]:
 def passive_ankle_law(prosthesis: Mapping[str, float], root: Path = MODELICA_ROOT) -> ca.Function:
     """tau(theta, omega) [N.m] of the SACH spring plus the range-stop lock, from their Modelica models.
 
-    `prosthesis` holds unit parameters keyed `sach.<name>` / `lock.<name>` (as in `gait.params.PROSTHESIS`);
+    `prosthesis` holds unit parameters keyed `sach.<name>` / `lock.<name>` (as in `gait.system.DEFAULT_PROSTHESIS`);
     missing ones keep the .mo defaults. theta is the model-convention ankle angle (dorsiflexion +), rad.
     """
     theta, omega = ca.SX.sym("theta"), ca.SX.sym("omega")
