@@ -10,7 +10,10 @@ import importlib
 import sys
 import traceback
 
-from pyorchestrate import outdir
+from pyorchestrate import (
+    outdir,
+    resources,  # noqa: F401  shipped system names and the FMU folder, for the core
+)
 from pyorchestrate.errors import UserError
 
 # subcommand modules, in the order `--help` lists them
@@ -25,11 +28,23 @@ COMMAND_MODULES = [
 ]
 
 
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("pyorchestrate")
+    except PackageNotFoundError:  # a checkout on PYTHONPATH without an install
+        from pyorchestrate import __version__
+
+        return __version__
+
+
 def make_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="pyorchestrate",
         description="Build running-model FMUs from Modelica, co-simulate them, and run GA studies.",
     )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
     parser.add_argument(
         "--debug", action="store_true", help="show the Python traceback of a failure (for bug reports)"
     )

@@ -13,9 +13,6 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-import casadi
-import pymoca
-
 from pyorchestrate.build import fmu as fmu_mod
 from pyorchestrate.build import frontend
 from pyorchestrate.errors import BuildError
@@ -62,14 +59,8 @@ def read_manifest(path: Path) -> list[Entry]:
     return entries
 
 
-def _converter_hash() -> str:
-    h = hashlib.sha256()
-    here = Path(__file__).parent
-    for p in sorted(here.glob("*.py")) + sorted((here / "c").glob("*.[ch]")):
-        h.update(p.name.encode())
-        h.update(p.read_bytes())
-    h.update(f"pymoca {pymoca.__version__} casadi {casadi.__version__}".encode())
-    return h.hexdigest()
+#: sha256 of the converter (kept here for callers of the manifest module)
+converter_hash = fmu_mod.converter_hash
 
 
 def stamp(entry: Entry, deps: list[frontend.SourceFile], converter: str) -> str:
@@ -101,7 +92,7 @@ def build_all(
             )
         entries = [e for e in entries if e.name in names]
     sources = frontend.find_sources(modelica_dir)
-    converter = _converter_hash()
+    converter = converter_hash()
     stamp_file = out_dir / ".stamps.json"
     stamps = json.loads(stamp_file.read_text()) if stamp_file.exists() else {}
     status = {}

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from pyorchestrate import resources
 from pyorchestrate.cosim.fmi import FMIError, FmuSlave
 from pyorchestrate.errors import UserError
 from pyorchestrate.running import RunInfo, Trajectory, summarize
@@ -23,7 +24,6 @@ from pyorchestrate.running.falls import FallRule
 from pyorchestrate.running.simulation import strike_phase
 from pyorchestrate.running.trajectory import BODY_MASSES
 
-FMU_DIR = Path(__file__).resolve().parents[2] / "fmus"
 G = 9.81
 #: communication step of the evaluator (the FMU's internal RK4 step is the parameter `internalStepSize`)
 COMM_STEP = 1e-3
@@ -52,9 +52,9 @@ OUTPUTS = (
 def fmu_path(amputation: str | None) -> Path:
     """The monolithic FMU for the normal runner (None) or the right below-knee amputee ("right")."""
     if amputation is None:
-        return FMU_DIR / "MonolithicNormal.fmu"
+        return resources.fmu("MonolithicNormal")
     if amputation == "right":
-        return FMU_DIR / "MonolithicAmputee.fmu"
+        return resources.fmu("MonolithicAmputee")
     raise UserError(
         f"gait: amputation: expected None or 'right' (the monolithic amputee), got {amputation!r}"
     )

@@ -28,12 +28,11 @@ from typing import Any
 
 import numpy as np
 
+from pyorchestrate import resources
 from pyorchestrate.errors import UserError
 from pyorchestrate.gait.system import DEFAULT_PROSTHESIS
 from pyorchestrate.running.gates import Gate, all_gates
 
-ROOT = Path(__file__).resolve().parents[2]
-FMU_DIR = ROOT / "fmus"
 #: PD gains of the controller for a 70 kg, 1.75 m runner (hip, knee, ankle; both legs), scaled by
 #: mass × height for other subjects; the trunk law's gains and the gait clock's phase-locking gain
 K_REF = (750.0, 750.0, 400.0)
@@ -413,7 +412,7 @@ def synthesize(
         raise UserError(f"gait: --amputation {spec.amputation}: expected right (or none)")
     if spec.check_time <= 0 or spec.nodes < 20:
         raise UserError("gait: expected a check time > 0 s and at least 20 nodes")
-    fmus = Path(fmu_dir) if fmu_dir is not None else FMU_DIR
+    fmus = Path(fmu_dir) if fmu_dir is not None else resources.fmu_dir()
     missing = [n for n in ("Body", "JointController", "ResidualUnit") if not (fmus / f"{n}.fmu").exists()]
     if missing:
         raise UserError(f"{fmus}: {', '.join(missing)}.fmu not built (run: pyorchestrate build)")

@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 
+from pyorchestrate.compat import trapezoid
 from pyorchestrate.running import balance, contacts, grf, residuals, tracking
 from pyorchestrate.running.gates import verdict
 from pyorchestrate.running.trajectory import RunInfo, Trajectory
@@ -128,7 +129,7 @@ def summarize(tr: Trajectory, info: RunInfo) -> dict:
     if tr.qd is not None and window is not None:
         a, b, _ = window
         sel = (t >= a) & (t <= b)
-        out["mean_speed_ms"] = float(np.trapezoid(tr.qd[sel, 0], t[sel]) / (b - a))
+        out["mean_speed_ms"] = float(trapezoid(tr.qd[sel, 0], t[sel]) / (b - a))
     # the segments the controller tracks: all but a prosthetic foot (its error is Eq. 7's)
     skip = {{3: "footR", 6: "footL"}[j] for j in info.prosthetic_joints if j in (3, 6)}
     for key in ("tracking_rms_deg", "tracking_rms_strike_deg"):

@@ -31,7 +31,7 @@ from pyorchestrate.errors import UserError
 from pyorchestrate.plain import plain
 from pyorchestrate.running.balance import IMPULSE_LIMIT
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[2]  # the checkout; shipped files come from pyorchestrate.resources
 GATE_LIMIT_DEG = 1.0  # a gait that changes more than this at half the step is flagged
 
 
@@ -60,7 +60,15 @@ def _log(msg: str) -> None:
 
 
 def system_path(name: str) -> Path:
-    return ROOT / "systems" / f"{name}.ssd"
+    from pyorchestrate.resources import shipped
+
+    return shipped("systems") / f"{name}.ssd"
+
+
+def _shipped_scenario(name: str) -> Path:
+    from pyorchestrate.resources import shipped
+
+    return shipped("scenarios") / name
 
 
 def base_parameters(amputation: str | None) -> dict[str, float]:
@@ -243,7 +251,7 @@ def reproduce(
     ) -> dict[str, float]:
         """GA over the scenario's variables from `base`, then its validity gate; the best parameters."""
         t0 = time.perf_counter()
-        sc = _scenario(ROOT / "scenarios" / scenario, base, settings, seed, settings.opt_stop)
+        sc = _scenario(_shipped_scenario(scenario), base, settings, seed, settings.opt_stop)
         best = optimise(stage, sc, out / stage)
         stages[stage] = {
             "variables": {k: best[k] for k in sc.names},
@@ -269,7 +277,7 @@ def reproduce(
     # 5. sensitivity (Fig. 9)
     from pyorchestrate.optimize.scenario import load_scenario
 
-    sens = load_scenario(ROOT / "scenarios" / "sensitivity.toml").sweep
+    sens = load_scenario(_shipped_scenario("sensitivity.toml")).sweep
     factors = list(sens.factors) if sens else [0.8, 1.0, 1.2]
     names = list(sens.parameters) if sens else ["sach.acoef", "sach.bcoef", "sach.ccoef"]
     sens_dirs, sens_rows = {}, []

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from pyorchestrate import outdir
 from pyorchestrate.errors import UserError
+from pyorchestrate.resources import ensure_fmus, system_fmus
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -39,6 +40,7 @@ def _demo(args: argparse.Namespace) -> int:
 
     if not (args.stop > 0):
         raise UserError(f"--stop {args.stop}: expected a number of seconds > 0")
+    ensure_fmus(system_fmus("normal", "amputee_right"))
     with outdir.claimed(args.out, force=True):  # one writer; demo replaces its runs whole by design
         summaries = demo(args.out, args.stop)
     print(f"results, figures and summaries in {args.out}/normal and {args.out}/amputee")
@@ -62,6 +64,7 @@ def _reproduce_claimed(args: argparse.Namespace, reproduce) -> int:  # noqa: ANN
         aside = out.with_name(f"{out.name}.old-{datetime.datetime.now():%Y%m%d-%H%M%S}")
         os.replace(out, aside)
         print(f"moved the previous {out} to {aside}")
+    ensure_fmus()
     study = reproduce(out, quick=args.quick, seed=args.seed, workers=args.workers)
     for key, t in study["targets"].items():
         print(f"  {key}: {'met' if t['met'] else 'NOT met'} ({t['value']})")
