@@ -209,3 +209,4 @@ def test_failure_in_the_first_step_names_unit_variable_and_time(
     argv = ["run", str(SYSTEMS / "amputee_right.ssd"), "--stop", "0.05", "--out", str(tmp_path / "r")]
     err = one_line_error(capsys, [*argv, "--no-figures", "--set", "sach.acoef=1e308"], rc=1)
     assert "unit '" in err and "at t=0" in err and "non-finite value for" in err, err
+    assert "(from sach.k = inf)" in err, err  # the unit whose output it was

@@ -455,7 +455,7 @@ class Execution:
                             rslave.check_status(st, fname)
                 n += 1
         except FMIError as exc:
-            report.error = exc
+            report.error = _name_the_source(exc, plan, values)
         finally:
             report.steps = n
             report.end_time = t0 + n * h
@@ -479,6 +479,25 @@ class Execution:
         unit, _, var = name.partition(".")
         s = self.slaves.get(unit)
         return s is not None and var in s.interface.variables
+
+
+def _name_the_source(exc: FMIError, plan: Plan, values: np.ndarray) -> FMIError:
+    """An input a unit refused (non-finite) came from another unit's output: say which."""
+    if exc.function != "fmi2SetReal":
+        return exc
+    names: dict[int, str] = {}
+    for name, slot in plan.slots.items():
+        names.setdefault(slot, name)  # a source's output registers its slot before the inputs it feeds
+    bad = [
+        f"{names[s]} = {float(values[s])!r}"
+        for c in plan.exchange
+        if c.kind == OP_SET and c.unit == exc.unit
+        for s in c.slots
+        if not np.isfinite(values[s])
+    ]
+    if not bad:
+        return exc
+    return FMIError(exc.unit, exc.function, exc.time, f"{exc.message} (from {', '.join(bad)})", exc.status)
 
 
 def _raw(accessor) -> tuple:

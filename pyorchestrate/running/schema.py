@@ -105,7 +105,7 @@ def format_value(key: str, value: Any) -> str:
 def rows(summary: Mapping, keys: list[str] | None = None) -> list[tuple[str, str]]:
     """(label, formatted value) for the keys present in summary (all schema keys by default)."""
     out = []
-    for k in keys or list(SUMMARY):
+    for k in keys if keys is not None else list(SUMMARY):
         v = lookup(summary, k)
         if v is not None or k in (keys or ()):
             out.append((SUMMARY[k].label, format_value(k, v)))
