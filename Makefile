@@ -27,7 +27,7 @@ format: setup
 	.venv/bin/ruff check --fix pyorchestrate tests bench
 
 demo: fmus
-	$(PY) -m pyorchestrate demo --out results/demo
+	$(PY) -m pyorchestrate demo --out results/demo --force
 
 reproduce: fmus
 	$(PY) -m pyorchestrate reproduce --out results/study --force
@@ -37,6 +37,7 @@ bench: fmus
 	$(PY) bench/run.py
 	$(PY) bench/ga_workers.py
 	$(PY) bench/soak.py
+	$(PY) bench/gait_matrix.py
 
 # pip install the checkout into a throwaway venv and run `pyorchestrate demo` etc. from an empty folder
 install-test: setup

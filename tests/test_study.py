@@ -105,3 +105,9 @@ def test_demo_writes_both_runs(tmp_path):
     for run in ("normal", "amputee"):
         s = json.loads((tmp_path / "d" / run / "summary.json").read_text())
         assert s["status"] == "completed" and (tmp_path / "d" / run / "result.csv").exists()
+    # a second demo into the same folder keeps the first unless told to replace it
+    again = [sys.executable, "-m", "pyorchestrate", "demo", "--out", str(tmp_path / "d"), "--stop", "1.5"]
+    proc = subprocess.run(again, capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert proc.returncode == 2 and "--force" in proc.stderr
+    proc = subprocess.run([*again, "--force"], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert proc.returncode == 0, proc.stderr

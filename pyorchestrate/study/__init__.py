@@ -463,10 +463,17 @@ def _summary_line(name: str, s: dict) -> str:
     def f(v, spec=".2f"):
         return "n/a" if v is None else format(v, spec)
 
+    res = b.get("residual") or {}
+    verdict = (
+        "gait passed"
+        if b.get("gait_verdict") == "passed"
+        else "gait FAILED: " + "; ".join(b.get("gait_failures") or [])
+    )
     text = (
-        f"{name:8s} {b['status']}: {b['strides']} strides in {f(b['end_time_s'], '.1f')} s, tracking RMS "
-        f"{f(b['tracking_rms_deg'])} deg, residual peak {f(b['residual_peak_N'], '.0f')} N "
-        f"({f(100 * b['residual_peak_bw'] if b['residual_peak_bw'] is not None else None, '.0f')} % BW), "
+        f"{name:8s} run {b['status']}, {verdict}: {b['strides']} strides in {f(b['end_time_s'], '.1f')} s, "
+        f"tracking RMS {f(b['tracking_rms_deg'])} deg clock-aligned / {f(b.get('tracking_rms_strike_deg'))} deg "
+        f"strike-aligned, residual x / y / HAT moment peak {f((res.get('fx') or {}).get('peak'), '.0f')} N / "
+        f"{f((res.get('fy') or {}).get('peak'), '.0f')} N / {f((res.get('mz') or {}).get('peak'), '.1f')} N.m, "
         f"vGRF peak {f(b['grf_peak_bw'])} BW"
     )
     if b["ankle_rms_deg"] is not None:

@@ -15,9 +15,10 @@ from pyorchestrate.resources import ensure_fmus, system_fmus
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("demo", help="run the normal runner and the right-leg amputee; print their summaries")
     p.add_argument(
-        "--out", type=Path, default=Path("results/demo"), help="output folder (each run replaced whole)"
+        "--out", type=Path, default=Path("results/demo"), help="output folder (default results/demo)"
     )
     p.add_argument("--stop", type=float, default=10.0, help="simulated seconds per run (default 10)")
+    p.add_argument("--force", action="store_true", help="replace the runs of an earlier demo in --out")
     p.set_defaults(func=_demo)
     p = sub.add_parser(
         "reproduce",
@@ -40,8 +41,13 @@ def _demo(args: argparse.Namespace) -> int:
 
     if not (args.stop > 0):
         raise UserError(f"--stop {args.stop}: expected a number of seconds > 0")
+    existing = [n for n in ("normal", "amputee") if (args.out / n).exists()]
+    if existing and not args.force:
+        raise UserError(
+            f"--out {args.out}: holds {', '.join(existing)} from an earlier demo; pass --force to replace them"
+        )
     ensure_fmus(system_fmus("normal", "amputee_right"))
-    with outdir.claimed(args.out, force=True):  # one writer; demo replaces its runs whole by design
+    with outdir.claimed(args.out, force=True):  # one writer; the runs are replaced whole only with --force
         summaries = demo(args.out, args.stop)
     print(f"results, figures and summaries in {args.out}/normal and {args.out}/amputee")
     return 0 if all(s["status"] != "failed" for s in summaries) else 1
