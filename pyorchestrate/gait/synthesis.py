@@ -282,10 +282,10 @@ def data_targets(cycle, speed: float, stature: float = 1.77) -> tuple[dict[str, 
     return out, notes
 
 
-def angles_within_sd(result, cycle, strikes: list[float], side: str = "right") -> float | None:
+def angles_within_sd(result, cycle, strikes: list[float], side: str = "right") -> tuple[float, dict] | None:
     """Fraction of the cycle (over the curves the data give an SD for) in which the check run's mean
     strike-aligned trunk and `side` leg angles (folded on that foot's strikes) lie within the data's mean
-    ± 1 SD (the data are one leg's cycle from its strike)."""
+    ± 1 SD (the data are one leg's cycle from its strike); also the fraction per curve."""
     from pyorchestrate.data import conventions as cv
     from pyorchestrate.running.grf import fold
 
@@ -309,14 +309,17 @@ def angles_within_sd(result, cycle, strikes: list[float], side: str = "right") -
             **dict(zip(("hip_flex", "knee_flex", "ankle_dorsi"), (np.degrees(x) for x in th), strict=True)),
         }
     inside, total = 0, 0
+    per: dict[str, float] = {}
     pct = np.asarray(cycle.pct, dtype=float)
     for k, y in curves.items():
         if k not in cycle.sd or k not in cycle.mean:
             continue
         folded = np.mean([fold(t, y, a, b, pct.size) for a, b in zip(s[:-1], s[1:], strict=True)], axis=0)
-        inside += int(np.sum(np.abs(folded - cycle.mean[k]) <= cycle.sd[k]))
+        n_in = int(np.sum(np.abs(folded - cycle.mean[k]) <= cycle.sd[k]))
+        per[k] = n_in / pct.size
+        inside += n_in
         total += pct.size
-    return inside / total if total else None
+    return (inside / total, per) if total else None
 
 
 def ocp_gates(v) -> list[Gate]:
@@ -459,13 +462,14 @@ def synthesize(
         data, notes = data_targets(cycle, speed, subj.height)
 
         side = "left" if spec.amputation == "right" else "right"
+        per_curve: list[dict] = []  # the last check's fraction inside ±1 SD per curve
         strikes_key = "foot_strikes_s_left" if side == "left" else "right_foot_strikes_s"
 
         def gates_of(res) -> list[Gate]:
             d = dict(data)
             within = angles_within_sd(res, cycle, res.summary.get(strikes_key) or [], side)
             if within is not None:
-                d["angles_within_1sd"] = within
+                d["angles_within_1sd"], per_curve[:] = within[0], [within[1]]
             return ocp_gates(val) + all_gates(res.summary, d, prosthetic_side=spec.amputation)
 
         log(f"checking: {spec.check_time:g} s closed loop through the co-simulation master")
@@ -495,6 +499,7 @@ def synthesize(
                 "ankle_rms_deg", "residual", "grf_peak_bw", "stance_right", "stance_left", "impulse_error_bw",
                 "mean_speed_ms", "foot_strike_phase_pct", "foot_strike_phase_pct_left", "wall_time_s")},
             "gates": [g.as_dict() for g in gates],
+            "angles_within_1sd_per_curve": per_curve[0] if per_curve else None,
             "controller_search": tried,
             "passed": all(g.ok for g in gates),
             "timing_s": {"solve": val.solve_s, "check_runs": check_wall, "total": time.perf_counter() - t_all},

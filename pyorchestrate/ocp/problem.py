@@ -41,6 +41,9 @@ RIGHT_ANKLE = 2  # index of the right ankle in the joint order
 RIGHT_FOOT_SEGMENT = 3  # index of phi_footR in the 7 segment angles
 
 
+STRIKE_MIN_NODES = 100
+
+
 @dataclass(frozen=True)
 class OcpSettings:
     """Weights, scaling and solver settings (defaults: the values the formulation was tested with)."""
@@ -54,6 +57,11 @@ class OcpSettings:
     rate_stages: tuple[float, ...] = (0.0, 1.0, 1.0)  # missing entries = 1; all 1 when warm-started
     w_acceleration: float = 1e-3  # on sum over the leg segments of (qdd / 1000 rad/s^2)^2
     amputee_foot_weight: float = 0.05  # factor on the right-foot angle term in amputation mode
+    #: each foot lands no later than the data's: its vertical force is above the contact threshold at the
+    #: data's strike (right 0 %, left 50 %; a prosthetic foot is left free); landing early costs GRF tracking.
+    #: Only on grids of at least STRIKE_MIN_NODES nodes (a node then is <= 1 % of the stride: a coarser node
+    #: would move the strike by more than the data resolve)
+    strike_at_data: bool = True
     amputee_warm_start: bool = True  # amputation mode without `initial`: first solve the free-ankle stride
     scale_q: float = 1.0
     scale_qd: float = 5.0
@@ -198,6 +206,7 @@ def solve_stride(
     settings: OcpSettings | None = None,
     initial: StrideSolution | None = None,
     raise_on_failure: bool = True,
+    strike_fallback: bool = True,
 ) -> StrideSolution:
     """Solve the periodic tracking OCP for one stride and return the solution (nodes t_k = k T / n).
 
@@ -208,7 +217,9 @@ def solve_stride(
     `ankle_law(theta, omega)` (a CasADi-callable; default: SACH spring + lock with `prosthesis` parameters).
     initial: warm start from a previous solution (any N; e.g. the normal stride for the amputee) instead of
     the data + inverse-dynamics guess.
-    Raises OcpSolveError when IPOPT fails (unless raise_on_failure=False: then success is False).
+    Raises OcpSolveError when IPOPT fails (unless raise_on_failure=False: then success is False). With
+    `settings.strike_at_data` the feet land at the data's strikes; when no stride is found that way it is
+    solved again with free strike timing (`strike_fallback`), which the notes say.
     """
     settings = settings or OcpSettings()
     user_initial = initial
@@ -303,7 +314,18 @@ def solve_stride(
     objective = sum(terms.values()) / n
 
     x = ca.vertcat(*[ca.vec(v) for v in (xq, xv, xa, ut, ur)])
+    n_eq = sum(int(v.numel()) for v in g)
+    lbg_extra: list[float] = []
+    if s.strike_at_data and n >= STRIKE_MIN_NODES:
+        feet = (
+            ((1, 0), (3, n // 2)) if law is None else ((3, n // 2),)
+        )  # right at 0 %, left at 50 %; not a prosthesis
+        for iy, k in feet:
+            g.append(grf[iy, k] / bw)  # >= the threshold: in contact at the data's strike, not later
+            lbg_extra.append(CONTACT_THRESHOLD_N / bw)
     gg = ca.vertcat(*g)
+    lbg = np.r_[np.zeros(n_eq), lbg_extra]
+    ubg = np.r_[np.zeros(n_eq), np.inf * np.ones(len(lbg_extra))]
     leg = full["lThigh[1]"] + full["lShank[1]"] - full["heelY[1]"]
     lbq = -np.inf * np.ones((NQ, n))
     ubq = np.inf * np.ones((NQ, n))
@@ -358,7 +380,7 @@ def solve_stride(
         # by default the torque-rate term starts with the second stage: from the inverse-dynamics guess (torque
         # spikes of ~1 kN.m) it otherwise drives IPOPT into a poor local minimum (feet loaded at the wrong time)
         on = 1.0 if initial is not None or si >= len(s.rate_stages) else float(s.rate_stages[si])
-        out = solver(x0=x0, p=[wr, on], lbx=lbx, ubx=ubx, lbg=0, ubg=0, lam_g0=lam_g, lam_x0=lam_x)
+        out = solver(x0=x0, p=[wr, on], lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, lam_g0=lam_g, lam_x0=lam_x)
         st = solver.stats()
         stages.append(
             {
@@ -433,10 +455,21 @@ def solve_stride(
             ankle_law=ankle_law,
             settings=retry,
             raise_on_failure=False,
+            strike_fallback=False,
         )
         sol.diagnostics["attempts"] = [attempt, *sol.diagnostics.get("attempts", [])]
     else:
         sol.diagnostics["attempts"] = [attempt]
+    if not sol.success and s.strike_at_data and strike_fallback:
+        # the strike timing is a wish, not physics: without it the stride may still be found (said in the notes)
+        free = replace(s, strike_at_data=False)
+        again = solve_stride(body, cycle, speed=speed, stride_time=stride_time, n=n, amputation=amputation,
+                             prosthesis=prosthesis, ankle_law=ankle_law, settings=free, raise_on_failure=False)  # fmt: skip
+        again.diagnostics["attempts"] = [*sol.diagnostics["attempts"], *again.diagnostics.get("attempts", [])]
+        again.diagnostics.setdefault("notes", []).append(
+            "no stride with the feet landing at the data's strikes: solved with free strike timing"
+        )
+        sol = again
     if not sol.success and raise_on_failure:
         raise OcpSolveError(
             f"stride OCP failed: {sol.status} after {sol.diagnostics['iterations']} IPOPT iterations "
