@@ -380,6 +380,41 @@ def choose_controller(
     return best[1], tried
 
 
+#: strike-phase calibration: at most this many corrections of the clock's stance phases
+STRIKE_CALIBRATIONS = 2
+
+
+def align_strikes(
+    sim, params: Mapping[str, float], chosen: dict, spec: GaitSpec, gates_of, tried: list, log
+) -> dict:
+    """Move the gait clock's stance phases (psiStanceR/L) by the strike-phase error of the check run, so that
+    the feet land where the references put their strikes (the phase lock holds the load-weighted stance
+    centre, which moves when the closed loop's stance is shorter than the stride's); kept while it does
+    not make the chosen setting worse."""
+    best = dict(chosen)
+    res = sim.run(spec.check_time, spec.step, overrides=best)
+    best_score = _score(gates_of(res), res.summary)
+    for _ in range(STRIKE_CALIBRATIONS):
+        e_r, e_l = (res.summary.get(k) for k in ("foot_strike_phase_pct", "foot_strike_phase_pct_left"))
+        if e_r is None or e_l is None or max(abs(e_r), abs(e_l)) < 0.3:
+            break
+        trial = dict(best)
+        for key, e in (("controller.psiStanceR", e_r), ("controller.psiStanceL", e_l)):
+            trial[key] = float(trial.get(key, params[key]) - 2 * math.pi * e / 100.0)
+        res = sim.run(spec.check_time, spec.step, overrides=trial)
+        gates = gates_of(res)
+        score = _score(gates, res.summary)
+        tried.append({"strike_calibration": [trial["controller.psiStanceR"], trial["controller.psiStanceL"]],
+                      "strike_phase_pct": [res.summary.get("foot_strike_phase_pct"), res.summary.get("foot_strike_phase_pct_left")],
+                      "failed_gates": [g.name for g in gates if not g.ok], "score": score})  # fmt: skip
+        if score > best_score:
+            break
+        best, best_score = trial, score
+    log(f"strikes: {res.summary.get('foot_strike_phase_pct'):+.2f} / {res.summary.get('foot_strike_phase_pct_left'):+.2f} % "
+        "of the cycle from the references' after calibration")  # fmt: skip
+    return best
+
+
 def _claim(out: Path, force: bool) -> Path:
     """A fresh staging folder beside `out` (moved into place at the end); `out` must be new, empty, or
     replaced with force."""
@@ -476,6 +511,7 @@ def synthesize(
         t_check = time.perf_counter()
         with Simulation(ssd) as sim:
             chosen, tried = choose_controller(sim, params, spec, gates_of, log)
+            chosen = align_strikes(sim, {**params, **chosen}, chosen, spec, gates_of, tried, log)
         params.update(chosen)
         ssd = write_runner_system(stage, name, params, fmus, spec.amputation, stop_time=spec.check_time)
         with Simulation(ssd) as sim:
