@@ -36,7 +36,7 @@ def quick_study(tmp_path_factory):
     out = tmp_path_factory.mktemp("study") / "quick"
     cmd = [sys.executable, "-m", "pyorchestrate", "reproduce", "--quick", "--out", str(out)]
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=900)
-    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert proc.returncode in (0, 3), proc.stderr[-2000:]  # 3: ran, some target not met
     return out, proc.stdout
 
 

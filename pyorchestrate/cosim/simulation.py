@@ -7,8 +7,10 @@ The core knows nothing of what is simulated: a domain layer (e.g. `pyorchestrate
 from __future__ import annotations
 
 import os
+import warnings
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -30,6 +32,8 @@ class RunResult:
     time: np.ndarray
     columns: list[str]
     data: np.ndarray
+    #: column name -> the FMU's declared unit ("rad", "N", "" when it declares none); filled by `Simulation.run`
+    units: dict[str, str] = field(default_factory=dict)
 
     def __getitem__(self, name: str) -> np.ndarray:
         if name == "time":
@@ -49,6 +53,39 @@ class RunResult:
     def to_csv(self, path: str | os.PathLike) -> None:
         """Write time + recorded columns (full precision) to CSV."""
         write_csv(path, self.time, self.columns, self.data)
+
+    def to_dataframe(self):  # noqa: ANN201 - pandas is optional, not imported at module level
+        """The recorded columns as a pandas DataFrame indexed by time (s, index name "time"); the FMUs'
+        declared units per column are in `df.attrs["units"]` (angles are rad, as in every FMU).
+
+        pandas is not a dependency of pyorchestrate: without it this raises UserError ("pip install pandas")."""
+        try:
+            import pandas as pd
+        except ImportError:
+            raise MissingOptionalDependency(
+                "RunResult.to_dataframe needs pandas, which pyorchestrate does not install: pip install pandas"
+            ) from None
+        index = pd.Index(np.asarray(self.time, dtype=float), name="time")
+        df = pd.DataFrame(np.asarray(self.data, dtype=float), index=index, columns=list(self.columns))
+        df.attrs["units"] = {"time": "s", **{c: self.units.get(c, "") for c in self.columns}}
+        return df
+
+
+class MissingOptionalDependency(UserError, ImportError):
+    """An optional package (e.g. pandas) is needed for this call; the message says what to install."""
+
+
+def column_units(system, names: Sequence[str]) -> dict[str, str]:
+    """ "unit.variable" -> the unit its FMU declares (modelDescription), "" when it declares none."""
+    units: dict[str, str] = {}
+    for name in names:
+        unit, _, var = name.partition(".")
+        try:
+            v = system.interface(unit).variables.get(var)
+        except (KeyError, UserError, AttributeError):
+            v = None
+        units[name] = (v.unit or "") if v is not None else ""
+    return units
 
 
 def every_output(system) -> list[str]:
@@ -88,6 +125,13 @@ class Simulation:
         self.system = system if isinstance(system, System) else System.load(system)
         for unit, path in (replace or {}).items():
             self.system.replace(unit, path)
+            dropped = self.system.dropped_parameters.get(unit)
+            if dropped:  # what `pyorchestrate run --replace` prints as a note
+                warnings.warn(
+                    f"{unit}: the system's values for {', '.join(dropped)} belong to the replaced FMU and are "
+                    f"not used by {Path(path).name}",
+                    stacklevel=2,
+                )
         for name, value in (overrides or {}).items():
             self.system.set(name, value)
         if algorithm not in ALGORITHMS:
@@ -178,7 +222,8 @@ class Simulation:
             summary["dropped_parameters"] = dropped  # parameter-set values of replaced units, not applied
         summary["fmi_warnings"] = {n: list(s.warnings[-5:]) for n, s in slaves.items() if s.warnings}
         self.summarize(summary, observers)
-        return RunResult(summary, recorder.time, recorder.columns, recorder.data)
+        units = column_units(self.system, recorder.columns)
+        return RunResult(summary, recorder.time, recorder.columns, recorder.data, units)
 
     def close(self) -> None:
         """Free every FMU instance (the object stays usable: the next run instantiates again)."""

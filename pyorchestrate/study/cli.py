@@ -11,6 +11,10 @@ from pyorchestrate import outdir
 from pyorchestrate.errors import UserError
 from pyorchestrate.resources import ensure_fmus, system_fmus
 
+#: exit status of `reproduce` when the study ran but at least one of its targets was not met
+#: (1 is a failure, 2 a user error: docs/orchestrator.md)
+EXIT_TARGET_NOT_MET = 3
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("demo", help="run the normal runner and the right-leg amputee; print their summaries")
@@ -72,6 +76,17 @@ def _reproduce_claimed(args: argparse.Namespace, reproduce) -> int:  # noqa: ANN
         print(f"moved the previous {out} to {aside}")
     ensure_fmus()
     study = reproduce(out, quick=args.quick, seed=args.seed, workers=args.workers)
-    for key, t in study["targets"].items():
+    return report_targets(study["targets"])
+
+
+def report_targets(targets: dict) -> int:
+    """Print one line per study target; 0 when every one is met, else EXIT_TARGET_NOT_MET."""
+    for key, t in targets.items():
         print(f"  {key}: {'met' if t['met'] else 'NOT met'} ({t['value']})")
+    missed = [key for key, t in targets.items() if not t["met"]]
+    if missed:
+        print(
+            f"{len(missed)} of {len(targets)} targets not met: {', '.join(missed)} (exit {EXIT_TARGET_NOT_MET})"
+        )
+        return EXIT_TARGET_NOT_MET
     return 0
