@@ -1,5 +1,6 @@
-"""CLI commands `pyorchestrate report` (figures + HTML page of a result directory) and `pyorchestrate
-sensitivity-figure` (Fig. 9 from several result directories)."""
+"""CLI commands `pyorchestrate report` (figures + HTML page of a result directory), `pyorchestrate
+sensitivity-figure` (Fig. 9 from several result directories) and `pyorchestrate opensim` (a result directory
+as OpenSim motion and external-load files)."""
 
 from __future__ import annotations
 
@@ -40,6 +41,32 @@ def cmd_sensitivity(args: argparse.Namespace) -> int:
     return 0
 
 
+def _pair(text: str) -> tuple[float, float]:
+    try:
+        x, y = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected X,Y in metres, e.g. -0.0707,-0.0661") from None
+    return x, y
+
+
+def cmd_opensim(args: argparse.Namespace) -> int:
+    """kinematics.mot, grf.mot and external_loads.xml for OpenSim's gait10dof18musc."""
+    from pyorchestrate.outdir import check_writable
+    from pyorchestrate.report.opensim import write_opensim
+
+    check_writable(args.out, "--out")
+    paths = write_opensim(
+        args.result_dir,
+        args.out,
+        lumbar_share=args.lumbar_share,
+        hip_in_pelvis=args.hip_in_pelvis,
+        force=args.force,
+    )
+    for p in paths:
+        print(f"  {p}")
+    return 0
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     """Add `report` and `sensitivity-figure` to the pyorchestrate CLI."""
     p = sub.add_parser(
@@ -64,3 +91,28 @@ def register(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--run", action="append", required=True, metavar="LABEL=DIR", help="one run (repeatable)")
     s.add_argument("--out", type=Path, required=True, help="PNG file to write")
     s.set_defaults(func=cmd_sensitivity)
+
+    o = sub.add_parser(
+        "opensim",
+        help="a result directory as OpenSim files: kinematics.mot, grf.mot, external_loads.xml",
+        description="Write DIR/kinematics.mot (the coordinates of OpenSim's 2D gait model gait10dof18musc, "
+        "degrees and metres), DIR/grf.mot (each foot's ground force, centre of pressure and torque) and "
+        "DIR/external_loads.xml (applies them to calcn_r and calcn_l) from RESULT_DIR/result.csv.",
+    )
+    o.add_argument("result_dir", type=Path, help="a directory written by `pyorchestrate run`")
+    o.add_argument("--out", type=Path, required=True, help="folder for the three files")
+    o.add_argument(
+        "--lumbar-share",
+        type=float,
+        default=0.0,
+        help="fraction of the rigid HAT's angle given to lumbar_extension, the rest to pelvis_tilt (default 0)",
+    )
+    o.add_argument(
+        "--hip-in-pelvis",
+        type=_pair,
+        default=(-0.0707, -0.0661),
+        metavar="X,Y",
+        help="hip joint centre in the OpenSim pelvis frame, m (default -0.0707,-0.0661: the unscaled model)",
+    )
+    o.add_argument("--force", action="store_true", help="replace the three files if DIR holds them")
+    o.set_defaults(func=cmd_opensim)
