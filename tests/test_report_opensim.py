@@ -8,7 +8,7 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
-from conftest import ROOT
+from conftest import ROOT, project_fmu
 
 from pyorchestrate.report.opensim import COORDINATES, grf_columns
 
@@ -155,3 +155,42 @@ def test_existing_files_need_force(tmp_path):
     proc = _cli(run, "--out", tmp_path / "os")
     assert proc.returncode == 2 and "--force" in proc.stderr
     assert _cli(run, "--out", tmp_path / "os", "--force").returncode == 0
+
+
+def test_short_real_run_agrees_with_the_bodys_anatomical_angles(tmp_path):
+    """0.3 s of the shipped normal runner: hip_flexion, -knee_angle and ankle_angle are the Body FMU's own
+    jointAngle outputs (hip/knee flexion, dorsiflexion) in degrees, and the feet's forces are its grf."""
+    for name in ("Body", "JointController", "ResidualUnit"):
+        project_fmu(name)
+    cmd = [
+        sys.executable,
+        "-m",
+        "pyorchestrate",
+        "run",
+        "systems/normal.ssd",
+        "--stop",
+        "0.3",
+        "--no-figures",
+    ]
+    proc = subprocess.run(
+        [*cmd, "--out", str(tmp_path / "run")], capture_output=True, text=True, cwd=ROOT, timeout=300
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert _cli(tmp_path / "run", "--out", tmp_path / "os").returncode == 0
+    from pyorchestrate.report.results import load_run
+
+    run = load_run(tmp_path / "run")
+    _, _, names, data = _read_mot(tmp_path / "os" / "kinematics.mot")
+    k = {n: data[:, i] for i, n in enumerate(names)}
+    np.testing.assert_allclose(k["time"], run.time)
+    ja = {j: np.degrees(run.col(f"body.jointAngle[{j}]")) for j in range(1, 7)}
+    tol = {"atol": 1e-4}  # result.csv holds 7 significant digits
+    for side, (h, kn, a) in (("r", (1, 2, 3)), ("l", (4, 5, 6))):
+        np.testing.assert_allclose(k[f"hip_flexion_{side}"], ja[h], **tol)
+        np.testing.assert_allclose(-k[f"knee_angle_{side}"], ja[kn], **tol)
+        np.testing.assert_allclose(k[f"ankle_angle_{side}"], ja[a], **tol)
+    np.testing.assert_allclose(k["pelvis_tilt"], np.degrees(run.col("body.q[3]")), **tol)
+    _, _, names, data = _read_mot(tmp_path / "os" / "grf.mot")
+    g = {n: data[:, i] for i, n in enumerate(names)}
+    np.testing.assert_allclose(g["r_ground_force_vy"], run.col("body.grfR[2]"), rtol=1e-9)
+    np.testing.assert_allclose(g["l_ground_force_px"], run.col("body.copL"), rtol=1e-9)
