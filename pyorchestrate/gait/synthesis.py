@@ -123,12 +123,19 @@ def reference_cycle(spec: GaitSpec, stature: float):
         return load_cycle(spec.data, speed=spec.speed)
     if spec.speed is None:
         raise UserError("gait: --speed: expected a running speed in m/s (or --data with a speed_ms header)")
+    from pyorchestrate.data.reference import SPEED_RANGE
+
     ratio = stature / DEFAULT_SUBJECT["height"]
-    v_data = float(spec.speed) / math.sqrt(ratio)
+    v_equal = float(spec.speed) / math.sqrt(ratio)
+    v_data = float(np.clip(v_equal, *SPEED_RANGE))  # the data's speeds end there
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         cycle = interpolate_cycle(v_data)
     notes = [*cycle.notes, *(str(w.message) for w in caught)]
+    if v_data != v_equal:
+        notes.append(
+            f"the equal-Froude data speed {v_equal:.3f} m/s is outside the data's {SPEED_RANGE[0]:g}-{SPEED_RANGE[1]:g} m/s: {v_data:g} m/s used"
+        )
     if abs(ratio - 1.0) > 1e-9:
         notes.append(
             f"data scaled to a {stature:g} m runner by equal Froude number: shapes at {v_data:.3f} m/s, stride "
