@@ -417,8 +417,12 @@ def align_strikes(
         if score > best_score:
             break
         best, best_score = trial, score
-    log(f"strikes: {res.summary.get('foot_strike_phase_pct'):+.2f} / {res.summary.get('foot_strike_phase_pct_left'):+.2f} % "
-        "of the cycle from the references' after calibration")  # fmt: skip
+    e = [res.summary.get(k) for k in ("foot_strike_phase_pct", "foot_strike_phase_pct_left")]
+    log(
+        "strikes: "
+        + " / ".join("n/a" if v is None else f"{v:+.2f}" for v in e)
+        + " % of the cycle from the references'"
+    )
     return best
 
 
