@@ -34,6 +34,10 @@ from pyorchestrate.cosim.ssp import (
 from pyorchestrate.errors import UserError
 
 SETTABLE = ("parameter", "input")
+#: sensor inputs a replacement unit may lack: `replace` drops the connections that feed them (listed in
+#: `dropped_connections[unit]`) instead of refusing, so a passive ankle unit without a foot-load input still
+#: replaces one that has it (docs/interfaces.md, prosthetic ankle units)
+OPTIONAL_INPUTS = frozenset({"load"})
 
 
 def settable(v: Variable) -> bool:
@@ -98,6 +102,7 @@ class System:
         self.description: str | None = None
         self._interfaces: dict[str, Interface] = {}
         self.dropped_parameters: dict[str, list[str]] = {}  # per replaced unit: old parameter-set entries
+        self.dropped_connections: dict[str, list[str]] = {}  # per replaced unit: optional inputs it lacks
 
     # ------------------------------------------------------------------------------- load / save
     @classmethod
@@ -272,7 +277,9 @@ class System:
         of it: every connected variable must exist with the same causality, variability and unit, every
         parameter the user set (overrides) must exist. All mismatches are listed in one UserError; nothing
         changes then. Values from the system's parameter sets (.ssv bindings) were written for the old FMU:
-        those the new FMU has are kept, the others are dropped and listed in `dropped_parameters[unit]`."""
+        those the new FMU has are kept, the others are dropped and listed in `dropped_parameters[unit]`.
+        A connected input in OPTIONAL_INPUTS (a sensor signal such as the foot `load`) that the new FMU lacks
+        is not a mismatch: its connections are removed and listed in `dropped_connections[unit]`."""
         comp = self._component(unit)
         new_path = Path(fmu_path).resolve()
         new = read_interface(new_path)
@@ -286,10 +293,14 @@ class System:
                 used.setdefault(c.start_connector, "output")
             if c.end_element == unit:
                 used.setdefault(c.end_connector, "input")
+        optional_missing: list[str] = []
         for var, want in used.items():
             nv = new.variables.get(var)
             if nv is None:
-                problems.append(f"missing {want} '{var}'")
+                if want == "input" and var in OPTIONAL_INPUTS:
+                    optional_missing.append(var)
+                else:
+                    problems.append(f"missing {want} '{var}'")
                 continue
             ov = old.variables.get(var) if old else None
             want_causality = ov.causality if ov else want
@@ -323,6 +334,10 @@ class System:
             kept_bindings.append(SsdBinding(source=b.source, values=keep, prefix=b.prefix))
         comp.bindings = kept_bindings
         self.dropped_parameters[unit] = sorted(set(dropped))
+        gone = [c for c in self.connections if c.end_element == unit and c.end_connector in optional_missing]
+        self.connections = [c for c in self.connections if c not in gone]
+        comp.connectors = [c for c in comp.connectors if c.name not in optional_missing]
+        self.dropped_connections[unit] = [str(c) for c in gone]
         comp.path = new_path
         comp.source = os.path.relpath(new_path, self.path.parent) if self.path else str(new_path)
         self._interfaces[unit] = new

@@ -106,6 +106,9 @@ def runner_system(
         _common_wiring(conns, [1, 2, 4, 5, 6])
         for unit in ("sach", "lock"):
             _wire(conns, "body", ["theta[3]", "omega[3]"], unit, ["theta", "omega"])
+        # the foot load for ankle units with a controller (PoweredAnkle); passive units ignore it, and
+        # `--replace sach=...` with a unit lacking the input drops this connection (cosim OPTIONAL_INPUTS)
+        _wire(conns, "body", ["grfR[2]"], "sach", ["load"])
         _wire(conns, "sach", ["tau0", "k", "b"], "ankle_sum", ["tau0_1", "k_1", "b_1"])
         _wire(conns, "lock", ["tau0", "k", "b"], "ankle_sum", ["tau0_2", "k_2", "b_2"])
         _wire(conns, "ankle_sum", ["tau0", "k", "b"], "body", ["tau0[3]", "k[3]", "b[3]"])

@@ -113,6 +113,12 @@ def prepare(args: argparse.Namespace):
                 f"replaced FMU and are not used by {Path(path).name}",
                 file=sys.stderr,
             )
+        if system.dropped_connections.get(unit):
+            print(
+                f"note: {unit}: {Path(path).name} has no input for {'; '.join(system.dropped_connections[unit])}"
+                " (an optional sensor input): connection dropped",
+                file=sys.stderr,
+            )
     for name, value in _pairs(args.set, "--set", "unit.variable=value, e.g. controller.K[1]=300"):
         system.set(name, value)
     system.check()

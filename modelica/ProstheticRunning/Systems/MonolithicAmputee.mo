@@ -47,8 +47,10 @@ equation
   body.bres = residual.bres;
   sach.theta = body.theta[3];
   sach.omega = body.omega[3];
+  sach.load = body.grfR[2];
   lock.theta = body.theta[3];
   lock.omega = body.omega[3];
+  lock.load = body.grfR[2];
   ankleSum.tau0_1 = sach.tau0;
   ankleSum.k_1 = sach.k;
   ankleSum.b_1 = sach.b;
