@@ -32,6 +32,8 @@ MODEL_NAMES = (
     "LockUnit",
     "LinearSpring",
     "KelvinVoigtHeel",
+    "ESRFoot",
+    "PoweredAnkle",
     "ChannelSum2",
     "MonolithicNormal",
     "MonolithicAmputee",
@@ -215,6 +217,24 @@ def _sweep_inputs(t: float) -> tuple[float, float]:
     return 0.45 * np.sin(w * t), 0.45 * w * np.cos(w * t)
 
 
+def gait_inputs(t: float, stride: float = 0.7, stance: float = 0.4) -> tuple[float, float, float]:
+    """A scripted running stride for ankle units: (theta [rad], omega [rad/s], load [N]) at time t.
+
+    Stance (the first `stance` fraction): load 1500 sin(pi s) N, theta = -0.05 + 0.35 sin(pi s) - 0.15 s^3
+    (dorsiflexes to about 0.27 rad, plantarflexes to -0.2 rad at toe-off); swing: load 0, theta back to
+    -0.05 rad by a half cosine. Continuous angle; the rate is the exact derivative."""
+    p = (t % stride) / stride
+    if p < stance:
+        s_ = p / stance
+        th = -0.05 + 0.35 * np.sin(np.pi * s_) - 0.15 * s_**3
+        om = (0.35 * np.pi * np.cos(np.pi * s_) - 0.45 * s_**2) / (stance * stride)
+        return th, om, 1500.0 * np.sin(np.pi * s_)
+    w = (p - stance) / (1 - stance)
+    th = -0.2 + 0.15 * (1 - np.cos(np.pi * w)) / 2
+    om = 0.15 * np.pi * np.sin(np.pi * w) / 2 / ((1 - stance) * stride)
+    return th, om, 0.0
+
+
 def scenario_ankle_unit(fmu: Fmu) -> tuple[list[str], np.ndarray]:
     """A prosthetic ankle unit driven by the standard angle sweep for 1 s."""
     outs = ["tau0", "k", "b"]
@@ -319,6 +339,27 @@ MONO_OUTPUTS = (
 )
 
 
+def scenario_powered_ankle(fmu: Fmu) -> tuple[list[str], np.ndarray]:
+    """The powered ankle over two scripted strides (gait_inputs: angle, rate and foot load), 1.4 s."""
+    outs = ["tau0", "k", "b", "wES", "wLS", "wSW"]
+    s = fmu.slave()
+    try:
+        s.setupExperiment(startTime=0.0)
+        s.enterInitializationMode()
+        s.exitInitializationMode()
+        rows = []
+        for i in range(281):
+            t = i * 0.005
+            th, om, load = gait_inputs(t)
+            s.setReal(fmu.refs(["theta", "omega", "load"]), [th, om, load])
+            rows.append([t, th, om, load, *s.getReal(fmu.refs(outs))])
+            s.doStep(currentCommunicationPoint=t, communicationStepSize=0.005)
+    finally:
+        s.terminate()
+        s.freeInstance()
+    return ["time", "theta", "omega", "load", *outs], np.array(rows)
+
+
 def scenario_monolithic(fmu: Fmu) -> tuple[list[str], np.ndarray]:
     """A monolithic model from its default initial state (touchdown on the reference) for 0.5 s."""
     t, rec = run_cs(fmu, 0.5, 1e-3, None, None, MONO_OUTPUTS)
@@ -333,6 +374,8 @@ SCENARIOS: dict[str, Callable[[Fmu], tuple[list[str], np.ndarray]]] = {
     "LockUnit": scenario_ankle_unit,
     "LinearSpring": scenario_ankle_unit,
     "KelvinVoigtHeel": scenario_ankle_unit,
+    "ESRFoot": scenario_ankle_unit,
+    "PoweredAnkle": scenario_powered_ankle,
     "ChannelSum2": scenario_channel_sum,
     "MonolithicNormal": scenario_monolithic,
     "MonolithicAmputee": scenario_monolithic,
