@@ -235,8 +235,13 @@ def passive_ankle_law(prosthesis: Mapping[str, float], root: Path = MODELICA_ROO
     for unit, ode in units.items():
         pvals = [float(prosthesis.get(f"{unit}.{v.name}", v.start)) for v in ode.parameters]
         iy = [v.name for v in ode.outputs].index("tau0")
-        by_name = {"theta": theta, "omega": omega}
+        # the foot-load input of the ankle-unit interface: the passive units do not use it (checked)
+        load = ca.SX.sym("load")
+        by_name = {"theta": theta, "omega": omega, "load": load}
         u = ca.vertcat(*[by_name[v.name] for v in ode.inputs])
         e = ca.substitute(ode.y[iy], ca.vertcat(ode.u, ode.p), ca.vertcat(u, ca.DM(pvals)))
+        if ca.depends_on(e, load):
+            raise UserError(f"{unit}: its torque depends on the foot load, which the passive ankle law has not")
+        e = ca.substitute(e, load, ca.SX(0))
         total = total + e
     return ca.Function("ankle_law", [theta, omega], [total], ["theta", "omega"], ["tau"])

@@ -60,6 +60,19 @@ class OptimizationProblem(Problem):
         """The objective value the algorithm sees: f for a good evaluation, else the penalty."""
         return r.f if r.ok else self.penalty
 
+    def infeasible(self, x: np.ndarray) -> EvalResult | None:
+        """An 'infeasible' result when x violates one of the scenario's [constraints], else None."""
+        if not self.scenario.constraints:
+            return None
+        values = self.scenario.overrides(x)
+        for c in self.scenario.constraints:
+            v = c.violation(values)
+            if v > 0:
+                info = {"constraint": f"{c.unit}.Ka >= {c.min} over [{c.lower}, {c.upper}] rad",
+                        "lowest": c.lowest(values)}
+                return EvalResult(f=float("nan"), info=info, status="infeasible")
+        return None
+
     def _evaluate(self, X: np.ndarray, out: dict[str, Any], *args: Any, **kwargs: Any) -> None:
         results = self.evaluate_batch(X)
         out["F"] = np.array([[self.value(r)] for r in results], dtype=np.float64)
@@ -73,6 +86,10 @@ class OptimizationProblem(Problem):
         results: list[EvalResult | None] = [None] * len(X)
         todo: dict[str, list[int]] = {}
         for i, k in enumerate(keys):
+            bad = self.infeasible(X[i])
+            if bad is not None:  # violates a scenario constraint: penalty, not simulated, not cached
+                results[i] = bad
+                continue
             hit = self.cache.get(k) if self.cache is not None and k not in todo else None
             if hit is not None:
                 results[i] = hit

@@ -38,7 +38,7 @@ import numpy as np
 
 from pyorchestrate.errors import UserError
 
-STATUSES = ("ok", "error", "crash", "timeout", "nonfinite", "lost")
+STATUSES = ("ok", "error", "crash", "timeout", "nonfinite", "lost", "infeasible")
 # a worker that died of one of these was killed from outside (OOM killer, kill, a shutdown): not a
 # property of x, so its evaluation is retried and never cached; SIGTERM'd workers exit 143 (cleanly)
 EXTERNAL_DEATHS = (-signal.SIGKILL, -signal.SIGTERM, 128 + signal.SIGKILL, 128 + signal.SIGTERM)

@@ -20,6 +20,9 @@ that take the same value (symmetric left/right legs). Every mistake in a file ra
     [variables]
     "controller.K[1]" = { lower = 50, upper = 800, start = 300, tie = "controller.K[4]" }
 
+    [constraints]                                 # optional: candidates violating one are not simulated
+    "sach.Ka" = { min = 20.0, lower = -0.48, upper = 0.49 }   # SACH secant stiffness >= min over theta
+
     [algorithm]
     method = "ga+pattern"                         # ga | pattern | ga+pattern
     pop_size = 40
@@ -60,7 +63,9 @@ _TOP_KEYS = {
     "variables",
     "algorithm",
     "sweep",
+    "constraints",
 }
+_CONSTRAINT_KEYS = {"min", "lower", "upper"}
 _OBJECTIVE_KEYS = {"name", "penalty", "weights", "module", "options"}
 _VARIABLE_KEYS = {"lower", "upper", "start", "tie"}
 _SWEEP_KEYS = {"parameters", "factors", "mode", "base"}
@@ -104,6 +109,35 @@ class SweepSettings:
 
 
 @dataclass(frozen=True)
+class KaConstraint:
+    """`"<unit>.Ka" = { min, lower, upper }`: the SACH unit's secant stiffness Ka = acoef u^2 + bcoef u + ccoef
+    (u = theta - theta0, Eq. 6) stays >= `min` [N m/rad] for every theta in [lower, upper] [rad] (the lock's
+    range). Its coefficients come from the evaluation's parameter values (variables or [parameters])."""
+
+    unit: str
+    min: float
+    lower: float
+    upper: float
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(f"{self.unit}.{n}" for n in ("acoef", "bcoef", "ccoef", "theta0"))
+
+    def lowest(self, values: dict[str, float]) -> float:
+        """min of Ka over [lower, upper] for these parameter values (exact: ends and the vertex)."""
+        a, b, c, th0 = (values[n] for n in self.names)
+        lo, hi = self.lower - th0, self.upper - th0
+        us = [lo, hi]
+        if a > 0 and lo < -b / (2 * a) < hi:
+            us.append(-b / (2 * a))
+        return min(a * u * u + b * u + c for u in us)
+
+    def violation(self, values: dict[str, float]) -> float:
+        """How far below `min` the lowest Ka is (0 when satisfied)."""
+        return max(0.0, self.min - self.lowest(values))
+
+
+@dataclass(frozen=True)
 class Scenario:
     """A parsed, validated scenario. Paths are resolved relative to the scenario file."""
 
@@ -122,6 +156,7 @@ class Scenario:
     parameters: dict[str, float] = field(default_factory=dict)
     algorithm: AlgorithmSettings = field(default_factory=AlgorithmSettings)
     sweep: SweepSettings | None = None
+    constraints: tuple[KaConstraint, ...] = ()
 
     # ----------------------------------------------------------------------------------------------
     @property
@@ -183,6 +218,7 @@ class Scenario:
             "options": self.options,
             "parameters": self.parameters,
             "variables": [[v.name, list(v.tied)] for v in self.variables],
+            **({"constraints": [dataclasses.asdict(c) for c in self.constraints]} if self.constraints else {}),
         }
         blob = json.dumps(doc, sort_keys=True, default=str, allow_nan=True).encode()
         return hashlib.sha256(blob).hexdigest()
@@ -349,6 +385,7 @@ def parse_scenario(text: str, path: str | Path = "<scenario>") -> Scenario:
 
     algorithm = _parse_algorithm(ctx, ctx.table(doc, "algorithm"))
     sweep = _parse_sweep(ctx, doc, real_path)
+    constraints = _parse_constraints(ctx, ctx.table(doc, "constraints"), set(parameters) | set(claimed))
 
     if not variables and sweep is None:
         raise ctx.fail("variables", "no optimised variables (expected a [variables] table or a [sweep])")
@@ -373,10 +410,37 @@ def parse_scenario(text: str, path: str | Path = "<scenario>") -> Scenario:
         parameters=parameters,
         algorithm=algorithm,
         sweep=sweep,
+        constraints=constraints,
     )
     if system_s is not None:
         scen = dataclasses.replace(scen, system=scen.resolve(system_s))
     return scen
+
+
+def _parse_constraints(ctx: _Ctx, t: dict, known: set[str]) -> tuple[KaConstraint, ...]:
+    """[constraints] table -> KaConstraints; every coefficient must be a variable or a fixed parameter."""
+    out = []
+    for k, spec in t.items():
+        key = f'constraints."{k}"'
+        unit, _, var = k.partition(".")
+        if var != "Ka" or not unit.isidentifier():
+            raise ctx.fail(key, "expected '<unit>.Ka' (the SACH secant stiffness; the only constraint so far)")
+        if not isinstance(spec, dict):
+            raise ctx.fail(key, "expected an inline table { min = ..., lower = ..., upper = ... }")
+        ctx.known(spec, _CONSTRAINT_KEYS, f"{key}.")
+        c = KaConstraint(
+            unit,
+            ctx.number(spec, "min", f"{key}."),
+            ctx.number(spec, "lower", f"{key}."),
+            ctx.number(spec, "upper", f"{key}."),
+        )
+        if not c.lower < c.upper:
+            raise ctx.fail(f"{key}.upper", f"expected upper > lower ({c.lower}), got {c.upper}")
+        missing = [n for n in c.names if n not in known]
+        if missing:
+            raise ctx.fail(key, f"needs {', '.join(missing)} in [variables] or [parameters]")
+        out.append(c)
+    return tuple(out)
 
 
 def _parse_algorithm(ctx: _Ctx, t: dict) -> AlgorithmSettings:
