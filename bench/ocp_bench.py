@@ -2,8 +2,9 @@
 
     OMP_NUM_THREADS=1 .venv/bin/python bench/ocp_bench.py                 # the table of docs/ocp.md
     OMP_NUM_THREADS=1 .venv/bin/python bench/ocp_bench.py --case 3.0:70:1.75:male --n 100
-Cases are speed:mass:height:sex[:amputee|:amputee-cold] (amputee: warm-started from the same body's free-ankle
-stride, included in wall_s; cold: from the data + inverse-dynamics guess). Writes one JSON line per case to --out (default: stdout only).
+Cases are speed:mass:height:sex[:amputee|:amputee-cold] (amputee: first the same body's free-ankle stride,
+included in wall_s; cold: from the data guess directly). wall_s also includes retried guesses.
+Writes one JSON line per case to --out (default: stdout only).
 """
 
 from __future__ import annotations
@@ -40,7 +41,7 @@ def run_case(case: str, n: int) -> dict:
     parts = case.split(":")
     speed, mass, height, sex = float(parts[0]), float(parts[1]), float(parts[2]), parts[3]
     amputee = len(parts) > 4 and parts[4].startswith("amputee")
-    cold = len(parts) > 4 and parts[4] == "amputee-cold"  # no warm start: data + inverse-dynamics guess
+    cold = len(parts) > 4 and parts[4] == "amputee-cold"  # from the data guess, no free-ankle stride first
     sub = subject_parameters(mass, height, sex, amputation="right" if amputee else None)
     body = dict(sub.parameters, **DEFAULT_CONTACT)
     with warnings.catch_warnings():

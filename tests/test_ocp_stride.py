@@ -49,6 +49,7 @@ def test_converges_and_is_consistent(solved):
     assert v.periodicity_error <= 1e-8
     assert v.max_qdd_vs_model_xdot <= 1e-5
     assert v.interval_error_median_deg <= 0.5 and v.interval_error_max_deg <= 10.0
+    assert v.problems == []
 
 
 def test_vgrf_single_peak_within_data(solved):
@@ -93,8 +94,10 @@ def test_npz_round_trip(solved, tmp_path):
 
 
 def test_ipopt_failure_is_an_error(cycle):
-    with pytest.raises(OcpSolveError, match="did not converge") as e:
-        solve_stride(BODY, cycle, n=N, settings=default_settings(max_iter=3, w_residual=(1e2,)))
+    with pytest.raises(OcpSolveError, match="stride OCP failed: Maximum_Iterations") as e:
+        solve_stride(
+            BODY, cycle, n=N, settings=default_settings(max_iter=3, w_residual=(1e2,), guess_retries=())
+        )
     assert e.value.solution.success is False
 
 
@@ -148,8 +151,8 @@ def test_user_csv_joint_angles_only(tmp_path):
 
 
 def test_export_drives_the_joint_controller_fmu(solved):
-    """The exported keys are the JointController FMU's parameters (the trunk ones are for its coming trunk
-    feedback), and the FMU's thetaRef and feed-forward torque (K = C = 0) reproduce the solution."""
+    """The exported keys are the JointController FMU's parameters, and the FMU's thetaRef, trunk reference
+    phiRef and feed-forward torque (K = C = 0, no trunk control) reproduce the solution."""
     from make_reference_csvs import Fmu, fmu_path
 
     if not fmu_path("JointController").exists():
@@ -158,9 +161,7 @@ def test_export_drives_the_joint_controller_fmu(solved):
     p = controller_export(sol).parameters
     f = Fmu("JointController")
     ctrl = {k.split(".", 1)[1]: v for k, v in p.items() if k.startswith("controller.")}
-    missing = sorted(k for k in ctrl if k not in f.vr)
-    assert missing == []  # every exported key, the trunk reference too, is a JointController parameter
-    ctrl = {k: v for k, v in ctrl.items() if k in f.vr}
+    assert sorted(k for k in ctrl if k not in f.vr) == []
     ctrl.update({f"K[{j}]": 0.0 for j in range(1, 7)} | {f"C[{j}]": 0.0 for j in range(1, 7)})
     s = f.slave()
     s.setupExperiment(startTime=0.0)
@@ -168,7 +169,7 @@ def test_export_drives_the_joint_controller_fmu(solved):
     s.enterInitializationMode()
     s.exitInitializationMode()
     h = sol.stride_time / sol.n
-    names = [f"thetaRef[{j}]" for j in range(1, 7)] + [f"tau0[{j}]" for j in range(1, 7)]
+    names = [f"thetaRef[{j}]" for j in range(1, 7)] + [f"tau0[{j}]" for j in range(1, 7)] + ["phiRef"]
     out = []
     for k in range(sol.n):
         if k:
@@ -178,4 +179,16 @@ def test_export_drives_the_joint_controller_fmu(solved):
     s.freeInstance()
     out = np.array(out)
     assert np.rad2deg(np.sqrt(np.mean((out[:, :6] - sol.theta) ** 2, axis=0))).max() <= 1.5
-    assert np.sqrt(np.mean((out[:, 6:] - sol.tau) ** 2, axis=0)).max() <= 0.1 * np.abs(sol.tau).max()
+    assert np.sqrt(np.mean((out[:, 6:12] - sol.tau) ** 2, axis=0)).max() <= 0.1 * np.abs(sol.tau).max()
+    assert np.rad2deg(np.abs(out[:, 12] - sol.q[:, 2]).max()) <= 1.0
+
+
+def test_implausible_stride_is_flagged(solved):
+    """A converged NLP that hops on one leg must not pass as a running stride."""
+    from pyorchestrate.ocp.check import stride_problems
+
+    sol, _ = solved
+    hop = dataclasses.replace(sol, grfR=np.zeros_like(sol.grfR), grfL=2 * sol.grfL)
+    problems = stride_problems(hop)
+    assert any("right foot: 0 stance phases" in p for p in problems)
+    assert any("left foot: vGRF peak" in p for p in problems)

@@ -78,3 +78,37 @@ def test_unknown_summary_key_is_an_evaluation_error_naming_it() -> None:
     r = SerialRunner(make_task(scen)).map([[400.0, 20.0]])[0]
     assert r.status == "error" and math.isnan(r.f)
     assert "no 'eq9_integral'" in r.info["error"]
+
+
+def test_a_scenario_may_name_an_ssp_archive_and_workers_run_it(tmp_path) -> None:
+    """`system = "x.ssp"`: the archive is unpacked once (owned by the parent process), a worker process gets
+    the same folder and gives the same objective as the .ssd it was exported from."""
+    from pyorchestrate.cosim.system import System
+
+    System.load(SYSTEM).export_ssp(tmp_path / "normal.ssp")
+    scen = SCEN.replace(f'system = "{SYSTEM}"', 'system = "normal.ssp"')
+    task = make_task(parse_scenario(scen, tmp_path / "t.toml"))
+    X = np.array([[400.0, 20.0]])
+    with PoolRunner(task, workers=1) as pool:
+        pooled = pool.map(X)
+    plain = SerialRunner(make_task(parse_scenario(SCEN, ROOT / "scenarios" / "t.toml"))).map(X)
+    assert pooled[0].status == "ok", pooled[0].info
+    assert pooled[0].f == plain[0].f
+
+
+def test_optimize_cli_runs_a_scenario_on_an_ssp_given_with_system(tmp_path) -> None:
+    import json
+
+    from pyorchestrate.cli import main
+    from pyorchestrate.cosim.system import System
+
+    System.load(SYSTEM).export_ssp(tmp_path / "normal.ssp")
+    scen = SCEN.replace("stop_time = 0.4", "stop_time = 0.1") + (
+        '[algorithm]\nmethod = "ga"\npop_size = 2\nn_gen = 1\nseed = 1\nworkers = 0\n'
+    )
+    (tmp_path / "s.toml").write_text(scen)
+    out = tmp_path / "out"
+    args = ["optimize", str(tmp_path / "s.toml"), "--system", str(tmp_path / "normal.ssp")]
+    assert main([*args, "--out", str(out), "--quiet"]) == 0
+    result = json.loads((out / "result.json").read_text())
+    assert "normal.ssp" in json.dumps(result)

@@ -13,12 +13,10 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-import casadi
-import pymoca
-
 from pyorchestrate.build import fmu as fmu_mod
 from pyorchestrate.build import frontend
 from pyorchestrate.errors import BuildError
+from pyorchestrate.plain import sha256_file
 
 
 @dataclass
@@ -61,18 +59,8 @@ def read_manifest(path: Path) -> list[Entry]:
     return entries
 
 
-def _converter_hash() -> str:
-    h = hashlib.sha256()
-    here = Path(__file__).parent
-    for p in sorted(here.glob("*.py")) + sorted((here / "c").glob("*.[ch]")):
-        h.update(p.name.encode())
-        h.update(p.read_bytes())
-    h.update(f"pymoca {pymoca.__version__} casadi {casadi.__version__}".encode())
-    return h.hexdigest()
-
-
-def _file_hash(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
+#: sha256 of the converter (kept here for callers of the manifest module)
+converter_hash = fmu_mod.converter_hash
 
 
 def stamp(entry: Entry, deps: list[frontend.SourceFile], converter: str) -> str:
@@ -104,7 +92,7 @@ def build_all(
             )
         entries = [e for e in entries if e.name in names]
     sources = frontend.find_sources(modelica_dir)
-    converter = _converter_hash()
+    converter = converter_hash()
     stamp_file = out_dir / ".stamps.json"
     stamps = json.loads(stamp_file.read_text()) if stamp_file.exists() else {}
     status = {}
@@ -113,7 +101,7 @@ def build_all(
         s = stamp(e, deps, converter)
         target = out_dir / f"{e.name}.fmu"
         # the stamp also records the FMU's own hash: an FMU overwritten by hand is rebuilt
-        if not force and target.exists() and stamps.get(e.name) == [s, _file_hash(target)]:
+        if not force and target.exists() and stamps.get(e.name) == [s, sha256_file(target)]:
             status[e.name] = "up to date"
             if verbose:
                 print(f"{e.name}: up to date")
@@ -122,7 +110,7 @@ def build_all(
         fmu_mod.build_fmu(
             deps, e.model, target, ident=e.name, step=e.step, stop_time=e.stop_time, verbose=verbose
         )
-        stamps[e.name] = [s, _file_hash(target)]
+        stamps[e.name] = [s, sha256_file(target)]
         stamp_file.write_text(json.dumps(stamps, indent=1, sort_keys=True))
         status[e.name] = "built"
         if verbose:

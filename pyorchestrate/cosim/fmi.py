@@ -19,7 +19,6 @@ communication time and the FMU's last log message. Warnings are kept in `slave.w
 from __future__ import annotations
 
 import ctypes
-import hashlib
 import itertools
 import math
 import os
@@ -31,6 +30,7 @@ import numpy as np
 
 from pyorchestrate.errors import UserError
 from pyorchestrate.outdir import owned_tempdir, remove_tempdir
+from pyorchestrate.plain import sha256_file
 
 _STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 
@@ -175,15 +175,6 @@ def read_interface(fmu_path: str | os.PathLike) -> Interface:
     )
 
 
-def sha256_file(path: str | os.PathLike) -> str:
-    """SHA-256 hex digest of a file (FMU identity for caches and result metadata)."""
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
-
-
 # ------------------------------------------------------------------------------------------------ slaves
 Accessor = Callable[[], None]
 
@@ -294,6 +285,19 @@ def _logger_callback(kind):
     return _LOGGER_FN
 
 
+class _LibraryFunctions(dict):
+    """name -> the FMU library's ctypes function (FMPy < 0.3.28 sets their argtypes on these objects); a
+    dict, as FMPy's own _functions, for the native loop."""
+
+    def __init__(self, dll):
+        super().__init__()
+        self._dll = dll
+
+    def __missing__(self, name: str):
+        f = self[name] = getattr(self._dll, name)
+        return f
+
+
 class FmuSlave(Slave):
     """An FMI 2.0 CS FMU: extracted once, instantiated once, reset between runs; raw ctypes fast path."""
 
@@ -345,7 +349,9 @@ class FmuSlave(Slave):
         except Exception:  # no native proxy: messages are not formatted but calls still work
             pass
         self._callbacks = cb
-        self._fn = self._fmu._functions
+        # FMPy >= 0.3.28 keeps the raw ctypes functions in _functions; older ones have them as attributes of
+        # the library (the same objects, argtypes set), which FMPy versions that accept numpy 1.x need
+        self._fn = getattr(self._fmu, "_functions", None) or _LibraryFunctions(self._fmu.dll)
         self._do_step_fn = self._fn["fmi2DoStep"]
         self._get_fn = self._fn["fmi2GetReal"]
         self._set_fn = self._fn["fmi2SetReal"]

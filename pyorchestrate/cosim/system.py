@@ -7,7 +7,12 @@
     slaves = system.instantiate()                       # {name: FmuSlave}, for pyorchestrate.master
 
 Parameters are applied in SSP order: the component's ParameterBindings (.ssv files, later ones win),
-then values given with `set`. FMU paths in the .ssd are relative to the .ssd file.
+then values given with `set`. FMU paths in the .ssd are relative to the .ssd file; a `../fmus/X.fmu` that
+is not there is the project FMU wherever `pyorchestrate build` put it (pyorchestrate.resources, through
+the core's pyorchestrate.cosim.paths hook).
+`System.load` also reads `.ssp` archives (unpacked into a temporary folder the System owns; removed when
+the last copy of it is garbage collected or at exit) and a bare shipped name (`systems/normal.ssd` from any
+folder, or `normal`).
 """
 
 from __future__ import annotations
@@ -15,11 +20,13 @@ from __future__ import annotations
 import copy
 import math
 import os
+import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
 
+from pyorchestrate.cosim import paths
 from pyorchestrate.cosim.fmi import FmuSlave, Interface, Variable, read_interface
 from pyorchestrate.cosim.ssp import (
     Ssd,
@@ -46,6 +53,11 @@ def settable(v: Variable) -> bool:
     if v.variability == "constant" or v.causality == "independent":
         return False
     return v.causality in SETTABLE or v.initial in ("exact", "approx")
+
+
+def warn(message: str) -> None:
+    """A one-line warning on stderr (what the command line shows; tests read it with capsys)."""
+    print(f"warning: {message}", file=sys.stderr)
 
 
 class Connection(NamedTuple):
@@ -103,16 +115,29 @@ class System:
         self._interfaces: dict[str, Interface] = {}
         self.dropped_parameters: dict[str, list[str]] = {}  # per replaced unit: old parameter-set entries
         self.dropped_connections: dict[str, list[str]] = {}  # per replaced unit: optional inputs it lacks
+        self.ssd_file: Path | None = path  # the .ssd read (inside the unpacked archive for an .ssp)
+        self._archive = None  # the unpacked .ssp folder this system's FMUs live in (owned, cleaned up)
 
     # ------------------------------------------------------------------------------- load / save
     @classmethod
     def load(cls, path: str | os.PathLike) -> System:
-        """Read an .ssd and its .ssv parameter sets; checks that every component and connection is sane."""
-        path = Path(path)
-        if path.suffix.lower() != ".ssd":
-            raise UserError(f"{path}: expected an SSP system structure file (.ssd)")
-        ssd = read_ssd(path)
+        """Read an .ssd (or an .ssp archive) and its .ssv parameter sets; checks that every component and
+        connection is sane. A name that is no local file but a shipped system resolves to that one."""
+        path = paths.find_system(path)
+        archive = None
+        if path.suffix.lower() == ".ssp":
+            from pyorchestrate.cosim.ssp import unpack_ssp
+
+            archive = unpack_ssp(path)
+            ssd_file = archive.path / "SystemStructure.ssd"
+        elif path.suffix.lower() == ".ssd":
+            ssd_file = path
+        else:
+            raise UserError(f"{path}: expected an SSP system structure file (.ssd) or an SSP archive (.ssp)")
+        ssd = read_ssd(ssd_file)
         sysobj = cls(ssd.name, path.resolve())
+        sysobj._archive = archive
+        sysobj.ssd_file = ssd_file.resolve()
         sysobj.description = ssd.description
         sysobj.start_time = ssd.start_time or 0.0
         sysobj.stop_time = ssd.stop_time
@@ -120,7 +145,7 @@ class System:
             sysobj.components[c.name] = Component(
                 name=c.name,
                 source=c.source,
-                path=(path.parent / c.source).resolve(),
+                path=paths.resolve_fmu_source(ssd_file.parent, c.source),
                 bindings=c.bindings,
                 connectors=c.connectors,
             )
@@ -164,6 +189,14 @@ class System:
         for c in clone.components.values():
             c.source = os.path.relpath(c.path, path.parent)
         write_ssd(clone.to_ssd(ssv_prefix or path.stem), path)
+
+    def export_ssp(self, path: str | os.PathLike) -> None:
+        """Write a self-contained .ssp of the system as it stands (replacements and set values included):
+        the FMUs and one parameter set (.ssv) per unit with its effective values, referenced from the
+        .ssd's ParameterBindings."""
+        from pyorchestrate.cosim.ssp import write_ssp
+
+        write_ssp(self.to_ssd(), {n: c.path for n, c in self.components.items()}, path)
 
     def copy(self) -> System:
         """An independent copy (parameters, replacements); interfaces are shared read-only data."""
@@ -281,12 +314,13 @@ class System:
         A connected input in OPTIONAL_INPUTS (a sensor signal such as the foot `load`) that the new FMU lacks
         is not a mismatch: its connections are removed and listed in `dropped_connections[unit]`."""
         comp = self._component(unit)
-        new_path = Path(fmu_path).resolve()
+        new_path = paths.locate_fmu(fmu_path)
         new = read_interface(new_path)
         old: Interface | None = None
         if comp.path.is_file():
             old = self.interface(unit)
         problems: list[str] = []
+        undeclared: list[str] = []
         used: dict[str, str] = {}
         for c in self.connections:
             if c.start_element == unit:
@@ -309,8 +343,11 @@ class System:
             if ov is not None:
                 if nv.variability != ov.variability:
                     problems.append(f"'{var}' has variability {nv.variability}, expected {ov.variability}")
-                if (nv.unit or "") != (ov.unit or ""):
-                    problems.append(f"'{var}' has unit '{nv.unit or '1'}', expected '{ov.unit or '1'}'")
+                if nv.unit is None or ov.unit is None:
+                    if nv.unit != ov.unit:  # one side declares no unit: accepted, with a warning
+                        undeclared.append(f"'{var}' ({nv.unit or ov.unit})")
+                elif nv.unit != ov.unit:
+                    problems.append(f"'{var}' has unit '{nv.unit}', expected '{ov.unit}'")
                 if nv.type != ov.type:
                     problems.append(f"'{var}' is {nv.type}, expected {ov.type}")
         for var in comp.overrides:
@@ -326,6 +363,11 @@ class System:
                 f"cannot replace unit '{unit}' with {new_path.name}: {len(problems)} interface mismatch(es): "
                 + "; ".join(problems)
             )
+        if undeclared:
+            warn(
+                f"{unit}: {new_path.name} declares no unit for {', '.join(undeclared)} where "
+                f"{'the other FMU' if old else 'the system'} does; taken as the same unit"
+            )
         dropped: list[str] = []
         kept_bindings = []
         for b in comp.bindings:
@@ -339,7 +381,8 @@ class System:
         comp.connectors = [c for c in comp.connectors if c.name not in optional_missing]
         self.dropped_connections[unit] = [str(c) for c in gone]
         comp.path = new_path
-        comp.source = os.path.relpath(new_path, self.path.parent) if self.path else str(new_path)
+        base = self.ssd_file.parent if self.ssd_file else None
+        comp.source = os.path.relpath(new_path, base) if base else str(new_path)
         self._interfaces[unit] = new
 
     # ------------------------------------------------------------------------------- running
@@ -358,6 +401,29 @@ class System:
                 s.close()
             raise
         return slaves
+
+    def held_outputs(self) -> list[str]:
+        """Units that feed an input able to interpolate (canInterpolateInputs) but export no output
+        derivatives (maxOutputDerivativeOrder 0): with input interpolation on, the inputs they feed are
+        held constant over each communication step."""
+        held: list[str] = []
+        for c in self.connections:
+            src, dst = self.interface(c.start_element), self.interface(c.end_element)
+            if (
+                src.max_output_derivative_order < 1
+                and dst.can_interpolate_inputs
+                and c.start_element not in held
+            ):
+                held.append(c.start_element)
+        return held
+
+    def warn_held_outputs(self) -> None:
+        """One warning line per unit of held_outputs()."""
+        for unit in self.held_outputs():
+            warn(
+                f"{unit}: {self.components[unit].path.name} exports no output derivatives; its outputs are "
+                "held constant over each step (the other units' outputs are interpolated)"
+            )
 
     def sha256(self) -> dict[str, str]:
         """SHA-256 of each component's FMU file."""

@@ -16,13 +16,14 @@ from typing import Any
 
 import numpy as np
 
+from pyorchestrate import resources
 from pyorchestrate.cosim.fmi import FMIError, FmuSlave
 from pyorchestrate.errors import UserError
 from pyorchestrate.running import RunInfo, Trajectory, summarize
 from pyorchestrate.running.falls import FallRule
+from pyorchestrate.running.simulation import strike_phase
 from pyorchestrate.running.trajectory import BODY_MASSES
 
-FMU_DIR = Path(__file__).resolve().parents[2] / "fmus"
 G = 9.81
 #: communication step of the evaluator (the FMU's internal RK4 step is the parameter `internalStepSize`)
 COMM_STEP = 1e-3
@@ -51,9 +52,9 @@ OUTPUTS = (
 def fmu_path(amputation: str | None) -> Path:
     """The monolithic FMU for the normal runner (None) or the right below-knee amputee ("right")."""
     if amputation is None:
-        return FMU_DIR / "MonolithicNormal.fmu"
+        return resources.fmu("MonolithicNormal")
     if amputation == "right":
-        return FMU_DIR / "MonolithicAmputee.fmu"
+        return resources.fmu("MonolithicAmputee")
     raise UserError(
         f"gait: amputation: expected None or 'right' (the monolithic amputee), got {amputation!r}"
     )
@@ -160,19 +161,15 @@ def run_info(params: dict[str, float], amputation: str | None) -> RunInfo:
     """The facts of a monolithic run for the running summary (gait clock and body weight from the FMU's
     parameters, overridden by `params`)."""
     slave = _slave(fmu_path(amputation))
-    omega, phase = (
-        float(params.get(k, d))
-        for k, d in zip(
-            ("controller.omegaGait", "controller.phase"),
-            slave.get(["controller.omegaGait", "controller.phase"]),
-            strict=True,
-        )
-    )
+    names = ["controller.omegaGait", "controller.phase", "controller.psiStrikeR", "controller.psiStrikeL"]
+    values = {k: float(params.get(k, d)) for k, d in zip(names, slave.get(names), strict=True)}
+    omega, phase = values["controller.omegaGait"], values["controller.phase"]
     return RunInfo(
         body_weight_N=body_mass(params, amputation) * G,
         clock_period_s=2 * math.pi / omega if omega > 0 else None,
         clock_phase_rad=phase,
         prosthetic_joints=(3,) if amputation == "right" else (),
+        strike_phase=strike_phase(values),
     )
 
 

@@ -28,12 +28,11 @@ from typing import Any
 
 import numpy as np
 
+from pyorchestrate import resources
 from pyorchestrate.errors import UserError
 from pyorchestrate.gait.system import DEFAULT_PROSTHESIS
 from pyorchestrate.running.gates import Gate, all_gates
 
-ROOT = Path(__file__).resolve().parents[2]
-FMU_DIR = ROOT / "fmus"
 #: PD gains of the controller for a 70 kg, 1.75 m runner (hip, knee, ankle; both legs), scaled by
 #: mass × height for other subjects; the trunk law's gains and the gait clock's phase-locking gain
 K_REF = (750.0, 750.0, 400.0)
@@ -157,14 +156,14 @@ def _is_joint(key: str, joint: int, names: tuple[str, ...]) -> bool:
     return base in {f"controller.{n}" for n in names} and idx.split(",")[0].rstrip("]") == str(joint)
 
 
-def strike_time(sol) -> float:
-    """Time (s) in the stride at which the right foot touches down (its vertical force rises from 0, the
-    Body's contact flag), interpolated between the nodes."""
-    f = sol.grfR[:, 1]
+def strike_time(sol, side: int = 0) -> float:
+    """Time (s) in the stride at which the right (side 0) or left (1) foot touches down (its vertical force
+    rises from 0, the Body's contact flag), interpolated between the nodes."""
+    f = (sol.grfR if side == 0 else sol.grfL)[:, 1]
     n = f.size
     rises = [k for k in range(n) if f[k] > 0 and f[k - 1] <= 0]
     if not rises:
-        raise UserError("gait: the optimal-control stride has no right foot strike")
+        raise UserError(f"gait: the optimal-control stride has no {('right', 'left')[side]} foot strike")
     k = rises[0]
     h = sol.stride_time / n
     f1, f2 = f[k], f[(k + 1) % n]
@@ -245,7 +244,13 @@ def data_targets(cycle, speed: float, stature: float = 1.77) -> tuple[dict[str, 
     from pyorchestrate.data.reference import DEFAULT_SUBJECT
 
     # the table's runners at the same Froude number (see reference_cycle); its SDs scale like the means
-    sp = float(np.clip(speed * math.sqrt(DEFAULT_SUBJECT["height"] / stature), table["speed_ms"].min(), table["speed_ms"].max()))
+    sp = float(
+        np.clip(
+            speed * math.sqrt(DEFAULT_SUBJECT["height"] / stature),
+            table["speed_ms"].min(),
+            table["speed_ms"].max(),
+        )
+    )
 
     def tab(col: str) -> float:
         return float(np.interp(sp, table["speed_ms"], table[col]))
@@ -407,7 +412,7 @@ def synthesize(
         raise UserError(f"gait: --amputation {spec.amputation}: expected right (or none)")
     if spec.check_time <= 0 or spec.nodes < 20:
         raise UserError("gait: expected a check time > 0 s and at least 20 nodes")
-    fmus = Path(fmu_dir) if fmu_dir is not None else FMU_DIR
+    fmus = Path(fmu_dir) if fmu_dir is not None else resources.fmu_dir()
     missing = [n for n in ("Body", "JointController", "ResidualUnit") if not (fmus / f"{n}.fmu").exists()]
     if missing:
         raise UserError(f"{fmus}: {', '.join(missing)}.fmu not built (run: pyorchestrate build)")
@@ -437,6 +442,11 @@ def synthesize(
         t_strike = strike_time(sol)
         export = ocp.controller_export(retimed(sol, t_strike))
         export.parameters.update(start_state(sol, t_strike))
+        # where the references put each foot's strike (the running metrics' strike alignment)
+        export.parameters["controller.psiStrikeR"] = 0.0
+        export.parameters["controller.psiStrikeL"] = float(
+            2 * math.pi * ((strike_time(sol, 1) - t_strike) % sol.stride_time) / sol.stride_time
+        )
         if normal_sol is not None and normal_sol.success:
             # the disabled right ankle's reference is the normal ankle (the controller does not drive it)
             normal = ocp.controller_export(retimed(normal_sol, strike_time(normal_sol))).parameters

@@ -12,6 +12,7 @@ import os
 from collections.abc import Mapping
 from pathlib import Path
 
+from pyorchestrate import resources
 from pyorchestrate.cosim.ssp import Ssd, SsdBinding, SsdComponent, SsdConnection, SsdConnector, write_ssd
 from pyorchestrate.errors import UserError
 
@@ -33,7 +34,7 @@ DEFAULT_PROSTHESIS = {
     "lock.thetaPlantar": -0.478,
 }
 #: the shipped systems: a 70 kg, 1.75 m male at 3.0 m/s (systems/make_systems.py)
-SYSTEMS_DIR = Path(__file__).resolve().parents[2] / "systems"
+SYSTEMS_DIR = resources.shipped("systems")
 UNIT_FMUS = {
     "body": "Body",
     "controller": "JointController",

@@ -28,14 +28,14 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-import pyorchestrate
+from pyorchestrate import resources
 from pyorchestrate.build import causalize, frontend
 from pyorchestrate.errors import UserError
 
 BODY_MODEL = "ProstheticRunning.Body.Body"
 SACH_MODEL = "ProstheticRunning.Prosthesis.SACHSpring"
 LOCK_MODEL = "ProstheticRunning.Prosthesis.LockUnit"
-MODELICA_ROOT = Path(pyorchestrate.__file__).resolve().parent.parent / "modelica"
+MODELICA_ROOT = resources.shipped("modelica")
 NQ, NTAU, NRES = 9, 6, 3
 #: joint incidence of Body.mo: theta = D' phi (phi = q[3:9]); rows segments, columns joints
 JOINT_INCIDENCE = np.array(

@@ -10,6 +10,8 @@ import math
 
 import numpy as np
 
+from pyorchestrate.compat import trapezoid
+
 CHANNELS = (("fx", "N", 0), ("fy", "N", 1), ("mz", "N.m", 2))
 
 
@@ -34,8 +36,8 @@ def channels(
         x, tt = res[sel, j], t[sel]
         dur = float(tt[-1] - tt[0]) if tt.size > 1 else 0.0
         ch: dict = {"unit": unit, "peak": float(np.max(np.abs(x))) if x.size else None}
-        ch["mean"] = float(np.trapezoid(x, tt) / dur) if dur > 0 else None
-        ch["rms"] = float(math.sqrt(np.trapezoid(x * x, tt) / dur)) if dur > 0 else None
+        ch["mean"] = float(trapezoid(x, tt) / dur) if dur > 0 else None
+        ch["rms"] = float(math.sqrt(trapezoid(x * x, tt) / dur)) if dur > 0 else None
         if unit == "N" and bw:
             ch["peak_bw"] = ch["peak"] / bw if ch["peak"] is not None else None
             ch["mean_bw"] = ch["mean"] / bw if ch["mean"] is not None else None
@@ -43,7 +45,7 @@ def channels(
         if have_work:
             a, b, n = window
             w = (t >= a) & (t <= b)
-            ch["work_J_per_stride"] = float(np.trapezoid(res[w, j] * qd[w, j], t[w])) / n
+            ch["work_J_per_stride"] = float(trapezoid(res[w, j] * qd[w, j], t[w])) / n
             net += ch["work_J_per_stride"]
         out[name] = ch
     out["net_work_J_per_stride"] = net if have_work else None
@@ -62,10 +64,10 @@ def legacy_sizes(t: np.ndarray, res: np.ndarray, bw: float | None, t_start: floa
     peak = float(math.sqrt(f2.max()))
     out.update(
         residual_peak_N=peak,
-        residual_rms_N=math.sqrt(max(float(np.trapezoid(f2, t)) / dur, 0.0)),
+        residual_rms_N=math.sqrt(max(float(trapezoid(f2, t)) / dur, 0.0)),
         residual_peak_bw=peak / bw if bw else None,
         residual_torque_peak_Nm=float(np.abs(res[:, 2]).max()),
-        residual_torque_rms_Nm=math.sqrt(max(float(np.trapezoid(res[:, 2] ** 2, t)) / dur, 0.0)),
+        residual_torque_rms_Nm=math.sqrt(max(float(trapezoid(res[:, 2] ** 2, t)) / dur, 0.0)),
     )
     steady = f2[t >= t_start - 1e-12]
     if steady.size:

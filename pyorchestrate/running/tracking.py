@@ -17,6 +17,7 @@ import math
 
 import numpy as np
 
+from pyorchestrate.compat import trapezoid
 from pyorchestrate.data.conventions import JOINTS, SEGMENTS
 
 #: segment columns (of the 7) aligned on each foot's strikes
@@ -41,7 +42,7 @@ def _trapz_mean_sq(t: np.ndarray, e2: np.ndarray) -> tuple[np.ndarray, float]:
     """(∫ e² dt per column, duration) by the trapezoidal rule."""
     if t.size < 2:
         return np.zeros(e2.shape[1:]), 0.0
-    return np.trapezoid(e2, t, axis=0), float(t[-1] - t[0])
+    return trapezoid(e2, t, axis=0), float(t[-1] - t[0])
 
 
 def clock_aligned(
@@ -94,14 +95,19 @@ def strike_aligned(
     strikes_left: np.ndarray,
     t_start: float,
     use_hat: bool = True,
+    strike_phase: tuple[float, float] = (0.0, 0.5),
 ) -> dict | None:
     """RMS per segment and overall (deg) with each stride normalised strike to strike (module doc).
     `clock_phase` is the controller's gait phase of each sample in cycles (0 = the data's right strike).
+    `strike_phase` is where the reference puts each foot's strike (cycles; the data's: right 0, left 0.5).
     Only whole strides that start at or after `t_start` count; None if a foot has none."""
     ref_at = _periodic_lookup(clock_phase, ref)
     sq = np.zeros(7)
     dur = np.zeros(7)
-    for cols, strikes, offset in ((RIGHT_ALIGNED, strikes_right, 0.0), (LEFT_ALIGNED, strikes_left, 0.5)):
+    for cols, strikes, offset in (
+        (RIGHT_ALIGNED, strikes_right, strike_phase[0]),
+        (LEFT_ALIGNED, strikes_left, strike_phase[1]),
+    ):
         s = np.asarray(strikes, dtype=float)
         s = s[s >= t_start - 1e-12]
         if len(s) < 2:

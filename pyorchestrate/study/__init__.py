@@ -28,9 +28,10 @@ import numpy as np
 
 from pyorchestrate.data.conventions import SEGMENTS
 from pyorchestrate.errors import UserError
+from pyorchestrate.plain import plain
 from pyorchestrate.running.balance import IMPULSE_LIMIT
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[2]  # the checkout; shipped files come from pyorchestrate.resources
 GATE_LIMIT_DEG = 1.0  # a gait that changes more than this at half the step is flagged
 
 
@@ -59,7 +60,15 @@ def _log(msg: str) -> None:
 
 
 def system_path(name: str) -> Path:
-    return ROOT / "systems" / f"{name}.ssd"
+    from pyorchestrate.resources import shipped
+
+    return shipped("systems") / f"{name}.ssd"
+
+
+def _shipped_scenario(name: str) -> Path:
+    from pyorchestrate.resources import shipped
+
+    return shipped("scenarios") / name
 
 
 def base_parameters(amputation: str | None) -> dict[str, float]:
@@ -242,7 +251,7 @@ def reproduce(
     ) -> dict[str, float]:
         """GA over the scenario's variables from `base`, then its validity gate; the best parameters."""
         t0 = time.perf_counter()
-        sc = _scenario(ROOT / "scenarios" / scenario, base, settings, seed, settings.opt_stop)
+        sc = _scenario(_shipped_scenario(scenario), base, settings, seed, settings.opt_stop)
         best = optimise(stage, sc, out / stage)
         stages[stage] = {
             "variables": {k: best[k] for k in sc.names},
@@ -268,7 +277,7 @@ def reproduce(
     # 5. sensitivity (Fig. 9)
     from pyorchestrate.optimize.scenario import load_scenario
 
-    sens = load_scenario(ROOT / "scenarios" / "sensitivity.toml").sweep
+    sens = load_scenario(_shipped_scenario("sensitivity.toml")).sweep
     factors = list(sens.factors) if sens else [0.8, 1.0, 1.2]
     names = list(sens.parameters) if sens else ["sach.acoef", "sach.bcoef", "sach.ccoef"]
     sens_dirs, sens_rows = {}, []
@@ -307,7 +316,7 @@ def reproduce(
     from pyorchestrate.report.html import provenance
 
     study["provenance"] = provenance(s_amp, seed=seed)
-    (out / "study.json").write_text(json.dumps(_finite(study), indent=2) + "\n")
+    (out / "study.json").write_text(json.dumps(plain(study), indent=2) + "\n")
     write_study_report(out, study)
     _log(f"study done in {study['wall_time_s']:.0f} s -> {out}/report.html")
     return study
@@ -366,20 +375,6 @@ def targets(study: dict) -> dict[str, Any]:
         "amputee_strides_ge_10": chk(a["strides"], a["strides"] is not None and a["strides"] >= 10 and not a["fell"]),
         "amputee_ankle_rms_le_5deg": chk(a["ankle_rms_deg"], a["ankle_rms_deg"] is not None and a["ankle_rms_deg"] <= 5.0),
     }  # fmt: skip
-
-
-def _finite(x):
-    if isinstance(x, dict):
-        return {str(k): _finite(v) for k, v in x.items()}
-    if isinstance(x, list | tuple):
-        return [_finite(v) for v in x]
-    if isinstance(x, Path):
-        return str(x)
-    if isinstance(x, float | np.floating):
-        return float(x) if math.isfinite(x) else None
-    if isinstance(x, np.integer):
-        return int(x)
-    return x
 
 
 def write_study_report(out: Path, study: dict) -> Path:
