@@ -17,7 +17,7 @@ import tempfile
 from pathlib import Path
 
 from pyorchestrate.cosim.system import System
-from pyorchestrate.gait.synthesis import FMU_DIR, GaitSpec, print_gates, synthesize
+from pyorchestrate.gait.synthesis import GaitSpec, print_gates, synthesize
 from pyorchestrate.gait.system import write_runner_system
 
 HERE = Path(__file__).resolve().parent
@@ -30,7 +30,7 @@ def make(amputation: str | None) -> bool:
         res = synthesize(spec, Path(tmp) / name, figures=False)
         per_unit = System.load(res.system).parameters_by_unit()
         params = {f"{u}.{k}": v for u, p in per_unit.items() for k, v in p.items()}
-        write_runner_system(HERE, name, params, FMU_DIR, amputation)
+        write_runner_system(HERE, name, params, HERE.parent / "fmus", amputation)
         report = json.loads((Path(tmp) / name / "gait.json").read_text())
         report["command"] = "python systems/make_systems.py"
         (HERE / f"{name}_gait.json").write_text(json.dumps(report, indent=2) + "\n")

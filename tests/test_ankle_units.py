@@ -29,8 +29,8 @@ pytestmark = pytest.mark.skipif(
     not all((FMUS / f"{n}.fmu").is_file() for n in NEEDED), reason="fmus/*.fmu not built (make fmus)"
 )
 #: PoweredAnkle parameters with which the shipped amputee gait (synthesised for the SACH) runs 16 s
-#: (docs/models.md, "PoweredAnkle"): early stance 550 N m/rad about -5 deg, late stance 650 N m/rad from 8.6 deg
-POWERED_RUNNING = {"kES": 550.0, "thetaES": -0.087, "kLS": 650.0, "thetaLSE": -0.087, "thetaLS": 0.15}
+#: (docs/models.md, 16 s runs): early stance 400 N m/rad about -5 deg, late stance (from 8.6 deg) 450 N m/rad about -8.6 deg
+POWERED_RUNNING = {"kES": 400.0, "thetaES": -0.087, "kLS": 450.0, "thetaLSE": -0.15, "thetaLS": 0.15}
 
 
 def test_amputee_wires_the_foot_load_to_the_ankle_unit() -> None:
