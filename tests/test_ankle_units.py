@@ -15,16 +15,25 @@ import pytest
 
 import pyorchestrate.cosim.system as cosys
 from pyorchestrate.cosim.system import System
+from pyorchestrate.errors import UserError
 from pyorchestrate.optimize.problem import OptimizationProblem
 from pyorchestrate.optimize.runners import EvalResult
 from pyorchestrate.optimize.scenario import load_scenario, parse_scenario
-from pyorchestrate.errors import UserError
 
 ROOT = Path(__file__).resolve().parents[1]
 FMUS = ROOT / "fmus"
 AMPUTEE = ROOT / "systems" / "amputee_right.ssd"
-NEEDED = ("Body", "JointController", "ResidualUnit", "SACHSpring", "LockUnit", "ChannelSum2", "ESRFoot",
-          "PoweredAnkle", "LinearSpring")
+NEEDED = (
+    "Body",
+    "JointController",
+    "ResidualUnit",
+    "SACHSpring",
+    "LockUnit",
+    "ChannelSum2",
+    "ESRFoot",
+    "PoweredAnkle",
+    "LinearSpring",
+)
 pytestmark = pytest.mark.skipif(
     not all((FMUS / f"{n}.fmu").is_file() for n in NEEDED), reason="fmus/*.fmu not built (make fmus)"
 )
@@ -98,8 +107,20 @@ def test_sach_scenario_constrains_ka_positive_over_the_lock_range(tmp_path: Path
 
 def _run(tmp_path: Path, unit: str, sets: dict[str, float]) -> dict:
     out = tmp_path / unit
-    argv = [sys.executable, "-m", "pyorchestrate", "run", str(AMPUTEE), "--replace", f"sach=fmus/{unit}.fmu",
-            "--stop", "16", "--out", str(out), "--no-figures"]
+    argv = [
+        sys.executable,
+        "-m",
+        "pyorchestrate",
+        "run",
+        str(AMPUTEE),
+        "--replace",
+        f"sach=fmus/{unit}.fmu",
+        "--stop",
+        "16",
+        "--out",
+        str(out),
+        "--no-figures",
+    ]
     for k, v in sets.items():
         argv += ["--set", f"sach.{k}={v}"]
     subprocess.run(argv, cwd=ROOT, check=True, capture_output=True, text=True, timeout=600)

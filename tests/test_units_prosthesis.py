@@ -139,7 +139,10 @@ def test_sach_stiffness_positive_over_lock_range() -> None:
 def test_esr_foot_channel_and_energy_return() -> None:
     """ESRFoot: k, b are the torque's derivatives; a keel (forefoot) cycle returns > 75 %, the heel less."""
     f, s = _unit("ESRFoot", {})
-    p = {n: f.start(n) for n in ("kHeel", "kKeel", "theta0", "uBlend", "hHeel", "hKeel", "dHeel", "dKeel", "uwRef")}
+    p = {
+        n: f.start(n)
+        for n in ("kHeel", "kKeel", "theta0", "uBlend", "hHeel", "hKeel", "dHeel", "dKeel", "uwRef")
+    }
 
     def formula(th: float, om: float) -> float:
         u = th - p["theta0"]
@@ -194,10 +197,14 @@ def test_powered_ankle_channel_derivatives() -> None:
     t, th, om, load, r = _powered_run(strides=1)
     f, s = _unit("PoweredAnkle", {})
     eps = 1e-6
+
+    def torque(a: float, w: float, ld: float) -> float:
+        s.setReal(f.refs(["theta", "omega", "load"]), [a, w, ld])
+        return s.getReal(f.refs(["tau0"]))[0]
+
     for i in range(0, len(t), 37):
-        for_i = lambda a, b_: (s.setReal(f.refs(["theta", "omega", "load"]), [a, b_, load[i]]), s.getReal(f.refs(["tau0"]))[0])[1]  # noqa: E731
-        k = -(for_i(th[i] + eps, om[i]) - for_i(th[i] - eps, om[i])) / (2 * eps)
-        b = -(for_i(th[i], om[i] + eps) - for_i(th[i], om[i] - eps)) / (2 * eps)
+        k = -(torque(th[i] + eps, om[i], load[i]) - torque(th[i] - eps, om[i], load[i])) / (2 * eps)
+        b = -(torque(th[i], om[i] + eps, load[i]) - torque(th[i], om[i] - eps, load[i])) / (2 * eps)
         s.setReal(f.refs(["theta", "omega", "load"]), [th[i], om[i], load[i]])
         _, k0, b0 = s.getReal(f.refs(["tau0", "k", "b"]))
         assert k0 == pytest.approx(k, rel=1e-6, abs=1e-3) and b0 == pytest.approx(b, rel=1e-6, abs=1e-3)

@@ -241,7 +241,9 @@ def passive_ankle_law(prosthesis: Mapping[str, float], root: Path = MODELICA_ROO
         u = ca.vertcat(*[by_name[v.name] for v in ode.inputs])
         e = ca.substitute(ode.y[iy], ca.vertcat(ode.u, ode.p), ca.vertcat(u, ca.DM(pvals)))
         if ca.depends_on(e, load):
-            raise UserError(f"{unit}: its torque depends on the foot load, which the passive ankle law has not")
+            raise UserError(
+                f"{unit}: its torque depends on the foot load, which the passive ankle law has not"
+            )
         e = ca.substitute(e, load, ca.SX(0))
         total = total + e
     return ca.Function("ankle_law", [theta, omega], [total], ["theta", "omega"], ["tau"])

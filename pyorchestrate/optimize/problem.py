@@ -68,8 +68,10 @@ class OptimizationProblem(Problem):
         for c in self.scenario.constraints:
             v = c.violation(values)
             if v > 0:
-                info = {"constraint": f"{c.unit}.Ka >= {c.min} over [{c.lower}, {c.upper}] rad",
-                        "lowest": c.lowest(values)}
+                info = {
+                    "constraint": f"{c.unit}.Ka >= {c.min} over [{c.lower}, {c.upper}] rad",
+                    "lowest": c.lowest(values),
+                }
                 return EvalResult(f=float("nan"), info=info, status="infeasible")
         return None
 

@@ -218,7 +218,9 @@ class Scenario:
             "options": self.options,
             "parameters": self.parameters,
             "variables": [[v.name, list(v.tied)] for v in self.variables],
-            **({"constraints": [dataclasses.asdict(c) for c in self.constraints]} if self.constraints else {}),
+            **(
+                {"constraints": [dataclasses.asdict(c) for c in self.constraints]} if self.constraints else {}
+            ),
         }
         blob = json.dumps(doc, sort_keys=True, default=str, allow_nan=True).encode()
         return hashlib.sha256(blob).hexdigest()
@@ -427,7 +429,9 @@ def _parse_constraints(ctx: _Ctx, t: dict, known: set[str]) -> tuple[KaConstrain
         key = f'constraints."{k}"'
         unit, _, var = k.partition(".")
         if var != "Ka" or not unit.isidentifier():
-            raise ctx.fail(key, "expected '<unit>.Ka' (the SACH secant stiffness; the only constraint so far)")
+            raise ctx.fail(
+                key, "expected '<unit>.Ka' (the SACH secant stiffness; the only constraint so far)"
+            )
         if not isinstance(spec, dict):
             raise ctx.fail(key, "expected an inline table { min = ..., lower = ..., upper = ... }")
         ctx.known(spec, _CONSTRAINT_KEYS, f"{key}.")
