@@ -37,7 +37,7 @@ NEEDED = (
 pytestmark = pytest.mark.skipif(
     not all((FMUS / f"{n}.fmu").is_file() for n in NEEDED), reason="fmus/*.fmu not built (make fmus)"
 )
-#: PoweredAnkle parameters with which the amputee gait synthesised with the plain SACH (main 325df03) ran 16 s
+#: PoweredAnkle parameters with which the shipped amputee gait (synthesised for the plain SACH) runs 16 s
 #: (docs/models.md, 16 s runs): early stance 400 N m/rad about -5 deg, late stance (from 8.6 deg) 450 N m/rad about -8.6 deg
 POWERED_RUNNING = {"kES": 400.0, "thetaES": -0.087, "kLS": 450.0, "thetaLSE": -0.15, "thetaLS": 0.15}
 
@@ -128,28 +128,21 @@ def _run(tmp_path: Path, unit: str, sets: dict[str, float]) -> dict:
 
 
 @pytest.mark.slow
-def test_shipped_sach_runs_16_s_and_dissipates() -> None:
-    """The shipped amputee (gait synthesised with the hysteretic SACH) runs 16 s; the foot returns 30-60 %."""
-    out = Path(__import__("tempfile").mkdtemp(prefix="pyorch_sach_"))
-    argv = [sys.executable, "-m", "pyorchestrate", "run", str(AMPUTEE), "--stop", "16", "--out", str(out / "r"),
-            "--no-figures"]  # fmt: skip
-    subprocess.run(argv, cwd=ROOT, check=True, capture_output=True, text=True, timeout=600)
-    s = json.loads((out / "r" / "summary.json").read_text())
-    assert not s["fell"] and s["strides"] >= 20 and s["gait_verdict"] == "passed"
-    w = s["ankle_work"]
-    assert 0.3 < w["returned_J_per_stride"] / w["stored_J_per_stride"] < 0.6
-
-
-@pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason="the shipped amputee gait is synthesised for the hysteretic SACH (its OCP has the SACH + lock law); "
-    "with any other foot it falls in the first strides (docs/models.md, 16 s runs). On the gait synthesised with "
-    "the plain SACH (main 325df03) both feet ran 21 strides and passed.",
+@pytest.mark.parametrize(
+    ("unit", "sets", "returned"),
+    [
+        ("SACHSpring", {"hyst": 0.35}, (0.3, 0.6)),  # the foam SACH
+        ("ESRFoot", {}, (0.8, 0.99)),
+        ("PoweredAnkle", POWERED_RUNNING, (0.9, 1.1)),
+    ],
 )
-@pytest.mark.parametrize(("unit", "sets"), [("ESRFoot", {}), ("PoweredAnkle", POWERED_RUNNING)])
-def test_new_feet_run_16_s_without_a_fall(tmp_path: Path, unit: str, sets: dict[str, float]) -> None:
+def test_feet_run_16_s_without_a_fall(
+    tmp_path: Path, unit: str, sets: dict[str, float], returned: tuple[float, float]
+) -> None:
+    """Each foot in the shipped amputee system: >= 20 strides, no fall, the running layer's verdict passed; the
+    ankle returns the share of the stored work its law says (summary ankle_work)."""
     s = _run(tmp_path, unit, sets)
     assert not s["fell"] and s["strides"] >= 20 and s["gait_verdict"] == "passed", s.get("gait_failures")
     w = s["ankle_work"]
-    assert w["stored_J_per_stride"] > 20 and w["returned_J_per_stride"] > 0.8 * w["stored_J_per_stride"]
+    assert w["stored_J_per_stride"] > 20
+    assert returned[0] < w["returned_J_per_stride"] / w["stored_J_per_stride"] < returned[1]

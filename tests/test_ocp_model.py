@@ -44,7 +44,7 @@ def test_body_mass_and_unknown_parameter():
 
 def _formula(theta: np.ndarray, omega: np.ndarray, p: dict[str, float]) -> np.ndarray:
     u = theta - p["sach.theta0"]
-    hyst = p.get("sach.hyst", 0.35)  # the SACHSpring.mo defaults where the prosthesis does not set them
+    hyst = p.get("sach.hyst", 0.0)  # the SACHSpring.mo defaults where the prosthesis does not set them
     uw = p.get("sach.uwRef", 0.05)
     el = -(p["sach.acoef"] * u**2 + p["sach.bcoef"] * u + p["sach.ccoef"]) * u
     sach = el * (1 + hyst * np.tanh(u * omega / uw)) - p["sach.d"] * omega

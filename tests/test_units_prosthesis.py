@@ -67,7 +67,7 @@ def test_sach_spring_matches_eq6(params: dict[str, float]) -> None:
     f, s = _unit("SACHSpring", params)
     names = ("acoef", "bcoef", "ccoef", "d", "theta0", "hyst", "uwRef")
     p = {n: params.get(n, f.start(n)) for n in names}
-    assert f.start("theta0") == 0.0  # the default keeps the paper's law
+    assert f.start("theta0") == 0.0 and f.start("hyst") == 0.0  # the defaults keep the paper's law
 
     def formula(th: float, om: float) -> float:
         u = th - p["theta0"]
@@ -107,14 +107,16 @@ def _loading_cycle(theta0: float, amplitude: float, period: float = 0.25):
     return th, om
 
 
-SACH = {k.split(".", 1)[1]: v for k, v in DEFAULT_PROSTHESIS.items() if k.startswith("sach.")}
+#: the shipped SACH coefficients with foam hysteresis (FMU default hyst = 0 keeps the plain Eq. 6 spring; 0.35 is
+#: the value of scenarios/sach.toml and docs/models.md)
+SACH = {k.split(".", 1)[1]: v for k, v in DEFAULT_PROSTHESIS.items() if k.startswith("sach.")} | {"hyst": 0.35}
 LOCK = {k.split(".", 1)[1]: v for k, v in DEFAULT_PROSTHESIS.items() if k.startswith("lock.")}
 
 
 @pytest.mark.parametrize("amplitude", [-0.2, 0.2, 0.3], ids=["heel", "forefoot", "forefoot-deep"])
 @pytest.mark.parametrize("period", [0.2, 0.3, 1.0])
 def test_sach_energy_return_in_foam_band(amplitude: float, period: float) -> None:
-    """The shipped SACH (DEFAULT_PROSTHESIS, FMU default hysteresis) returns 30-60 % of the work stored per
+    """The shipped SACH coefficients with hyst = 0.35 return 30-60 % of the work stored per
     loading cycle, heel and forefoot, at running (0.2-0.3 s) and slow (1 s) rates."""
     th, om = _loading_cycle(SACH["theta0"], amplitude, period)
     stored, returned, _ = _cycle_work("SACHSpring", SACH, th, om)
