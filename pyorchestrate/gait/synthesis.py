@@ -282,10 +282,10 @@ def data_targets(cycle, speed: float, stature: float = 1.77) -> tuple[dict[str, 
     return out, notes
 
 
-def angles_within_sd(result, cycle, strikes: list[float], side: str = "right") -> float | None:
+def angles_within_sd(result, cycle, strikes: list[float], side: str = "right") -> tuple[float, dict] | None:
     """Fraction of the cycle (over the curves the data give an SD for) in which the check run's mean
     strike-aligned trunk and `side` leg angles (folded on that foot's strikes) lie within the data's mean
-    ± 1 SD (the data are one leg's cycle from its strike)."""
+    ± 1 SD (the data are one leg's cycle from its strike); also the fraction per curve."""
     from pyorchestrate.data import conventions as cv
     from pyorchestrate.running.grf import fold
 
@@ -309,14 +309,17 @@ def angles_within_sd(result, cycle, strikes: list[float], side: str = "right") -
             **dict(zip(("hip_flex", "knee_flex", "ankle_dorsi"), (np.degrees(x) for x in th), strict=True)),
         }
     inside, total = 0, 0
+    per: dict[str, float] = {}
     pct = np.asarray(cycle.pct, dtype=float)
     for k, y in curves.items():
         if k not in cycle.sd or k not in cycle.mean:
             continue
         folded = np.mean([fold(t, y, a, b, pct.size) for a, b in zip(s[:-1], s[1:], strict=True)], axis=0)
-        inside += int(np.sum(np.abs(folded - cycle.mean[k]) <= cycle.sd[k]))
+        n_in = int(np.sum(np.abs(folded - cycle.mean[k]) <= cycle.sd[k]))
+        per[k] = n_in / pct.size
+        inside += n_in
         total += pct.size
-    return inside / total if total else None
+    return (inside / total, per) if total else None
 
 
 def ocp_gates(v) -> list[Gate]:
@@ -375,6 +378,41 @@ def choose_controller(
     log(f"controller: {len(tried)} closed-loop settings tried; kept kPhase {best[1]['controller.kPhase']:g}, "
         f"failed gates {int(best[0][0])}")  # fmt: skip
     return best[1], tried
+
+
+#: strike-phase calibration: at most this many corrections of the clock's stance phases
+STRIKE_CALIBRATIONS = 2
+
+
+def align_strikes(
+    sim, params: Mapping[str, float], chosen: dict, spec: GaitSpec, gates_of, tried: list, log
+) -> dict:
+    """Move the gait clock's stance phases (psiStanceR/L) by the strike-phase error of the check run, so that
+    the feet land where the references put their strikes (the phase lock holds the load-weighted stance
+    centre, which moves when the closed loop's stance is shorter than the stride's); kept while it does
+    not make the chosen setting worse."""
+    best = dict(chosen)
+    res = sim.run(spec.check_time, spec.step, overrides=best)
+    best_score = _score(gates_of(res), res.summary)
+    for _ in range(STRIKE_CALIBRATIONS):
+        e_r, e_l = (res.summary.get(k) for k in ("foot_strike_phase_pct", "foot_strike_phase_pct_left"))
+        if e_r is None or e_l is None or max(abs(e_r), abs(e_l)) < 0.3:
+            break
+        trial = dict(best)
+        for key, e in (("controller.psiStanceR", e_r), ("controller.psiStanceL", e_l)):
+            trial[key] = float(trial.get(key, params[key]) - 2 * math.pi * e / 100.0)
+        res = sim.run(spec.check_time, spec.step, overrides=trial)
+        gates = gates_of(res)
+        score = _score(gates, res.summary)
+        tried.append({"strike_calibration": [trial["controller.psiStanceR"], trial["controller.psiStanceL"]],
+                      "strike_phase_pct": [res.summary.get("foot_strike_phase_pct"), res.summary.get("foot_strike_phase_pct_left")],
+                      "failed_gates": [g.name for g in gates if not g.ok], "score": score})  # fmt: skip
+        if score > best_score:
+            break
+        best, best_score = trial, score
+    log(f"strikes: {res.summary.get('foot_strike_phase_pct'):+.2f} / {res.summary.get('foot_strike_phase_pct_left'):+.2f} % "
+        "of the cycle from the references' after calibration")  # fmt: skip
+    return best
 
 
 def _claim(out: Path, force: bool) -> Path:
@@ -459,19 +497,21 @@ def synthesize(
         data, notes = data_targets(cycle, speed, subj.height)
 
         side = "left" if spec.amputation == "right" else "right"
+        per_curve: list[dict] = []  # the last check's fraction inside ±1 SD per curve
         strikes_key = "foot_strikes_s_left" if side == "left" else "right_foot_strikes_s"
 
         def gates_of(res) -> list[Gate]:
             d = dict(data)
             within = angles_within_sd(res, cycle, res.summary.get(strikes_key) or [], side)
             if within is not None:
-                d["angles_within_1sd"] = within
+                d["angles_within_1sd"], per_curve[:] = within[0], [within[1]]
             return ocp_gates(val) + all_gates(res.summary, d, prosthetic_side=spec.amputation)
 
         log(f"checking: {spec.check_time:g} s closed loop through the co-simulation master")
         t_check = time.perf_counter()
         with Simulation(ssd) as sim:
             chosen, tried = choose_controller(sim, params, spec, gates_of, log)
+            chosen = align_strikes(sim, {**params, **chosen}, chosen, spec, gates_of, tried, log)
         params.update(chosen)
         ssd = write_runner_system(stage, name, params, fmus, spec.amputation, stop_time=spec.check_time)
         with Simulation(ssd) as sim:
@@ -495,6 +535,7 @@ def synthesize(
                 "ankle_rms_deg", "residual", "grf_peak_bw", "stance_right", "stance_left", "impulse_error_bw",
                 "mean_speed_ms", "foot_strike_phase_pct", "foot_strike_phase_pct_left", "wall_time_s")},
             "gates": [g.as_dict() for g in gates],
+            "angles_within_1sd_per_curve": per_curve[0] if per_curve else None,
             "controller_search": tried,
             "passed": all(g.ok for g in gates),
             "timing_s": {"solve": val.solve_s, "check_runs": check_wall, "total": time.perf_counter() - t_all},
