@@ -109,7 +109,9 @@ def _loading_cycle(theta0: float, amplitude: float, period: float = 0.25):
 
 #: the shipped SACH coefficients with foam hysteresis (FMU default hyst = 0 keeps the plain Eq. 6 spring; 0.35 is
 #: the value of scenarios/sach.toml and docs/models.md)
-SACH = {k.split(".", 1)[1]: v for k, v in DEFAULT_PROSTHESIS.items() if k.startswith("sach.")} | {"hyst": 0.35}
+SACH = {k.split(".", 1)[1]: v for k, v in DEFAULT_PROSTHESIS.items() if k.startswith("sach.")} | {
+    "hyst": 0.35
+}
 LOCK = {k.split(".", 1)[1]: v for k, v in DEFAULT_PROSTHESIS.items() if k.startswith("lock.")}
 
 
