@@ -23,7 +23,8 @@ sys.path.insert(0, str(ROOT))
 from fmpy import extract, read_model_description  # noqa: E402
 from fmpy.fmi2 import FMU2Slave  # noqa: E402
 
-from pyorchestrate.cosim import Execution  # noqa: E402
+from pyorchestrate.cosim.algorithms import GaussSeidel  # noqa: E402
+from pyorchestrate.cosim.execution import make_plan  # noqa: E402
 from pyorchestrate.cosim.system import System  # noqa: E402
 from pyorchestrate.running import Simulation  # noqa: E402
 
@@ -99,8 +100,10 @@ def naive(integ: int, h_body: float) -> float:
              for n, c in system.components.items()}  # fmt: skip
     conns = system.connection_tuples()
     # dependency order the way the master derives it (a user would hand-write it)
-    ex = Execution({n: s for n, s in system.instantiate().items()}, conns)
-    order = ex._plan([])[1]
+    plan = make_plan(system.instantiate(), conns, GaussSeidel(), [], False, [])
+    order = list(dict.fromkeys(c.unit for c in plan.exchange)) + [
+        u for u in plan.units if u not in {c.unit for c in plan.exchange}
+    ]
     params = system.parameters_by_unit()
 
     def run():

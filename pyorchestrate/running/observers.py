@@ -3,6 +3,7 @@ and one that stops the run at a fall (both by the definitions in this package)."
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -103,6 +104,7 @@ class FallDetector(Observer):
 
     def start(self, ctx: ObserverContext) -> None:
         self.threshold: float | None = None
+        self._lim = math.radians(self.rule.max_hat_deg)
         self.fell, self.fall_time, self.fall_reason = False, None, None
         if self.available:
             self.iy, self.iphi = (int(i) for i in ctx.index([f"{self.body}.q[2]", f"{self.body}.q[3]"]))
@@ -116,10 +118,12 @@ class FallDetector(Observer):
     def observe(self, n: int, t: float, values: np.ndarray) -> str | None:
         if not self.available:
             return None
-        y, phi = float(values[self.iy]), float(values[self.iphi])
+        y, phi = values[self.iy], values[self.iphi]
         if self.threshold is None:
-            self.threshold = self.rule.threshold(y)
-        return self._fire(t, y, phi)
+            self.threshold = self.rule.threshold(float(y))
+        if y >= self.threshold and -self._lim <= phi <= self._lim:
+            return None  # the common case, two comparisons (NaN fails both)
+        return self._fire(t, float(y), float(phi))
 
     def stop_index(self, n0: int, t: np.ndarray, rows: np.ndarray) -> int | None:
         if not self.available or rows.shape[0] == 0:
