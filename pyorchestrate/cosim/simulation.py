@@ -43,13 +43,6 @@ class RunResult:
         except ValueError:
             raise KeyError(name) from None
 
-    def get(self, name: str) -> np.ndarray | None:
-        """The recorded column, or None if it was not recorded."""
-        try:
-            return self[name]
-        except KeyError:
-            return None
-
     def to_csv(self, path: str | os.PathLike) -> None:
         """Write time + recorded columns (full precision) to CSV."""
         write_csv(path, self.time, self.columns, self.data)

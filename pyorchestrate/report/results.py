@@ -27,13 +27,13 @@ from pyorchestrate.report.kinematics import (
     fmu_parameter_defaults,
 )
 from pyorchestrate.running.contacts import contact_intervals, foot_strikes
+from pyorchestrate.running.grf import N_POINTS, fold
 
 DEFAULT_SPEED = 3.0
 #: vertical force (N) defining stance for the stance-GRF figure, as the Hamner & Delp data processing
 STANCE_THRESHOLD_N = 20.0
 #: shortest stance (s) kept; shorter loaded intervals are touches, not steps
 MIN_STANCE_S = 0.05
-N_POINTS = 101  # 0, 1, ..., 100 % like the reference data
 
 
 @dataclass
@@ -297,8 +297,7 @@ def fold_intervals(
     time: np.ndarray, y: np.ndarray, intervals: Sequence[tuple[float, float]], n_points: int = N_POINTS
 ) -> np.ndarray:
     """Resample y over each (t0, t1) onto 0..100 % of the interval: shape (n_intervals, n_points)."""
-    pct = np.linspace(0.0, 1.0, n_points)
-    rows = [np.interp(t0 + pct * (t1 - t0), time, y) for t0, t1 in intervals]
+    rows = [fold(time, y, t0, t1, n_points) for t0, t1 in intervals]
     return np.asarray(rows) if rows else np.empty((0, n_points))
 
 

@@ -82,12 +82,10 @@ class Strides:
     def double_contacts(self) -> int:
         return self.short_strides + self.non_alternating
 
-    def whole_strides(self, after: float | None = None) -> tuple[float, float, int] | None:
-        """(start, end, n) spanning the complete right strides that begin at or after `after` (default:
-        the strides after the first), or None when there is not one."""
-        s = self.right if after is None else self.right[self.right >= after - 1e-12]
-        if after is None:
-            s = s[1:]
+    def whole_strides(self, after: float) -> tuple[float, float, int] | None:
+        """(start, end, n) spanning the complete right strides that begin at or after `after`, or None
+        when there is not one."""
+        s = self.right[self.right >= after - 1e-12]
         if len(s) < 2:
             return None
         return float(s[0]), float(s[-1]), len(s) - 1
