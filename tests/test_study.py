@@ -43,33 +43,45 @@ def quick_study(tmp_path_factory):
 def test_reproduce_quick_runs_every_stage(quick_study):
     out, stdout = quick_study
     study = json.loads((out / "study.json").read_text())
+    feet = ("sach", "esr", "powered")
     assert set(study["stages"]) == {
-        "normal_gains",
-        "normal_gate",
-        "sach",
-        "sach_gate",
-        "sensitivity",
-        "open_loop",
-    }
-    for gate in ("normal_gate", "sach_gate"):
+        "normal_gains", "normal_gate", *feet, *(f"{f}_gate" for f in feet), "sensitivity", "paper_mode",
+        "ocp_feedforward_vs_normal", "open_loop",
+    }  # fmt: skip
+    for gate in ("normal_gate", *(f"{f}_gate" for f in feet)):
         g = study["stages"][gate]
         h, half = g["internal_steps_s"]  # the system's own Body step (ROS3 at 0.5 ms) and half of it
         assert half == h / 2 and h == 5e-4
         assert set(g["summaries"]) == {"default_step", "half_step"}
         assert isinstance(g["passed"], bool) and len(g["segment_rms_difference_deg"]) == 7
     assert [r["factor"] for r in study["stages"]["sensitivity"]["runs"]] == [0.8, 1.0, 1.2]
+    for r in study["stages"]["sensitivity"]["runs"]:  # the whole body, not only the ankle
+        assert {"intact_grf_peak_bw", "residual", "gait_verdict", "joint_torque_peak_Nm_per_kg"} <= set(r)
     assert (out / study["stages"]["sensitivity"]["figure"]).stat().st_size > 10_000
-    assert set(study["optimised_parameters"]) >= {"controller.K[1]", "sach.acoef", "sach.bcoef", "sach.ccoef"}
-    work = study["results"]["amputee"]["prosthetic_ankle_work"]
+    assert set(study["optimised_parameters"]) >= {
+        "controller.K[1]", "sach.acoef", "sach.bcoef", "sach.ccoef", "sach.kKeel", "sach.kLS",
+    }  # fmt: skip
+    for stage in ("normal_gains", *feet):
+        assert isinstance(study["stages"][stage]["at_bound"], list)
+    work = study["results"]["sach"]["prosthetic_ankle_work"]
     # a passive ankle (spring + foam damping + stop) cannot do net positive work over a stride
     assert work["stored_J_per_stride"] > 0
     assert work["net_J_per_stride"] < 0.01 * work["stored_J_per_stride"]
+    rows = study["comparison"]["rows"]
+    assert [r["label"] for r in rows][:4] == ["normal runner", "SACH (foam heel)", "ESR foot (carbon keel)",
+                                              "powered ankle"]  # fmt: skip
+    for r in rows:  # every residual channel with peak, mean and work; the failed ones say so
+        assert set(r["residual"]) == {"fx", "fy", "mz"}
+        assert r["failed"] == (r["gait_verdict"] != "passed")
+    assert (out / study["comparison"]["figure"]).stat().st_size > 20_000
+    assert "| run |" in (out / "comparison" / "comparison.md").read_text()
+    assert set(study["stages"]["paper_mode"]["extra_torque"]) == {"hipR", "kneeR", "hipL", "kneeL", "ankleL"}
     assert "verdict" in study["stages"]["open_loop"]
-    for key in study["targets"]:
-        assert key in stdout
-    for run in ("normal", "amputee"):
+    for t in study["targets"].values():
+        assert t["label"] in stdout
+    for run in ("normal", "sach"):
         assert (out / "runs" / run / "figures" / "stick_figure.png").exists()
-    assert (out / "runs" / "amputee" / "figures" / "prosthetic_ankle.png").exists()
+    assert (out / "runs" / "sach" / "figures" / "prosthetic_ankle.png").exists()
     assert (out / "normal_gains" / "checkpoint.pkl").exists() and (out / "sach" / "result.json").exists()
 
 
@@ -78,7 +90,15 @@ def test_report_is_one_self_contained_page(quick_study):
     html = (out / "report.html").read_text()
     assert "http://" not in html and "https://" not in html and 'src="file' not in html
     assert html.count("data:image/png;base64,") >= 10
-    for heading in ("Targets", "Validity gates", "Fig. 9", "Open loop"):
+    for heading in (
+        "Targets",
+        "Validity gates",
+        "Fig. 9",
+        "Open loop",
+        "Prosthetic feet compared",
+        "paper's mode",
+        "Quick run",
+    ):
         assert heading in html
 
 

@@ -79,6 +79,8 @@ class OptimizeResult:
     counts: dict[str, int]
     history: list[dict[str, Any]] = field(default_factory=list)
     out_dir: Path | None = None
+    #: variables on (within 1 % of the range of) a bound: {name, value, bound, side}
+    at_bound: list[dict[str, Any]] = field(default_factory=list)
 
 
 def _stages(method: str) -> list[str]:
@@ -350,9 +352,15 @@ def _optimize(
         counts=dict(state["counts"]),
         history=list(state["history"]),
         out_dir=out,
+        at_bound=scenario.at_bounds(best["x"]),
     )
     _write_result(out, scenario, result, state, runner)
     if echo is not None:
+        for h in result.at_bound:
+            echo(
+                f"warning: the best {h['name']} = {h['value']:.6g} is on its {h['side']} bound {h['bound']:g}: "
+                "the bounds, not the objective, set it"
+            )
         echo(
             f"best {result.f:.6g} ({result.status}) after {result.counts['evaluations']} evaluations "
             f"({result.counts['cached']} cached, {result.counts['failed']} failed) -> {out / 'result.json'}"
@@ -570,6 +578,7 @@ def _write_result(out: Path, scenario: Scenario, result: OptimizeResult, state: 
             "parameters": result.parameters,
             "x": [float(v) for v in result.x],
             "info": result.info,
+            "at_bound": result.at_bound,
         },
         "ga_best": None
         if state.get("ga_best") is None

@@ -49,6 +49,8 @@ from pyorchestrate.errors import UserError
 
 METHODS = ("ga", "pattern", "ga+pattern")
 SWEEP_MODES = ("together", "each")
+#: a best value within this fraction of its variable's range from a bound is reported as on the bound
+BOUND_TOLERANCE = 0.01
 # `unit.parameter`, the parameter possibly indexed (`K[1]`, `a[2,3]`) or dotted (`body.contact.k`)
 _NAME_RE = re.compile(r"^[A-Za-z_]\w*\.[A-Za-z_][\w]*(\[\d+(,\d+)*\])?(\.[A-Za-z_]\w*(\[\d+(,\d+)*\])?)*$")
 
@@ -198,6 +200,17 @@ class Scenario:
     def variables_dict(self, x: np.ndarray | list[float]) -> dict[str, float]:
         """x as a `{name: value}` map of the optimised variables only."""
         return {v.name: float(val) for v, val in zip(self.variables, np.asarray(x).ravel(), strict=True)}
+
+    def at_bounds(self, x: np.ndarray | list[float], tol: float = BOUND_TOLERANCE) -> list[dict[str, Any]]:
+        """The variables of x within `tol` × their range of a bound: an optimum there is the bounds', not
+        the objective's (widen them, or read the result as constrained)."""
+        hits = []
+        for v, val in zip(self.variables, np.asarray(x, dtype=float).ravel(), strict=True):
+            span = v.upper - v.lower
+            for side, bound in (("lower", v.lower), ("upper", v.upper)):
+                if span > 0 and abs(float(val) - bound) <= tol * span:
+                    hits.append({"name": v.name, "value": float(val), "bound": bound, "side": side})
+        return hits
 
     def resolve(self, value: str | Path) -> Path:
         """A path from the scenario, relative to the scenario file's folder (absolute paths unchanged)."""

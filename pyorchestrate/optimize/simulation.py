@@ -11,6 +11,7 @@ A study objective is a subclass with a `score()`; `SummaryObjective` ("summary")
     options = { metrics = { max_hat_deg = 60.0 }, replace = { sach = "../fmus/LinearSpring.fmu" } }
 
 F = sum of weight x summary value; dotted keys reach into nested values (`tracking_rms_deg.overall`);
+a key "k>limit" weighs the excess max(0, value - limit) only (`"intact_grf_peak_bw>3.2" = 1.0`);
 `time_lost_s` is the simulated time a fall cut off (0 for a full run). A run that fails (FMI error, the
 body blew up) is an evaluation error and gets the scenario's penalty.
 """
@@ -135,11 +136,27 @@ class SimulationTask(ScenarioTask):
         return h.hexdigest()
 
 
+def split_term(term: str) -> tuple[str, float | None]:
+    """A weight's key: "key" (weight × value) or "key>limit" (weight × the excess over limit, 0 below it)."""
+    key, sep, limit = term.partition(">")
+    if not sep:
+        return term, None
+    try:
+        return key.strip(), float(limit)
+    except ValueError:
+        raise UserError(
+            f"objective.weights: {term!r}: expected 'summary_key>number' (a penalty on the excess over a limit)"
+        ) from None
+
+
 class SummaryObjective(SimulationTask):
-    """F = sum(weight[k] * summary[k]) over the scenario's `[objective] weights` (dotted summary keys)."""
+    """F = sum(weight[k] * summary[k]) over the scenario's `[objective] weights` (dotted summary keys);
+    a key written "k>limit" weighs only the excess of summary[k] over limit (a soft upper limit)."""
 
     def __init__(self, scenario: Scenario) -> None:
         super().__init__(scenario)
+        for term in scenario.weights:
+            split_term(term)
         if not scenario.weights:
             raise UserError(
                 f"{scenario.path or '<scenario>'}: objective.weights: objective 'summary' needs "
@@ -148,18 +165,21 @@ class SummaryObjective(SimulationTask):
 
     def score(self, summary: dict[str, Any]) -> float:
         total = 0.0
-        for key, weight in self.scenario.weights.items():
+        for term, weight in self.scenario.weights.items():
+            key, limit = split_term(term)
             try:
                 value = lookup(summary, key)
             except KeyError:
                 raise KeyError(
                     f"the run summary has no {key!r} (available: {', '.join(sorted(summary))})"
                 ) from None
+            if value is None and (summary.get("fell") or (summary.get("strides") or 0) < 2):
+                continue  # no whole stride to measure it on (a fall's time_lost_s carries the penalty)
             if isinstance(value, bool):
                 value = float(value)
             if not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise ValueError(f"summary value {key!r} is {value!r}, not a finite number")
-            total += weight * value
+            total += weight * (value if limit is None else max(0.0, value - limit))
         return total
 
 

@@ -64,3 +64,35 @@ def ankle_work(t: np.ndarray, tau: np.ndarray, theta: np.ndarray, window) -> dic
         "returned_J_per_stride": returned / n,
         "strides_used": n,
     }
+
+
+def joint_torques(
+    t: np.ndarray, tau: np.ndarray, mass_kg: float | None, window, prosthetic_joints: tuple[int, ...] = ()
+) -> dict:
+    """Joint-torque sizes over the whole strides in `window`, per body mass: peak |τ| and RMS per joint
+    (N·m/kg), and the effort, the mean over the healthy joints of (τ/m)² ((N·m/kg)²) — the term that keeps
+    an optimiser from buying tracking with a stiff servo."""
+    from pyorchestrate.data.conventions import JOINTS
+
+    if window is None or not mass_kg:
+        return {
+            "joint_torque_peak_Nm_per_kg": None,
+            "joint_torque_rms_Nm_per_kg": None,
+            "torque_effort": None,
+        }
+    a, b, _ = window
+    sel = (t >= a) & (t <= b)
+    if np.count_nonzero(sel) < 2:
+        return {
+            "joint_torque_peak_Nm_per_kg": None,
+            "joint_torque_rms_Nm_per_kg": None,
+            "torque_effort": None,
+        }
+    tt, x = t[sel], np.asarray(tau, dtype=float)[sel] / mass_kg
+    ms = trapezoid(x * x, tt, axis=0) / float(tt[-1] - tt[0])
+    healthy = [j - 1 for j in range(1, len(JOINTS) + 1) if j not in prosthetic_joints]
+    return {
+        "joint_torque_peak_Nm_per_kg": {n: float(np.max(np.abs(x[:, k]))) for k, n in enumerate(JOINTS)},
+        "joint_torque_rms_Nm_per_kg": {n: float(np.sqrt(ms[k])) for k, n in enumerate(JOINTS)},
+        "torque_effort": float(np.mean(ms[healthy])),
+    }

@@ -18,6 +18,8 @@ VERTICAL_PEAK_BW = 0.02
 FORWARD_PEAK_BW = 0.05
 FORWARD_MEAN_BW = 0.01
 NET_WORK_J_PER_STRIDE = 2.0
+#: an amputee's intact side: stance vGRF peak (amputee running literature about 2.5-3 BW)
+INTACT_GRF_PEAK_BW = 3.2
 #: what a gait needs besides
 MIN_STRIDES = 20
 TRACKING_RMS_DEG = 3.0
@@ -104,13 +106,21 @@ def basic_gates(s: Mapping) -> list[Gate]:
     return gates
 
 
+def intact_gates(s: Mapping) -> list[Gate]:
+    """An amputee's intact foot must not carry what a runner's does not: its stance vGRF peak."""
+    if not s.get("prosthetic_joint") or s.get("intact_grf_peak_bw") is None:
+        return []
+    return [_le("intact-side vGRF peak [BW]", s["intact_grf_peak_bw"], INTACT_GRF_PEAK_BW, "ground force")]
+
+
 def verdict(s: Mapping) -> dict[str, Any]:
     """{"gait_verdict": "passed" | "failed", "gait_failures": [...]} from the gates that always apply."""
-    failed = [g for g in basic_gates(s) + help_gates(s) if not g.passed]
+    failed = [g for g in basic_gates(s) + help_gates(s) + intact_gates(s) if not g.passed]
     return {
         "gait_verdict": "failed" if failed else "passed",
         "gait_failures": [
-            f"{g.name}: {g.value if g.value is not None else 'n/a'} (limit {g.limit})" for g in failed
+            f"{g.name}: {'n/a' if g.value is None else format(g.value, '.4g')} (limit {g.limit})"
+            for g in failed
         ],
     }
 
@@ -155,6 +165,7 @@ def all_gates(
         )
     )
     gates += help_gates(s)
+    gates += intact_gates(s)
     if data:
         gates += data_gates(s, data, prosthetic_side)
     return gates

@@ -75,6 +75,34 @@ SUMMARY: dict[str, Key] = {
     ),
     "mean_speed_ms": Key("mean speed", "m/s", "mean forward hip velocity over whole strides"),
     "realtime_factor": Key("speed", "× real time", "simulated time over wall time"),
+    "intact_grf_peak_bw": Key(
+        "intact-side vGRF peak", "BW", "mean per-stance vertical force peak of the foot without a prosthesis"
+    ),
+    "ankle_stance_range_deg": Key(
+        "prosthetic ankle stance range",
+        "deg",
+        "max − min of the prosthetic ankle while its foot carries > 50 N",
+    ),
+    "torque_effort": Key(
+        "joint-torque effort",
+        "(N.m/kg)²",
+        "mean over the healthy joints of (torque / body mass)², whole strides",
+    ),
+    **{
+        f"joint_torque_peak_Nm_per_kg.{j}": Key(
+            f"{j} torque peak", "N.m/kg", f"peak |{j} torque| / body mass"
+        )
+        for j in ("hipR", "kneeR", "ankleR", "hipL", "kneeL", "ankleL")
+    },
+    "ankle_work.stored_J_per_stride": Key(
+        "ankle work stored", "J/stride", "energy the prosthetic ankle absorbs per stride (∫ τ dθ < 0)"
+    ),
+    "ankle_work.returned_J_per_stride": Key(
+        "ankle work returned", "J/stride", "energy the prosthetic ankle returns per stride (∫ τ dθ > 0)"
+    ),
+    "ankle_work.net_J_per_stride": Key(
+        "ankle net work", "J/stride", "net work of the prosthetic ankle per stride (+ = it adds energy)"
+    ),
 }
 
 

@@ -17,6 +17,7 @@ from pyorchestrate.running.trajectory import RunInfo, Trajectory
 
 #: tracking RMS (Eq. 4, all segments) above which the legs have left the gait
 GAIT_LOST_DEG = 10.0
+G = 9.81  # m/s², body weight -> mass for the torques per kg
 
 
 def fall(tr: Trajectory, info: RunInfo) -> dict:
@@ -43,6 +44,28 @@ def _strike_phase(tr: Trajectory, strikes: np.ndarray, info: RunInfo, offset: fl
     if ph is None or len(ph) == 0:
         return None
     return 100.0 * float(np.mean((ph - offset + 0.5) % 1.0 - 0.5))
+
+
+STANCE_LOAD_N = 50.0  # a foot carrying more than this is in stance for the ankle's stance range
+
+
+def stance_range(t: np.ndarray, theta: np.ndarray, load: np.ndarray, window) -> float | None:
+    """Range (deg, max − min) of an ankle angle while its foot carries > STANCE_LOAD_N, whole strides:
+    a SACH foot's is about 15-20°."""
+    a, b, _ = window
+    sel = (t >= a) & (t <= b) & (load > STANCE_LOAD_N)
+    if not np.any(sel):
+        return None
+    return float(np.degrees(np.max(theta[sel]) - np.min(theta[sel])))
+
+
+def intact_grf_peak(out: dict, prosthetic_joints: tuple[int, ...]) -> float | None:
+    """Mean per-stance vertical GRF peak (BW) of the foot, or the higher of the feet, without a prosthesis:
+    the load an amputee's intact side carries (running literature: about 2.5-3 BW)."""
+    sides = [side for side, j in (("right", 3), ("left", 6)) if j not in prosthetic_joints]
+    vals = [(out.get(f"stance_{s}") or {}).get("stance_peak_bw") for s in sides]
+    vals = [v for v in vals if v is not None]
+    return max(vals) if vals else None
 
 
 def summarize(tr: Trajectory, info: RunInfo) -> dict:
@@ -100,6 +123,9 @@ def summarize(tr: Trajectory, info: RunInfo) -> dict:
             out["prosthetic_joint"] = tracking.joint_name(j)
             if tr.tau is not None:
                 out["ankle_work"] = balance.ankle_work(t, tr.tau[:, j - 1], tr.theta[:, j - 1], window)
+            grf_side = tr.grf_r if j == 3 else tr.grf_l
+            if grf_side is not None and window is not None:
+                out["ankle_stance_range_deg"] = stance_range(t, tr.theta[:, j - 1], grf_side[:, 1], window)
             break
     else:
         out.update(ankle_rms_deg=None, eq7_integral_rad2s=None)
@@ -126,6 +152,9 @@ def summarize(tr: Trajectory, info: RunInfo) -> dict:
         out.update(balance.impulse(t, fy, tr.momentum[:, 1] if tr.momentum is not None else None, bw, window))
     else:
         out.update(grf_peak_N=None, grf_peak_bw=None)
+    out["intact_grf_peak_bw"] = intact_grf_peak(out, info.prosthetic_joints)
+    if tr.tau is not None:
+        out.update(balance.joint_torques(t, tr.tau, bw / G if bw else None, window, info.prosthetic_joints))
     if tr.qd is not None and window is not None:
         a, b, _ = window
         sel = (t >= a) & (t <= b)

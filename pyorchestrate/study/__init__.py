@@ -112,7 +112,9 @@ def impulse_balance(result) -> dict[str, float | None]:
     return {k: s.get(k) for k in ("impulse_error_bw", "mean_vertical_force_bw")}
 
 
-def validity_gate(system: str, params: dict[str, float], stop: float, base_step: float | None = None) -> dict:
+def validity_gate(
+    system: str, params: dict[str, float], stop: float, base_step: float | None = None, replace=None
+) -> dict:
     """Re-run at half the internal step over a longer horizon; flag a changed gait, a fall, or
     external impulses that do not match the momentum change (physics the 1 ms samples do not carry)."""
     if base_step is None:  # the system's own step: what the optimiser used
@@ -127,7 +129,7 @@ def validity_gate(system: str, params: dict[str, float], stop: float, base_step:
     for label, h in (("default_step", base_step), ("half_step", base_step / 2)):
         p = dict(params)
         p["body.internalStepSize"] = h
-        runs[label] = simulate(system, p, stop, record=record)
+        runs[label] = simulate(system, p, stop, record=record, replace=replace)
     diff = segment_rms_difference(runs["default_step"], runs["half_step"])
     worst = max(diff.values())
     balance = {k: impulse_balance(r) for k, r in runs.items()}
@@ -214,24 +216,44 @@ def _scenario(path: Path, parameters: dict[str, float], settings: Settings, seed
     )  # fmt: skip
 
 
-def optimise(name: str, scenario, out: Path) -> dict[str, float]:
+@dataclass
+class StageResult:
+    """Best parameters of one GA stage (fixed + optimised) and the optimised variables on a bound."""
+
+    parameters: dict[str, float]
+    at_bound: list[dict[str, Any]]
+    f: float
+    status: str
+
+
+def optimise(name: str, scenario, out: Path) -> StageResult:
     from pyorchestrate.optimize.run import optimize
 
-    _log(
-        f"{name}: GA over {', '.join(scenario.names)} ({scenario.algorithm.pop_size} x {scenario.algorithm.n_gen})"
-    )
-    res = optimize(scenario, out, progress=False, echo=lambda m: None)
+    a = scenario.algorithm
+    _log(f"{name}: GA over {', '.join(scenario.names)} ({a.pop_size} x {a.n_gen})")
+
+    def echo(msg: str) -> None:
+        if msg.lstrip().startswith(("ga ", "pattern ", "warning")):
+            _log(f"{name}: {msg.strip()}")
+
+    res = optimize(scenario, out, progress=False, echo=echo)
     _log(f"{name}: best F = {res.f:.6g} ({res.status}), {res.counts}")
     best = dict(scenario.parameters)
     best.update(res.parameters)
-    return best
+    return StageResult(best, list(res.at_bound), float(res.f), res.status)
 
 
 # ------------------------------------------------------------------------------------------ reproduce
 def reproduce(
     out: str | Path, quick: bool = False, seed: int = 1, workers: int | None = None
 ) -> dict[str, Any]:
+    """Every stage of the study into `out` (see the module docstring); returns study.json's content."""
+    import warnings
+
+    from pyorchestrate.report.comparison import feet_figure
     from pyorchestrate.report.figures import sensitivity_figure
+    from pyorchestrate.study import comparison, modes
+    from pyorchestrate.study.feet import FEET, SACH
 
     settings = QUICK if quick else FULL
     if workers is not None:
@@ -242,39 +264,46 @@ def reproduce(
             f"--out {out}: exists and is not empty; choose a new directory (nothing is overwritten)"
         )
     out.mkdir(parents=True, exist_ok=True)
+    warnings.filterwarnings("ignore", message=r"sach: the system's values for .* belong to the replaced FMU")
     t_start = time.perf_counter()
     study: dict[str, Any] = {"quick": quick, "seed": seed, "settings": settings.__dict__, "stages": {}}
     stages = study["stages"]
 
-    def ga_stage(
-        stage: str, gate: str, scenario: str, system: str, base: dict[str, float]
-    ) -> dict[str, float]:
+    def ga_stage(stage: str, gate: str, scenario: str, system: str, base: dict[str, float], replace=None):
         """GA over the scenario's variables from `base`, then its validity gate; the best parameters."""
         t0 = time.perf_counter()
         sc = _scenario(_shipped_scenario(scenario), base, settings, seed, settings.opt_stop)
-        best = optimise(stage, sc, out / stage)
+        res = optimise(stage, sc, out / stage)
         stages[stage] = {
-            "variables": {k: best[k] for k in sc.names},
+            "variables": {k: res.parameters[k] for k in sc.names},
+            "bounds": {v.name: [v.lower, v.upper] for v in sc.variables},
             "start": {k: base.get(k) for k in sc.names},
+            "at_bound": res.at_bound,
+            "objective": {"f": res.f, "status": res.status, "weights": dict(sc.weights)},
             "wall_time_s": time.perf_counter() - t0,
         }
         _log(f"{gate}: half internal step, longer horizon")
-        stages[gate] = validity_gate(system, best, settings.gate_stop)
-        return best
+        stages[gate] = validity_gate(system, res.parameters, settings.gate_stop, replace=replace)
+        return res.parameters
 
     # 1-2. normal running gains (Eq. 4)
     normal = ga_stage("normal_gains", "normal_gate", "normal_gains.toml", "normal", base_parameters(None))
-    # 3-4. SACH coefficients (Eq. 7) with the healthy joints under the optimised gains
     gains = {
         k: v
         for k, v in normal.items()
         if k.startswith(("controller.K[", "controller.C[")) and not k.endswith("[3]")
     }
-    amputee = ga_stage(
-        "sach", "sach_gate", "sach.toml", "amputee_right", {**base_parameters("right"), **gains}
-    )
+    amputee_base = {**base_parameters("right"), **gains}
+    # 3-4. each foot's GA (Eq. 7 + intact load + effort) with the healthy joints under the optimised gains
+    feet: dict[str, dict[str, float]] = {}
+    for foot in FEET:
+        feet[foot.key] = ga_stage(
+            foot.key, f"{foot.key}_gate", foot.scenario, "amputee_right", foot.parameters(amputee_base),
+            replace=foot.replace(),
+        )  # fmt: skip
+    amputee = feet[SACH.key]
 
-    # 5. sensitivity (Fig. 9)
+    # 5. sensitivity (Fig. 9) with the whole-body effects
     from pyorchestrate.optimize.scenario import load_scenario
 
     sens = load_scenario(_shipped_scenario("sensitivity.toml")).sweep
@@ -288,38 +317,101 @@ def reproduce(
         _log(f"sensitivity {label}")
         r = simulate("amputee_right", p, settings.final_stop)
         d = out / "sensitivity" / label
-        save_run(r, d, figures=False)
-        sens_dirs[f"stiffness {label}"] = d
-        sens_rows.append({"factor": f, **_brief(r.summary), **ankle_work(r)})
+        s = save_run(r, d, figures=False)
+        sens_dirs[f"stiffness {label}" + ("" if s.get("gait_verdict") == "passed" else " (gait FAILED)")] = d
+        sens_rows.append(
+            comparison.row(f"stiffness {label}", "ocp", SACH.key, s, str(d.relative_to(out)), factor=f)
+        )
     fig9 = sensitivity_figure(sens_dirs, out / "sensitivity" / "fig9_sensitivity.png")
     stages["sensitivity"] = {"parameters": names, "runs": sens_rows, "figure": str(fig9.relative_to(out))}
 
-    # 7. final runs with figures (before 6: the open-loop stage replays the normal run's torques)
+    # 6. final runs with figures (before the open loop: it replays the normal run's torques)
     _log("final runs with figures")
     r_normal = simulate("normal", normal, settings.final_stop)
     s_normal = save_run(r_normal, out / "runs" / "normal", gif=settings.gif)
-    r_amp = simulate("amputee_right", amputee, settings.final_stop)
-    s_amp = save_run(r_amp, out / "runs" / "amputee", gif=settings.gif)
-    work = ankle_work(r_amp)
+    finals = {"normal": s_normal}
+    rows = [comparison.row("normal runner", "normal", "", s_normal, "runs/normal")]
+    run_dirs = {"normal runner": out / "runs" / "normal"}
+    r_amp = None
+    for foot in FEET:
+        _log(f"final run: {foot.label}")
+        r = simulate("amputee_right", feet[foot.key], settings.final_stop, replace=foot.replace())
+        d = out / "runs" / foot.key
+        finals[foot.key] = save_run(r, d, gif=settings.gif and foot is SACH)
+        rows.append(comparison.row(foot.label, "ocp", foot.key, finals[foot.key], f"runs/{foot.key}"))
+        run_dirs[foot.label] = d
+        if foot is SACH:
+            r_amp = r
 
-    # 6. open loop: the paper's wording, recorded healthy torques replayed on the amputee
+    # 7. the paper's mode: the normal runner's feed-forward, references and gains on the healthy joints
+    _log("paper's mode: the normal runner's torques and gains on the amputee's healthy joints")
+    stages["paper_mode"] = paper_mode(normal, amputee, settings.final_stop, out / "runs" / "paper_mode")
+    rows.append(comparison.row("SACH, paper's mode", "paper", SACH.key, stages["paper_mode"]["summary"],
+                               "runs/paper_mode"))  # fmt: skip
+    run_dirs["SACH, paper's mode"] = out / "runs" / "paper_mode"
+    mass = float(s_normal.get("body_weight_N") or 0.0) / 9.81
+    stages["ocp_feedforward_vs_normal"] = modes.feedforward_difference(normal, amputee, mass or 1.0)
+
+    # 8. open loop: the paper's wording, recorded healthy torques replayed on the amputee
     _log("open loop: recorded normal torques on the amputee's healthy joints")
     stages["open_loop"] = open_loop(r_normal, amputee, settings.final_stop, out / "open_loop")
+    rows.append(comparison.row("SACH, open loop", "open loop", SACH.key, stages["open_loop"]["summary"],
+                               "open_loop"))  # fmt: skip
 
+    study["comparison"] = {"rows": rows}
+    fig = feet_figure(run_dirs, [r for r in rows if r["label"] in run_dirs], out / "comparison" / "feet.png")
+    study["comparison"]["figure"] = str(fig.relative_to(out))
+    (out / "comparison" / "comparison.md").write_text(comparison.markdown(rows))
     study["results"] = {
         "normal": {**_brief(s_normal), "figures": s_normal.get("figures")},
-        "amputee": {**_brief(s_amp), "figures": s_amp.get("figures"), "prosthetic_ankle_work": work},
+        **{
+            k: {**_brief(s), "figures": s.get("figures"), "prosthetic_ankle_work": s.get("ankle_work")}
+            for k, s in finals.items()
+            if k != "normal"
+        },
     }
-    study["optimised_parameters"] = {**stages["normal_gains"]["variables"], **stages["sach"]["variables"]}
-    study["targets"] = targets(study)
+    study["results"]["amputee"] = study["results"][SACH.key]  # the paper's amputee: the SACH
+    study["optimised_parameters"] = {
+        k: v for st in ("normal_gains", *(f.key for f in FEET)) for k, v in stages[st]["variables"].items()
+    }
+    study["at_bound"] = {st: stages[st]["at_bound"] for st in ("normal_gains", *(f.key for f in FEET))}
     study["wall_time_s"] = time.perf_counter() - t_start
+    study["targets"] = targets(study)
     from pyorchestrate.report.html import provenance
 
-    study["provenance"] = provenance(s_amp, seed=seed)
+    study["provenance"] = provenance(finals[SACH.key], seed=seed)
     (out / "study.json").write_text(json.dumps(plain(study), indent=2) + "\n")
     write_study_report(out, study)
     _log(f"study done in {study['wall_time_s']:.0f} s -> {out}/report.html")
+    del r_amp
     return study
+
+
+def paper_mode(normal: dict[str, float], amputee: dict[str, float], stop: float, out: Path) -> dict:
+    """The amputee body with the normal runner's controller on the healthy joints (pyorchestrate.study.modes):
+    how far it runs, and the torque its healthy joints applied beyond the normal runner's feed-forward."""
+    from pyorchestrate.study import modes
+
+    params = modes.paper_parameters(normal, amputee)
+    r = simulate("amputee_right", params, stop)
+    s = save_run(r, out)
+    mass = float(s.get("body_weight_N") or 0.0) / 9.81 or 1.0
+    strikes = s.get("right_foot_strikes_s") or []
+    t0 = strikes[1] if len(strikes) > 1 else float(r.time[0])
+    end = strikes[-1] if s.get("fell") and len(strikes) > 2 else None
+    extra = modes.extra_torque(r, params, mass, t0, end)
+    verdict = (
+        f"fell at t={s['fall_time']:.2f} s after {s.get('strides')} strides" if s.get("fell")
+        else f"ran {s.get('strides')} strides"
+    )  # fmt: skip
+    return {
+        "summary": s,
+        "verdict": verdict,
+        "extra_torque": extra,
+        "note": "healthy joints: the normal runner's feed-forward, references, PD gains, trunk law and clock; "
+        "the extra torque is what the feedback applied beyond that feed-forward, strides after the first "
+        "(up to the last strike before a fall)",
+    }
 
 
 def open_loop(normal_run, amputee_params: dict[str, float], stop: float, out: Path) -> dict:
@@ -333,7 +425,7 @@ def open_loop(normal_run, amputee_params: dict[str, float], stop: float, out: Pa
     try:
         tau = np.column_stack([normal_run[f"body.tauApplied[{j}]"] for j in joints])
     except KeyError:
-        return {"skipped": "the normal run did not record body.tauApplied"}
+        return {"skipped": "the normal run did not record body.tauApplied", "summary": {}}
     targets_ = (
         [f"body.tau0[{j}]" for j in joints]
         + [f"body.k[{j}]" for j in joints]
@@ -346,7 +438,7 @@ def open_loop(normal_run, amputee_params: dict[str, float], stop: float, out: Pa
     s = save_run(r, out, figures=False)
     b = _brief(s)
     if b["fell"]:
-        verdict = f"fell at t={b['fall_time_s']:.2f} s ({b['fall_reason']})"
+        verdict = f"fell at t={b['fall_time_s']:.2f} s after {b['strides']} strides ({b['fall_reason']})"
     elif b["status"] == "failed":
         verdict = f"the simulation failed at t={b['end_time_s']:.2f} s ({s.get('error')})"
     elif (b["tracking_rms_deg"] or 0) > 20 or (b["grf_peak_bw"] or 0) > 10:
@@ -358,89 +450,64 @@ def open_loop(normal_run, amputee_params: dict[str, float], stop: float, out: Pa
     else:
         verdict = f"ran {b['strides']} strides open loop"
     note = "healthy joints replay the normal run's recorded torques (k = b = 0, no feedback)"
-    return {**b, "joints_open_loop": joints, "verdict": verdict, "note": note}
+    return {**b, "summary": s, "joints_open_loop": joints, "verdict": verdict, "note": note}
+
+
+#: what the study must show, each (label, limit text)
+TARGET_LABELS = {
+    "normal_strides_ge_20": "normal runner: at least 20 strides, no fall",
+    "normal_tracking_rms_le_3deg": "normal runner: tracking RMS ≤ 3° (clock-aligned, tracked segments)",
+    "normal_residual_peak_le_10pct_bw": "normal runner: residual force peak ≤ 10 % BW",
+    "every_foot_gait_passed": "every foot: gait passed (no fall, no double contact, no external help, "
+    "intact vGRF ≤ 3.2 BW)",
+    "every_foot_intact_grf_le_3p2bw": "every foot: intact-side vGRF peak ≤ 3.2 BW",
+    "sach_ankle_rms_le_5deg": "SACH: prosthetic ankle RMS ≤ 5° (Eq. 7)",
+    "sach_stance_range_le_20deg": "SACH: prosthetic ankle stance range ≤ 20°",
+    "powered_ankle_rms_le_3deg": "powered ankle: prosthetic ankle RMS ≤ 3° (Eq. 7)",
+    "powered_net_work_positive": "powered ankle: positive net ankle work per stride",
+    "reproduce_le_10min": "the whole study within 10 minutes",
+}
 
 
 def targets(study: dict) -> dict[str, Any]:
-    """Issue targets against what the study measured (met: True/False, with the values)."""
-    n, a = study["results"]["normal"], study["results"]["amputee"]
+    """The study's targets against what it measured: {key: {label, value, met}}."""
+    from pyorchestrate.study.feet import FEET
 
-    def chk(value, ok):
-        return {"value": value, "met": bool(ok) if value is not None else False}
+    res = study["results"]
+    n = res["normal"]
+    rows = {r["foot"]: r for r in study["comparison"]["rows"] if r["mode"] == "ocp" and "factor" not in r}
 
-    return {
-        "normal_strides_ge_20": chk(n["strides"], n["strides"] is not None and n["strides"] >= 20 and not n["fell"]),
-        "normal_tracking_rms_le_3deg": chk(n["tracking_rms_deg"], n["tracking_rms_deg"] is not None and n["tracking_rms_deg"] <= 3.0),
-        "normal_residual_peak_le_10pct_bw": chk(n["residual_peak_bw"], n["residual_peak_bw"] is not None and n["residual_peak_bw"] <= 0.10),
-        "amputee_strides_ge_10": chk(a["strides"], a["strides"] is not None and a["strides"] >= 10 and not a["fell"]),
-        "amputee_ankle_rms_le_5deg": chk(a["ankle_rms_deg"], a["ankle_rms_deg"] is not None and a["ankle_rms_deg"] <= 5.0),
-    }  # fmt: skip
+    def chk(key: str, value, ok) -> tuple[str, dict]:
+        return key, {
+            "label": TARGET_LABELS[key],
+            "value": value,
+            "met": bool(ok) if value is not None else False,
+        }
+
+    feet = [rows[f.key] for f in FEET if f.key in rows]
+    intact = [r["intact_grf_peak_bw"] for r in feet]
+    sach, powered = rows.get("sach", {}), rows.get("powered", {})
+    net = (powered.get("ankle_work") or {}).get("net_J_per_stride")
+    t = [
+        chk("normal_strides_ge_20", n["strides"], n["strides"] is not None and n["strides"] >= 20 and not n["fell"]),
+        chk("normal_tracking_rms_le_3deg", n["tracking_rms_deg"], n["tracking_rms_deg"] is not None and n["tracking_rms_deg"] <= 3.0),
+        chk("normal_residual_peak_le_10pct_bw", n["residual_peak_bw"], n["residual_peak_bw"] is not None and n["residual_peak_bw"] <= 0.10),
+        chk("every_foot_gait_passed", ", ".join(f"{r['foot']}: {r['gait_verdict']}" for r in feet), all(not r["failed"] for r in feet)),
+        chk("every_foot_intact_grf_le_3p2bw", max((v for v in intact if v is not None), default=None), all(v is not None and v <= 3.2 for v in intact)),
+        chk("sach_ankle_rms_le_5deg", sach.get("ankle_rms_deg"), (sach.get("ankle_rms_deg") or 99) <= 5.0),
+        chk("sach_stance_range_le_20deg", sach.get("ankle_stance_range_deg"), (sach.get("ankle_stance_range_deg") or 99) <= 20.0),
+        chk("powered_ankle_rms_le_3deg", powered.get("ankle_rms_deg"), (powered.get("ankle_rms_deg") or 99) <= 3.0),
+        chk("powered_net_work_positive", net, net is not None and net > 0),
+        chk("reproduce_le_10min", study.get("wall_time_s"), (study.get("wall_time_s") or 1e9) <= 600),
+    ]  # fmt: skip
+    return dict(t)
 
 
 def write_study_report(out: Path, study: dict) -> Path:
     """One self-contained HTML page with the figures and tables of the study."""
-    from pyorchestrate.report.html import Section, Table, write_report
+    from pyorchestrate.study.report import write
 
-    def figs(run_dir: str) -> list:
-        d = out / run_dir / "figures"
-        return [p for p in sorted(d.glob("*.png"))] if d.exists() else []
-
-    st = study["stages"]
-    sections = [
-        Section(
-            "Targets",
-            "The issue's targets against this study's final runs (met = true/false).",
-            tables=[Table("targets", {k: v for k, v in study["targets"].items()})],
-        ),
-        Section(
-            "Optimised parameters and metrics",
-            "GA (+ pattern search) results and the final runs' metrics. Residuals are the pelvis assist "
-            "forces: their size is how far the model is from running on its own.",
-            tables=[
-                Table("optimised parameters", study["optimised_parameters"]),
-                Table("final runs", {k: {kk: vv for kk, vv in v.items() if kk != "figures"} for k, v in study["results"].items()}),
-            ],
-        ),
-        Section("Normal running (Figs. 5-7, GRF, residuals, torques)", "", figures=figs("runs/normal")),
-        Section("Amputee running (Figs. 5-8, GRF, residuals, torques)", "", figures=figs("runs/amputee")),
-        Section(
-            "Validity gates",
-            "Each optimised result re-run at half the internal step over a longer horizon (a GA "
-            f"exploits integration error). Flagged when the gait changes by more than {GATE_LIMIT_DEG}° RMS "
-            "or a run falls.",
-            tables=[Table("normal gate", _gate_row(st["normal_gate"])), Table("SACH gate", _gate_row(st["sach_gate"]))],
-        ),
-        Section(
-            "SACH stiffness sensitivity (Fig. 9)",
-            "The optimised SACH coefficients scaled together.",
-            figures=[out / st["sensitivity"]["figure"]],
-            tables=[Table("sensitivity runs", st["sensitivity"]["runs"])],
-        ),
-        Section(
-            "Open loop (the paper's mode)",
-            "The amputee's healthy joints replay the normal run's recorded torques without feedback.",
-            tables=[Table("open-loop run", {k: v for k, v in st["open_loop"].items()})],
-        ),
-    ]  # fmt: skip
-    return write_report(
-        out / "report.html", "Running with a below-knee prosthesis: study", sections, study.get("provenance")
-    )
-
-
-def _gate_row(g: dict) -> dict:
-    return {
-        "passed": g["passed"],
-        "worst segment RMS difference (deg)": g["worst_difference_deg"],
-        "horizon (s)": g["horizon_s"],
-        "flags": "; ".join(g["flags"]) or "none",
-        **{f"{k} strides": v["strides"] for k, v in g["summaries"].items()},
-        **{
-            f"{k} impulse error (% BW x T)": (
-                None if v["impulse_error_bw"] is None else 100 * v["impulse_error_bw"]
-            )
-            for k, v in g.get("impulse_balance", {}).items()
-        },  # fmt: skip
-    }
+    return write(out, study)
 
 
 # ------------------------------------------------------------------------------------------ demo

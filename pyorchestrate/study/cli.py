@@ -82,7 +82,9 @@ def _reproduce_claimed(args: argparse.Namespace, reproduce) -> int:  # noqa: ANN
 def report_targets(targets: dict) -> int:
     """Print one line per study target; 0 when every one is met, else EXIT_TARGET_NOT_MET."""
     for key, t in targets.items():
-        print(f"  {key}: {'met' if t['met'] else 'NOT met'} ({t['value']})")
+        v = t["value"]
+        shown = f"{v:.3g}" if isinstance(v, float) else v
+        print(f"  {t.get('label', key)}: {'met' if t['met'] else 'NOT met'} ({shown})")
     missed = [key for key, t in targets.items() if not t["met"]]
     if missed:
         print(

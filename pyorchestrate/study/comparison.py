@@ -1,0 +1,94 @@
+"""The feet side by side: one row per run (normal, each prosthetic foot, the paper's mode) with the numbers a
+prosthesis comparison needs — Eq. 7, strides, intact load, every residual channel, ankle work, torque peaks —
+and the same rows as a Markdown table (README, notes)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+CHANNELS = ("fx", "fy", "mz")
+
+
+def _get(d: Any, *path: str) -> Any:
+    for p in path:
+        if not isinstance(d, Mapping):
+            return None
+        d = d.get(p)
+    return d
+
+
+def row(label: str, mode: str, foot: str, summary: Mapping, run_dir: str | None = None, **extra: Any) -> dict:
+    """One comparison row from a run summary (`pyorchestrate.running.summarize`)."""
+    res = summary.get("residual") or {}
+    failed = summary.get("gait_verdict") != "passed"
+    return {
+        "label": label,
+        "mode": mode,
+        "foot": foot,
+        "status": summary.get("status"),
+        "gait_verdict": summary.get("gait_verdict"),
+        "gait_failures": list(summary.get("gait_failures") or []),
+        "failed": failed,
+        "strides": summary.get("strides"),
+        "fell": bool(summary.get("fell")),
+        "fall_time_s": summary.get("fall_time"),
+        "ankle_rms_deg": summary.get("ankle_rms_deg"),
+        "tracking_rms_deg": _get(summary, "tracking_rms_deg", "tracked"),
+        "tracking_rms_strike_deg": _get(summary, "tracking_rms_strike_deg", "tracked"),
+        "intact_grf_peak_bw": summary.get("intact_grf_peak_bw"),
+        "prosthetic_grf_peak_bw": _get(summary, "stance_right", "stance_peak_bw")
+        if summary.get("prosthetic_joint")
+        else None,
+        "ankle_stance_range_deg": summary.get("ankle_stance_range_deg"),
+        "residual": {
+            c: {
+                "peak": _get(res, c, "peak"),
+                "mean": _get(res, c, "mean"),
+                "work_J_per_stride": _get(res, c, "work_J_per_stride"),
+                "unit": _get(res, c, "unit"),
+            }
+            for c in CHANNELS
+        },
+        "ankle_work": {
+            k: _get(summary, "ankle_work", k)
+            for k in ("stored_J_per_stride", "returned_J_per_stride", "net_J_per_stride")
+        },
+        "joint_torque_peak_Nm_per_kg": summary.get("joint_torque_peak_Nm_per_kg"),
+        "torque_effort": summary.get("torque_effort"),
+        "run_dir": run_dir,
+        **extra,
+    }
+
+
+def _f(v: Any, spec: str = ".2f") -> str:
+    return "—" if v is None else format(v, spec)
+
+
+def markdown(rows: Sequence[Mapping]) -> str:
+    """The rows as one Markdown table (a failed gait says so and why)."""
+    head = (
+        "| run | strides | gait | ankle RMS (Eq. 7) | intact vGRF peak | ankle stance range | "
+        "residual fx / fy / mz peak | residual fx / fy / mz mean | residual work fx / fy / mz | "
+        "ankle work stored / returned / net | torque peak hip / knee / ankle (intact) |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|\n"
+    )
+    lines = []
+    for r in rows:
+        res = r["residual"]
+        aw = r["ankle_work"]
+        tq = r.get("joint_torque_peak_Nm_per_kg") or {}
+        gait = "passed" if not r["failed"] else "FAILED: " + "; ".join(r["gait_failures"])
+        strides = f"{_f(r['strides'], 'd')}" + (f", fell at {r['fall_time_s']:.2f} s" if r["fell"] else "")
+        lines.append(
+            f"| {r['label']} | {strides} | {gait} | {_f(r['ankle_rms_deg'])}° | "
+            f"{_f(r['intact_grf_peak_bw'])} BW | {_f(r['ankle_stance_range_deg'], '.1f')}° | "
+            f"{_f(res['fx']['peak'], '.0f')} N / {_f(res['fy']['peak'], '.0f')} N / {_f(res['mz']['peak'], '.1f')} N·m | "
+            f"{_f(res['fx']['mean'], '.1f')} / {_f(res['fy']['mean'], '.1f')} / {_f(res['mz']['mean'], '.1f')} | "
+            f"{_f(res['fx']['work_J_per_stride'], '.1f')} / {_f(res['fy']['work_J_per_stride'], '.1f')} / "
+            f"{_f(res['mz']['work_J_per_stride'], '.1f')} J | "
+            f"{_f(aw['stored_J_per_stride'], '.1f')} / {_f(aw['returned_J_per_stride'], '.1f')} / "
+            f"{_f(aw['net_J_per_stride'], '+.1f')} J | "
+            f"{_f(tq.get('hipL'))} / {_f(tq.get('kneeL'))} / {_f(tq.get('ankleL'))} N·m/kg |"
+        )
+    return head + "\n".join(lines) + "\n"

@@ -1,0 +1,219 @@
+"""The study's report.html: sections in the paper's order, every table with readable labels and units, every
+failed gait shown as failed, every optimum on a bound flagged."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+QUICK_BANNER = (
+    "Quick run (--quick): small populations, two generations and 2-3 s horizons. These numbers check that "
+    "the pipeline works; they are not the study's results."
+)
+
+
+def _n(v: Any, spec: str = ".3g") -> Any:
+    return None if v is None else (format(v, spec) if isinstance(v, float) else v)
+
+
+def _gait(r: Mapping) -> str:
+    if not r.get("failed"):
+        return "passed"
+    return "FAILED: " + "; ".join(r.get("gait_failures") or ["gait not judged"])
+
+
+def comparison_rows(rows: list[Mapping]) -> list[dict[str, Any]]:
+    """The comparison rows as table rows with labelled columns (units in the names)."""
+    out = []
+    for r in rows:
+        res, aw = r["residual"], r["ankle_work"]
+        tq = r.get("joint_torque_peak_Nm_per_kg") or {}
+        out.append(
+            {
+                "run": r["label"],
+                "strides": r["strides"],
+                "gait": _gait(r),
+                "prosthetic ankle RMS, Eq. 7 (deg)": _n(r["ankle_rms_deg"]),
+                "tracking RMS clock / strike (deg)": f"{_n(r['tracking_rms_deg'])} / {_n(r['tracking_rms_strike_deg'])}",
+                "intact vGRF peak (BW)": _n(r["intact_grf_peak_bw"]),
+                "ankle stance range (deg)": _n(r["ankle_stance_range_deg"]),
+                "residual peak Fx / Fy (N) / Mz (N·m)": " / ".join(
+                    str(_n(res[c]["peak"])) for c in ("fx", "fy", "mz")
+                ),
+                "residual mean Fx / Fy (N) / Mz (N·m)": " / ".join(
+                    str(_n(res[c]["mean"])) for c in ("fx", "fy", "mz")
+                ),
+                "residual work Fx / Fy / Mz (J/stride)": " / ".join(
+                    str(_n(res[c]["work_J_per_stride"])) for c in ("fx", "fy", "mz")
+                ),
+                "ankle work stored / returned / net (J/stride)": " / ".join(
+                    str(_n(aw[k]))
+                    for k in ("stored_J_per_stride", "returned_J_per_stride", "net_J_per_stride")
+                ),
+                "torque peak hip / knee / ankle, intact (N·m/kg)": " / ".join(
+                    str(_n(tq.get(j))) for j in ("hipL", "kneeL", "ankleL")
+                ),
+            }
+        )
+    return out
+
+
+def _targets(t: Mapping) -> list[dict[str, Any]]:
+    return [
+        {
+            "target": v["label"],
+            "measured": _n(v["value"]) if not isinstance(v["value"], str) else v["value"],
+            "met": "met" if v["met"] else "NOT met",
+        }  # fmt: skip
+        for v in t.values()
+    ]
+
+
+def _parameters(study: Mapping) -> list[dict[str, Any]]:
+    rows = []
+    for stage, st in study["stages"].items():
+        if "variables" not in st:
+            continue
+        hits = {h["name"]: h for h in st.get("at_bound") or []}
+        for name, value in st["variables"].items():
+            lo, hi = (st.get("bounds") or {}).get(name, (None, None))
+            h = hits.get(name)
+            rows.append(
+                {
+                    "GA stage": stage,
+                    "parameter": name,
+                    "optimum": _n(value, ".5g"),
+                    "start": _n((st.get("start") or {}).get(name), ".5g"),
+                    "bounds": f"{_n(lo, '.5g')} … {_n(hi, '.5g')}",
+                    "on a bound": f"ON THE {h['side'].upper()} BOUND: the bounds, not the objective, set it"
+                    if h
+                    else "no",
+                }
+            )
+    return rows
+
+
+def _gate(name: str, g: Mapping) -> dict[str, Any]:
+    return {
+        "result": name,
+        "passed": "passed" if g["passed"] else "FAILED",
+        "worst segment RMS change at half the step (deg)": _n(g["worst_difference_deg"]),
+        "horizon (s)": g["horizon_s"],
+        "flags": "; ".join(g["flags"]) or "none",
+    }
+
+
+def _per_joint(d: Mapping, cols: Mapping[str, str]) -> list[dict[str, Any]]:
+    return [{"joint": j, **{label: _n(v.get(k)) for k, label in cols.items()}} for j, v in d.items()]
+
+
+def write(out: Path, study: Mapping) -> Path:
+    """out/report.html from study.json's content."""
+    from pyorchestrate.report.html import Section, Table, write_report
+
+    st = study["stages"]
+
+    def figs(run_dir: str) -> list:
+        d = out / run_dir / "figures"
+        return [(p, p.stem.replace("_", " ")) for p in sorted(d.glob("*.png"))] if d.exists() else []
+
+    comp = study["comparison"]
+    pm = st["paper_mode"]
+    sections = [
+        Section(
+            "Targets",
+            "What this study set out to show, against its final runs.",
+            tables=[Table("targets", _targets(study["targets"]))],
+        ),
+        Section(
+            "Normal running (Figs. 5-7)",
+            "The normal runner with the optimised PD gains.",
+            figures=figs("runs/normal"),
+        ),  # fmt: skip
+        Section(
+            "Amputee running with the SACH foot (Figs. 5-8)",
+            "The optimised SACH foot.",
+            figures=figs("runs/sach"),
+        ),  # fmt: skip
+        Section(
+            "SACH stiffness sensitivity (Fig. 9)",
+            "The optimised SACH coefficients scaled together. The prosthetic ankle angle is the paper's Fig. 9; "
+            "the table shows what the rest of the body does.",
+            figures=[
+                (
+                    out / st["sensitivity"]["figure"],
+                    "Prosthetic ankle angle per stiffness factor against "
+                    "the normal reference ± 1 SD (stride means).",
+                )
+            ],  # fmt: skip
+            tables=[Table("sensitivity runs", comparison_rows(st["sensitivity"]["runs"]))],
+        ),
+        Section(
+            "Prosthetic feet compared",
+            "The normal runner, the three feet each after its own GA (healthy joints under the gait "
+            "synthesised with the prosthesis in the dynamics and the optimised gains), the paper's mode "
+            "and the open loop.",
+            figures=[
+                (
+                    out / comp["figure"],
+                    "(a) prosthetic ankle against the normal reference, (b) intact-side "
+                    "vertical GRF against the measured band, (c) prosthetic ankle work per stride, "
+                    "(d) joint-torque peaks per body mass. Dashed: gait failed.",
+                )
+            ],  # fmt: skip
+            tables=[Table("comparison", comparison_rows(comp["rows"]))],
+        ),
+        Section(
+            "The paper's mode: normal torques on the healthy joints",
+            f"The amputee with the normal runner's feed-forward, references, PD gains, trunk law and clock on "
+            f"every healthy joint: {pm['verdict']}. The first table is the torque the feedback applied beyond "
+            "that feed-forward (what the amputee needs beyond the normal runner's torques); the second how "
+            "far the feed-forward of the gait synthesised for the amputee is from the normal runner's.",
+            tables=[
+                Table(
+                    "extra torque, paper's mode",
+                    _per_joint(
+                        pm["extra_torque"],
+                        {"rms_Nm": "RMS (N·m)", "peak_Nm": "peak (N·m)", "rms_Nm_per_kg": "RMS (N·m/kg)"},
+                    ),
+                ),
+                Table(
+                    "synthesised amputee feed-forward minus the normal runner's",
+                    _per_joint(
+                        st["ocp_feedforward_vs_normal"],
+                        {
+                            "rms_Nm": "RMS (N·m)",
+                            "rms_Nm_per_kg": "RMS (N·m/kg)",
+                            "relative": "relative to the normal's RMS",
+                        },
+                    ),
+                ),
+            ],  # fmt: skip
+        ),
+        Section(
+            "Open loop",
+            f"The amputee's healthy joints replay the normal run's recorded torques without feedback: "
+            f"{st['open_loop'].get('verdict', st['open_loop'].get('skipped'))}.",
+        ),
+        Section(
+            "Optimised parameters",
+            "Each GA stage's optimum, its start and its bounds; an optimum on a bound is flagged.",
+            tables=[Table("optimised parameters", _parameters(study))],
+        ),
+        Section(
+            "Validity gates",
+            "Each optimised result re-run at half the internal step over a longer horizon (a GA exploits "
+            "integration error): flagged when the gait changes by more than 1° RMS or a run falls.",
+            tables=[
+                Table(
+                    "validity gates",
+                    [_gate(k.replace("_gate", ""), v) for k, v in st.items() if k.endswith("_gate")],
+                )
+            ],  # fmt: skip
+        ),
+    ]
+    title = "Running with a below-knee prosthesis: study" + (" (quick run)" if study.get("quick") else "")
+    if study.get("quick"):
+        sections.insert(0, Section("Quick run", QUICK_BANNER))
+    return write_report(out / "report.html", title, sections, study.get("provenance"))
