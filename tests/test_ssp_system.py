@@ -399,25 +399,34 @@ def test_foreign_fmu_without_declared_units_is_accepted_with_a_warning(tmp_path,
 
 
 @needs_fmus
-def test_unit_without_output_derivatives_warns_that_its_outputs_are_held(tmp_path, capsys):
+def test_unit_without_output_derivatives_warns_that_its_outputs_are_extrapolated_or_held(tmp_path, capsys):
+    """A unit that exports no output derivatives but feeds an interpolating input gets one warning line
+    naming it and what the master does with its outputs: extrapolated (default) or held (switched off)."""
     from pyorchestrate.running import Simulation
 
-    held = _foreign(
+    foreign = _foreign(
         FMUS / "LinearSpring.fmu",
         tmp_path / "NoDerivatives.fmu",
         lambda t: t.replace('maxOutputDerivativeOrder="1"', 'maxOutputDerivativeOrder="0"'),
     )
     s = System.load(SYSTEMS / "amputee_right.ssd")
-    s.replace("sach", held)
-    assert s.held_outputs() == ["sach"]
+    s.replace("sach", foreign)
+    assert s.outputs_without_derivatives() == ["sach"]
     with Simulation(s) as sim:
-        assert sim.run(0.01, 1e-3).summary["status"] == "completed"
-    err = capsys.readouterr().err.strip().splitlines()
-    assert err == [
+        res = sim.run(0.01, 1e-3)
+        assert res.summary["status"] == "completed" and res.summary["extrapolate_inputs"] is True
+    assert capsys.readouterr().err.strip().splitlines() == [
+        "warning: sach: NoDerivatives.fmu exports no output derivatives; its outputs are extrapolated from "
+        "their last two values over each step (first order: less accurate than the exact derivatives of the "
+        "other units)"
+    ]
+    with Simulation(s, extrapolate_inputs=False) as sim:
+        assert sim.run(0.01, 1e-3).summary["extrapolate_inputs"] is False
+    assert capsys.readouterr().err.strip().splitlines() == [
         "warning: sach: NoDerivatives.fmu exports no output derivatives; its outputs are held constant over "
-        "each step (the other units' outputs are interpolated)"
+        "each step (extrapolation is off: less accurate than the other units' interpolated outputs)"
     ]
     with Simulation(s, algorithm="jacobi") as sim:  # no interpolation, nothing to warn about
         sim.run(0.01, 1e-3)
     assert capsys.readouterr().err == ""
-    assert System.load(SYSTEMS / "amputee_right.ssd").held_outputs() == []
+    assert System.load(SYSTEMS / "amputee_right.ssd").outputs_without_derivatives() == []

@@ -24,6 +24,12 @@ first output derivative is read in the same dependency order (fmi2GetRealOutputD
 the destination (fmi2SetRealInputDerivatives), which then interpolates the input linearly inside the step
 (FMI 2.0 CS). Measured on the shipped systems (tests/test_master_fmu.py): the worst segment-angle RMS error
 against the monolithic FMU drops from 0.17° to 0.001° at 1 ms macro steps.
+
+Input extrapolation (`extrapolate_inputs=True`, with input interpolation): where the destination
+interpolates but the source exports no output derivatives (maxOutputDerivativeOrder 0, e.g. a foreign FMU),
+the plan estimates the derivative from the source's last two exchanged values, d = (y_n - y_{n-1}) / h (0 at
+the first communication point of a run), and hands it on like a real one (OP_EXTRAP, right before the first
+fmi2SetRealInputDerivatives that needs it). Plans without such connections are unchanged.
 """
 
 from __future__ import annotations
@@ -38,9 +44,18 @@ import numpy as np
 
 from pyorchestrate.cosim.algorithms import Algorithm, ConnectionTuple
 from pyorchestrate.cosim.algorithms import algorithm as make_algorithm
-from pyorchestrate.cosim.fmi import FMIError, Slave
+from pyorchestrate.cosim.fmi import FMIError, Interface, Slave
 from pyorchestrate.cosim.manipulators import Manipulator
-from pyorchestrate.cosim.native import OP_GET, OP_GETDER, OP_NAMES, OP_REC, OP_SET, OP_SETDER, OP_STEP
+from pyorchestrate.cosim.native import (
+    OP_EXTRAP,
+    OP_GET,
+    OP_GETDER,
+    OP_NAMES,
+    OP_REC,
+    OP_SET,
+    OP_SETDER,
+    OP_STEP,
+)
 from pyorchestrate.cosim.observer import Observer, ObserverContext
 from pyorchestrate.errors import UserError
 
@@ -56,6 +71,17 @@ def step_count(start_time: float, stop_time: float, step: float) -> int:
             f"step size {step!r} s: larger than the run ({stop_time - start_time:g} s); expected a step <= the run"
         )
     return max(1, math.ceil((stop_time - start_time) / step - 1e-9))
+
+
+def input_derivative(src: Interface, dst: Interface, extrapolate: bool) -> str | None:
+    """The derivative an interpolating destination gets for a connection src -> dst: "output" (the source's
+    fmi2GetRealOutputDerivatives), "extrapolated" (estimated from the source's last two values) or None
+    (the input is held over each step)."""
+    if not dst.can_interpolate_inputs:
+        return None
+    if src.max_output_derivative_order >= 1:
+        return "output"
+    return "extrapolated" if extrapolate else None
 
 
 @dataclass
@@ -84,7 +110,8 @@ class Call:
 @dataclass
 class Plan:
     """What one run executes: the slot layout and the FMI calls at each communication point (`exchange`)
-    and per step (`advance`: each unit's doStep followed by its reads)."""
+    and per step (`advance`: each unit's doStep followed by its reads). The value vector holds `nslots`
+    exchanged values, then `nhist` previous values of extrapolated outputs (NaN at the start of a run)."""
 
     units: list[str]
     slots: dict[str, int]
@@ -92,6 +119,7 @@ class Plan:
     manip_slices: list[slice]
     exchange: list[Call]
     advance: list[Call]
+    nhist: int = 0
 
 
 @dataclass
@@ -114,8 +142,11 @@ def make_plan(
     manipulators: Sequence[Manipulator],
     input_derivatives: bool,
     extra: Sequence[str],
+    *,
+    extrapolate: bool = True,
 ) -> Plan:
-    """Slots, per-unit read/write groups and the calls in the algorithm's order."""
+    """Slots, per-unit read/write groups and the calls in the algorithm's order; `extrapolate`: estimate the
+    derivatives that sources without output derivatives cannot give (see input_derivative)."""
     manip_cols: dict[tuple[str, str], tuple[int, int]] = {}
     for mi, m in enumerate(manipulators):
         for ci, tgt in enumerate(m.targets):
@@ -180,13 +211,20 @@ def make_plan(
     for (du, dv), (mi, ci) in manip_cols.items():
         units[du].inputs.append(dv)
         units[du].input_src.append(manip_slices[mi].start + ci)
+    hist: dict[int, int] = {}  # slot of an extrapolated output -> slot of its previous value
     if input_derivatives and alg.supports_input_derivatives:
         for su, sv, du, dv in conns:
-            src_itf, dst_itf = slaves[su].interface, slaves[du].interface
-            if src_itf.max_output_derivative_order >= 1 and dst_itf.can_interpolate_inputs:
-                units[du].d_inputs.append(dv)
-                units[du].d_src.append(slots[f"{su}.{sv}"])
+            kind = input_derivative(slaves[su].interface, slaves[du].interface, extrapolate)
+            if kind is None:
+                continue
+            src_slot = slots[f"{su}.{sv}"]
+            units[du].d_inputs.append(dv)
+            units[du].d_src.append(src_slot)
+            if kind == "output":
                 units[su].d_out = True
+            elif src_slot not in hist:
+                hist[src_slot] = k + len(hist)
+    slot_name = {s: n for n, s in reversed(slots.items())}  # a source's output, not an input it feeds
     order = alg.order(list(units), conns, is_ft)
     gs = alg.reads_in_exchange
     if gs:
@@ -207,10 +245,15 @@ def make_plan(
         return out
 
     exchange: list[Call] = []
+    estimated: set[int] = set()
     for name in order:
         u = units[name]
         if u.inputs:
             exchange.append(Call(OP_SET, name, list(u.inputs), list(u.input_src)))
+        new = [s for s in dict.fromkeys(u.d_src) if s in hist and s not in estimated]
+        if new:  # each extrapolated output once per communication point, before its first consumer
+            estimated.update(new)
+            exchange.append(Call(OP_EXTRAP, name, [slot_name[s] for s in new], new + [hist[s] for s in new]))
         if u.d_inputs:
             exchange.append(Call(OP_SETDER, name, list(u.d_inputs), list(u.d_src)))
         if u.post and gs:
@@ -222,7 +265,7 @@ def make_plan(
             advance += reads(name, u, u.pre, u.pre_slots)
         if u.post and not gs:
             advance += reads(name, u, u.post, u.post_slots)
-    return Plan(list(units), slots, k, manip_slices, exchange, advance)
+    return Plan(list(units), slots, k, manip_slices, exchange, advance, len(hist))
 
 
 class Execution:
@@ -236,12 +279,15 @@ class Execution:
         algorithm: str | Algorithm = "gauss-seidel",
         manipulators: Sequence[Manipulator] = (),
         input_derivatives: bool = False,
+        extrapolate_inputs: bool = True,
         native: bool | None = None,
     ):
         """`native`: run the plan in compiled code when possible; None = automatic (default, off when the
-        environment variable PYORCHESTRATE_NATIVE=0), False = always the Python loop."""
+        environment variable PYORCHESTRATE_NATIVE=0), False = always the Python loop.
+        `extrapolate_inputs` (with input_derivatives): estimate the derivatives of sources that export none."""
         self.algorithm = make_algorithm(algorithm)
         self.input_derivatives = input_derivatives and self.algorithm.supports_input_derivatives
+        self.extrapolate_inputs = extrapolate_inputs
         self.slaves = dict(slaves)
         self.connections = [tuple(c) for c in connections]
         self.manipulators = list(manipulators)
@@ -300,6 +346,8 @@ class Execution:
         index = {n: i for i, n in enumerate(plan.units)}
 
         def op(c: Call) -> nat.Op:
+            if c.kind == OP_EXTRAP:
+                return nat.Op(c.kind, index[c.unit], [], list(c.slots))
             vr = list(self.slaves[c.unit].value_references(c.names, for_set=c.kind in (OP_SET, OP_SETDER)))
             return nat.Op(c.kind, index[c.unit], vr[: len(c.names)], list(c.slots))
 
@@ -312,10 +360,12 @@ class Execution:
             return None
         return loop
 
-    def _bind(self, c: Call, values: np.ndarray, dvalues: np.ndarray) -> tuple:
+    def _bind(self, c: Call, values: np.ndarray, dvalues: np.ndarray, h: float) -> tuple:
         """A plan call as (gather source, indices, buffer, fn, args, slave, FMI function name)."""
         sl = self.slaves[c.unit]
         fname = OP_NAMES[c.kind]
+        if c.kind == OP_EXTRAP:
+            return (None, None, None, _extrapolator(c.slots, values, dvalues, h), (), sl, fname)
         if c.kind in (OP_SET, OP_SETDER):
             buf = np.zeros(len(c.names))
             acc = sl.writer(c.names, buf) if c.kind == OP_SET else sl.derivative_writer(c.names, buf)
@@ -357,9 +407,16 @@ class Execution:
                 if v not in extra:
                     extra.append(v)
         plan = make_plan(
-            self.slaves, self.connections, self.algorithm, self.manipulators, self.input_derivatives, extra
+            self.slaves,
+            self.connections,
+            self.algorithm,
+            self.manipulators,
+            self.input_derivatives,
+            extra,
+            extrapolate=self.extrapolate_inputs,
         )
-        values = np.zeros(max(plan.nslots, 1))
+        values = np.zeros(max(plan.nslots + plan.nhist, 1))
+        values[plan.nslots : plan.nslots + plan.nhist] = np.nan  # no previous value yet: derivative 0
         dvalues = np.zeros_like(values)
         t0 = float(start_time)
         wall0 = _time.perf_counter()
@@ -376,14 +433,14 @@ class Execution:
             manips = [(m, values[s]) for m, s in zip(self.manipulators, plan.manip_slices, strict=True)]
             for m, _ in manips:
                 m.start(t0, h)
-            exchange = [self._bind(c, values, dvalues) for c in plan.exchange]
+            exchange = [self._bind(c, values, dvalues, h) for c in plan.exchange]
             stepping: list[tuple] = []  # (slave, raw doStep or None, reads after the step)
             for c in plan.advance:
                 if c.kind == OP_STEP:
                     sl = self.slaves[c.unit]
                     stepping.append((sl, sl.raw_step, []))
                 else:
-                    stepping[-1][2].append(self._bind(c, values, dvalues)[3:])
+                    stepping[-1][2].append(self._bind(c, values, dvalues, h)[3:])
             for _, _, reads in stepping:  # values at t0, as after a step
                 for fn, args, slave, fname in reads:
                     st = fn(*args)
@@ -498,6 +555,22 @@ def _name_the_source(exc: FMIError, plan: Plan, values: np.ndarray) -> FMIError:
     if not bad:
         return exc
     return FMIError(exc.unit, exc.function, exc.time, f"{exc.message} (from {', '.join(bad)})", exc.status)
+
+
+def _extrapolator(slots: Sequence[int], values: np.ndarray, dvalues: np.ndarray, h: float):
+    """OP_EXTRAP in Python, as stepper.c does it: slots = n current-value slots, then their n history slots;
+    d = (y - y_prev) / h (0 while y_prev is NaN), then y_prev = y. Returns status 0."""
+    n = len(slots) // 2
+    pairs = list(zip(slots[:n], slots[n:], strict=True))
+
+    def extrapolate() -> int:
+        for s, p in pairs:
+            y, prev = float(values[s]), float(values[p])
+            dvalues[s] = 0.0 if math.isnan(prev) else (y - prev) / h
+            values[p] = y
+        return 0
+
+    return extrapolate
 
 
 def _raw(accessor) -> tuple:

@@ -111,6 +111,7 @@ class Simulation:
         record: Sequence[str] | None = None,
         record_interval: float | None = None,
         input_derivatives: bool = True,
+        extrapolate_inputs: bool = True,
         observers: ObserverFactory | None = None,
     ):
         from pyorchestrate.cosim.system import System
@@ -133,6 +134,7 @@ class Simulation:
         self.record = list(record) if record is not None else None
         self.record_interval = record_interval
         self.input_derivatives = input_derivatives
+        self.extrapolate_inputs = extrapolate_inputs
         self.observer_factory = observers
         self._slaves: dict[str, Slave] | None = None
 
@@ -146,7 +148,7 @@ class Simulation:
         if self._slaves is None:
             self._slaves = self.system.instantiate()
             if self.input_derivatives and self.algorithm == "gauss-seidel":
-                self.system.warn_held_outputs()
+                self.system.warn_outputs_without_derivatives(self.extrapolate_inputs)
         return self._slaves
 
     def observers(self) -> list[Observer]:
@@ -180,6 +182,7 @@ class Simulation:
             algorithm=self.algorithm,
             manipulators=manipulators,
             input_derivatives=self.input_derivatives,
+            extrapolate_inputs=self.extrapolate_inputs,
         )
         record = self.record if self.record is not None else every_output(self.system)
         interval = self.record_interval if self.record_interval is not None else step
@@ -192,6 +195,7 @@ class Simulation:
             "system": str(self.system.path) if self.system.path else self.system.name,
             "algorithm": self.algorithm,
             "input_derivatives": ex.input_derivatives,
+            "extrapolate_inputs": ex.input_derivatives and ex.extrapolate_inputs,
             "step": step,
             "stop_time": stop,
             "end_time": report.end_time,

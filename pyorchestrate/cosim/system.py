@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import NamedTuple
 
 from pyorchestrate.cosim import paths
+from pyorchestrate.cosim.execution import input_derivative
 from pyorchestrate.cosim.fmi import FmuSlave, Interface, Variable, read_interface
 from pyorchestrate.cosim.ssp import (
     Ssd,
@@ -402,27 +403,32 @@ class System:
             raise
         return slaves
 
-    def held_outputs(self) -> list[str]:
+    def outputs_without_derivatives(self) -> list[str]:
         """Units that feed an input able to interpolate (canInterpolateInputs) but export no output
-        derivatives (maxOutputDerivativeOrder 0): with input interpolation on, the inputs they feed are
-        held constant over each communication step."""
-        held: list[str] = []
+        derivatives (maxOutputDerivativeOrder 0): with input interpolation on, the master extrapolates
+        their outputs (or holds them over each step when extrapolation is off)."""
+        units: list[str] = []
         for c in self.connections:
             src, dst = self.interface(c.start_element), self.interface(c.end_element)
             if (
-                src.max_output_derivative_order < 1
-                and dst.can_interpolate_inputs
-                and c.start_element not in held
+                input_derivative(src, dst, extrapolate=True) == "extrapolated"
+                and c.start_element not in units
             ):
-                held.append(c.start_element)
-        return held
+                units.append(c.start_element)
+        return units
 
-    def warn_held_outputs(self) -> None:
-        """One warning line per unit of held_outputs()."""
-        for unit in self.held_outputs():
+    def warn_outputs_without_derivatives(self, extrapolate: bool) -> None:
+        """One warning line per unit of outputs_without_derivatives(), saying what the master does instead."""
+        for unit in self.outputs_without_derivatives():
+            how = (
+                "extrapolated from their last two values over each step (first order: less accurate than "
+                "the exact derivatives of the other units)"
+                if extrapolate
+                else "held constant over each step (extrapolation is off: less accurate than the other "
+                "units' interpolated outputs)"
+            )
             warn(
-                f"{unit}: {self.components[unit].path.name} exports no output derivatives; its outputs are "
-                "held constant over each step (the other units' outputs are interpolated)"
+                f"{unit}: {self.components[unit].path.name} exports no output derivatives; its outputs are {how}"
             )
 
     def sha256(self) -> dict[str, str]:

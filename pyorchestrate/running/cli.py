@@ -61,6 +61,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="hold inputs constant over a step instead of interpolating them with the sources' output derivatives",
     )
     p.add_argument(
+        "--no-extrapolation",
+        action="store_true",
+        help="hold the outputs of units that export no output derivatives over each step instead of "
+        "extrapolating them from their last two values",
+    )
+    p.add_argument(
         "--record-interval", type=float, default=2e-3, help="result.csv sample interval [s] (default 2e-3)"
     )
     p.add_argument(
@@ -182,6 +188,7 @@ def prepare(args: argparse.Namespace):
         record=record,
         record_interval=args.record_interval,
         input_derivatives=not args.no_input_derivatives,
+        extrapolate_inputs=not args.no_extrapolation,
     )
     return sim, stop, out, inputs
 

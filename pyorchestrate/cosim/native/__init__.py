@@ -25,7 +25,7 @@ import numpy as np
 
 from pyorchestrate.errors import UserError
 
-OP_GET, OP_SET, OP_STEP, OP_GETDER, OP_SETDER, OP_REC = range(6)
+OP_GET, OP_SET, OP_STEP, OP_GETDER, OP_SETDER, OP_REC, OP_EXTRAP = range(7)
 OP_NAMES = {
     OP_GET: "fmi2GetReal",
     OP_SET: "fmi2SetReal",
@@ -33,6 +33,7 @@ OP_NAMES = {
     OP_GETDER: "fmi2GetRealOutputDerivatives",
     OP_SETDER: "fmi2SetRealInputDerivatives",
     OP_REC: "record",
+    OP_EXTRAP: "input extrapolation",
 }
 MAXV = 4096
 _SRC = Path(__file__).with_name("stepper.c")
@@ -166,7 +167,8 @@ def _fn(funcs, name: str) -> int:
 
 @dataclass
 class Op:
-    """One FMI call of the program: `kind` on unit `unit` with value references `vr` and buffer slots `idx`."""
+    """One FMI call of the program: `kind` on unit `unit` with value references `vr` and buffer slots `idx`
+    (OP_EXTRAP: no `vr`; `idx` = n value slots, then n slots holding their previous values)."""
 
     kind: int
     unit: int
@@ -213,12 +215,14 @@ class NativeLoop:
         self._keep = []
         self._ops = (_Op * len(ops))()
         for i, op in enumerate(ops):
-            if len(op.vr) > MAXV or len(op.vr) != len(op.idx) and op.kind != OP_STEP and op.kind != OP_REC:
+            n = len(op.idx) // 2 if op.kind == OP_EXTRAP else len(op.vr)
+            want = 2 * n if op.kind == OP_EXTRAP else 0 if op.kind in (OP_STEP, OP_REC) else n
+            if n > MAXV or len(op.idx) != want and op.kind not in (OP_STEP, OP_REC):
                 raise ValueError(f"op {i}: {len(op.vr)} value references, {len(op.idx)} slots (max {MAXV})")
             vr = (ctypes.c_uint * max(1, len(op.vr)))(*op.vr)
             idx = (ctypes.c_int * max(1, len(op.idx)))(*op.idx)
             self._keep += [vr, idx]
-            self._ops[i] = _Op(op.kind, op.unit, len(op.vr), vr, idx)
+            self._ops[i] = _Op(op.kind, op.unit, n, vr, idx)
         for a in (buf, dbuf):
             if a is not None and (a.dtype != np.float64 or not a.flags.c_contiguous or a.size < n_buf):
                 raise ValueError("buf/dbuf must be contiguous float64 arrays of at least n_buf values")

@@ -6,6 +6,7 @@
  * All exchanged values live in one double buffer `buf`; derivative values in `dbuf` (same indexing).
  * Time of macro step k is t0 + (k0 + k) * h (integer master time, never accumulated).
  */
+#include <math.h>
 #include <stddef.h>
 #include <string.h>
 
@@ -15,14 +16,15 @@ typedef int (*set_real_t)(void *, const unsigned int *, size_t, const double *);
 typedef int (*get_der_t)(void *, const unsigned int *, size_t, const int *, double *);
 typedef int (*set_der_t)(void *, const unsigned int *, size_t, const int *, const double *);
 
-enum { OP_GET = 0, OP_SET = 1, OP_STEP = 2, OP_GETDER = 3, OP_SETDER = 4, OP_REC = 5 };
+enum { OP_GET = 0, OP_SET = 1, OP_STEP = 2, OP_GETDER = 3, OP_SETDER = 4, OP_REC = 5, OP_EXTRAP = 6 };
 
 typedef struct {
     int kind;                 /* OP_* */
     int unit;                 /* index into the unit tables */
     int n;                    /* number of values */
     const unsigned int *vr;   /* value references */
-    const int *idx;           /* buffer slots (source for SET*, destination for GET*) */
+    const int *idx;           /* buffer slots (source for SET*, destination for GET*; OP_EXTRAP: n value
+                                 slots, then the n slots of their previous values) */
 } Op;
 
 typedef struct {
@@ -71,6 +73,14 @@ int run_program(const Unit *units, const Op *ops, int n_ops, double *buf, double
             case OP_SETDER:
                 for (i = 0; i < op->n; i++) tmp[i] = dbuf[op->idx[i]];
                 st = u->set_der(u->comp, op->vr, (size_t)op->n, ord, tmp);
+                break;
+            case OP_EXTRAP: /* first-order estimate d = (y_n - y_{n-1}) / h; 0 while y_{n-1} is NaN */
+                st = 0;
+                for (i = 0; i < op->n; i++) {
+                    double y = buf[op->idx[i]], prev = buf[op->idx[op->n + i]];
+                    dbuf[op->idx[i]] = isnan(prev) ? 0.0 : (y - prev) / h;
+                    buf[op->idx[op->n + i]] = y;
+                }
                 break;
             case OP_REC:
                 st = 0;
