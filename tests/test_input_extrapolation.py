@@ -5,6 +5,7 @@ loops agree; systems whose units all give derivatives run exactly as before."""
 
 from __future__ import annotations
 
+import json
 import math
 import zipfile
 from pathlib import Path
@@ -127,3 +128,18 @@ def test_systems_whose_units_give_derivatives_run_exactly_as_before():
     a, _ = _run(system, True, extrapolate=True)
     b, _ = _run(system, True, extrapolate=False)
     assert np.array_equal(a, b)
+
+
+def test_run_no_extrapolation_holds_the_outputs_and_says_so(foreign, tmp_path, capsys):
+    from pyorchestrate.cli import main
+
+    out = tmp_path / "held"
+    argv = ["run", str(AMPUTEE), "--replace", f"sach={foreign}", "--stop", "0.01", "--no-figures"]
+    assert main([*argv, "--no-extrapolation", "--out", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert (
+        f"warning: sach: {foreign.name} exports no output derivatives; its outputs are held constant" in err
+    )
+    assert json.loads((out / "summary.json").read_text())["extrapolate_inputs"] is False
+    assert main([*argv, "--out", str(tmp_path / "extrapolated")]) == 0
+    assert "its outputs are extrapolated from their last two values" in capsys.readouterr().err
