@@ -46,7 +46,7 @@ def test_reproduce_quick_runs_every_stage(quick_study):
     feet = ("sach", "esr", "powered")
     assert set(study["stages"]) == {
         "normal_gains", "normal_gate", *feet, *(f"{f}_gate" for f in feet), "sensitivity", "paper_mode",
-        "ocp_feedforward_vs_normal", "open_loop",
+        "ocp_feedforward_vs_normal", "open_loop", "open_loop_own",
     }  # fmt: skip
     for gate in ("normal_gate", *(f"{f}_gate" for f in feet)):
         g = study["stages"][gate]

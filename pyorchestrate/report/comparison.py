@@ -35,8 +35,8 @@ def feet_figure(runs: Mapping[str, str | Path], rows: Sequence[Mapping], out_png
     fig, axes = plt.subplots(2, 2, figsize=(12, 8.5), layout="constrained")
     a_ank, a_grf, a_work, a_tq = axes.ravel()
     mean, sd, _ = _ref_joint(ref, "ankle")
-    _ref_band(a_ank, ref.pct, mean, sd, "normal reference ± 1 SD")
-    _ref_band(a_grf, ref.stance_pct, ref.stance_mean["vgrf"], ref.stance_sd["vgrf"], "measured ± 1 SD")
+    _ref_band(a_ank, ref.pct, mean, sd, "normal reference")
+    _ref_band(a_grf, ref.stance_pct, ref.stance_mean["vgrf"], ref.stance_sd["vgrf"], "measured")
     for i, (label, run) in enumerate(loaded.items()):
         colour = cmap(i % 10)
         failed = bool(rows[i].get("failed")) if i < len(rows) else False

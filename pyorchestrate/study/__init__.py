@@ -1,16 +1,20 @@
 """The paper's study, end to end (`pyorchestrate reproduce`), and the demo (`pyorchestrate demo`).
 
 Stages of `reproduce`, each in its own folder under the output directory:
-  1. normal_gains/   GA (+ pattern search) over the PD gains, Eq. 4 + fall penalty + residual weight
+  1. normal_gains/   GA (+ pattern search) over the PD gains, Eq. 4 + fall penalty + residual + effort weights
                      (scenarios/normal_gains.toml), starting from the shipped gait (pyorchestrate.gait)
   2. normal_gate/    validity gate: the best gains re-run at half the internal step and a longer horizon
-  3. sach/           GA over the SACH coefficients a, b, c, Eq. 7 (scenarios/sach.toml), healthy joints
-                     under the optimised PD gains
-  4. sach_gate/      validity gate of the SACH result
-  5. sensitivity/    the optimised SACH stiffness scaled by each factor of scenarios/sensitivity.toml (Fig. 9)
-  6. open_loop/      the paper's mode: the amputee's healthy joints driven open loop by the normal run's
-                     recorded torques (reported as it happens: it falls)
-  7. runs/normal, runs/amputee: the final runs with every figure (Figs. 5-8, GRF, residuals, torques)
+  3. sach/, esr/, powered/   one GA per prosthetic foot (scenarios/sach.toml, esr.toml, powered.toml: Eq. 7 +
+                     intact vGRF above 3.2 BW + effort, the SACH also its stance range above 20°), healthy
+                     joints under the gait synthesised with the prosthesis and the optimised gains; each
+                     with its validity gate (*_gate); optima on a bound are flagged
+  4. sensitivity/    the optimised SACH stiffness scaled by each factor of scenarios/sensitivity.toml (Fig. 9),
+                     each run with its whole-body effects (intact vGRF, residuals, torques, gait verdict)
+  5. runs/normal, runs/sach, runs/esr, runs/powered: the final runs with every figure
+  6. runs/paper_mode the paper's mode (pyorchestrate.study.modes): the normal runner's feed-forward,
+                     references and gains on the amputee's healthy joints; the torque beyond them measured
+  7. open_loop/      the normal run's recorded torques replayed on the amputee's healthy joints
+  8. comparison/     the feet side by side (comparison.md, feet.png)
 and study.json (numbers, figure paths, provenance) plus one self-contained report.html.
 `--quick` runs every stage with a small population, few generations and short horizons (for CI).
 """
@@ -355,8 +359,15 @@ def reproduce(
     # 8. open loop: the paper's wording, recorded healthy torques replayed on the amputee
     _log("open loop: recorded normal torques on the amputee's healthy joints")
     stages["open_loop"] = open_loop(r_normal, amputee, settings.final_stop, out / "open_loop")
-    rows.append(comparison.row("SACH, open loop", "open loop", SACH.key, stages["open_loop"]["summary"],
+    rows.append(comparison.row("SACH, open loop (normal run's torques)", "open loop", SACH.key, stages["open_loop"]["summary"],
                                "open_loop"))  # fmt: skip
+
+    _log("open loop: the amputee stride's own torques, no feedback")
+    stages["open_loop_own"] = open_loop_own(amputee, settings.final_stop, out / "open_loop_own")
+    rows.append(
+        comparison.row("SACH, open loop (own stride's torques)", "open loop", SACH.key,
+                       stages["open_loop_own"]["summary"], "open_loop_own")
+    )  # fmt: skip
 
     study["comparison"] = {"rows": rows}
     fig = feet_figure(run_dirs, [r for r in rows if r["label"] in run_dirs], out / "comparison" / "feet.png")
@@ -451,6 +462,24 @@ def open_loop(normal_run, amputee_params: dict[str, float], stop: float, out: Pa
         verdict = f"ran {b['strides']} strides open loop"
     note = "healthy joints replay the normal run's recorded torques (k = b = 0, no feedback)"
     return {**b, "summary": s, "joints_open_loop": joints, "verdict": verdict, "note": note}
+
+
+def open_loop_own(amputee: dict[str, float], stop: float, out: Path) -> dict:
+    """The amputee's own synthesised stride torques (dynamically consistent for its body: the controller's
+    feed-forward) with every gain, the trunk law and the clock's phase lock off: how long it stays up."""
+    p = dict(amputee)
+    for j in range(1, 7):
+        p[f"controller.K[{j}]"] = 0.0
+        p[f"controller.C[{j}]"] = 0.0
+    p.update({"controller.trunkEnable": 0.0, "controller.kPhase": 0.0})
+    s = save_run(simulate("amputee_right", p, stop), out, figures=False)
+    verdict = (
+        f"fell at t={s['fall_time']:.2f} s after {s.get('strides')} strides ({s.get('fall_reason')})"
+        if s.get("fell")
+        else f"ran {s.get('strides')} strides"
+    )
+    note = "healthy joints: the synthesised stride's feed-forward only (K = C = 0, no trunk law, no phase lock)"
+    return {"summary": s, "verdict": verdict, "note": note}
 
 
 #: what the study must show, each (label, limit text)

@@ -194,7 +194,8 @@ def write(out: Path, study: Mapping) -> Path:
         Section(
             "Open loop",
             f"The amputee's healthy joints replay the normal run's recorded torques without feedback: "
-            f"{st['open_loop'].get('verdict', st['open_loop'].get('skipped'))}.",
+            f"{st['open_loop'].get('verdict', st['open_loop'].get('skipped'))}. With the amputee stride's own "
+            f"torques (dynamically consistent for its body) and no feedback: {st['open_loop_own']['verdict']}.",
         ),
         Section(
             "Optimised parameters",
