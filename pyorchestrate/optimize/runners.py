@@ -8,7 +8,11 @@
   A worker killed from outside (SIGKILL/SIGTERM: the OOM killer, `kill`) says nothing about x: its
   evaluation is run again on a fresh worker (`max_retries` times), then reported as "lost" (not cached).
   The temporary folders of a dead worker are removed by the parent.
-- `DaskRunner`: the same interface on `distributed` (a scheduler address, or a LocalCluster).
+- `DaskRunner`: the same interface on `distributed` (a scheduler address, or a LocalCluster). Daemonic
+  dask workers (which cannot start the protecting process) are refused unless `allow_in_process=True`.
+
+A runner's unit of work is a parameter vector x (float64) for an optimiser's task, or any picklable job
+for a task that says `takes_jobs = True` (`pyorchestrate.batch`: a system, a parameter set, stop, step).
 
 Because the GA runs in the parent and a result depends only on x, any number of workers gives the same
 results as one: the order of completion never reaches the algorithm.
@@ -29,6 +33,7 @@ import sys
 import time
 import traceback
 from collections import deque
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from multiprocessing.connection import Connection, wait
 from typing import Any
@@ -59,12 +64,21 @@ class EvalResult:
         return self.status == "ok"
 
 
+#: `map(X, on_result=...)` calls it with (input index, result) as each evaluation finishes
+OnResult = Callable[[int, "EvalResult"], None]
+
+
+def as_job(task: Any, item: Any) -> Any:
+    """What the task is called with: x as a float64 vector, or the item itself for a task that takes jobs."""
+    return item if getattr(task, "takes_jobs", False) else np.asarray(item, dtype=np.float64)
+
+
 def jsonable(obj: Any) -> Any:
     """An info dict as plain JSON types (NaN kept: a failed evaluation's value)."""
     return plain(obj, nan=True)
 
 
-def evaluate_one(task: Any, x: np.ndarray) -> EvalResult:
+def evaluate_one(task: Any, x: Any) -> EvalResult:
     """Call the task on x; an exception or a non-finite value becomes a failed result, never a raise."""
     t0 = time.perf_counter()
     try:
@@ -91,7 +105,8 @@ def describe_exit(code: int | None) -> str:
 
 
 class Runner:
-    """Base class: `map(X)` evaluates rows of X with the task, returning EvalResults in input order."""
+    """Base class: `map(X)` evaluates rows of X with the task, returning EvalResults in input order;
+    `on_result(i, result)` is called as each one finishes (progress, writing results as they come)."""
 
     def __init__(self, task: Any) -> None:
         self.task = task
@@ -101,7 +116,12 @@ class Runner:
     def n_workers(self) -> int:
         return 1
 
-    def map(self, X: np.ndarray | list[np.ndarray]) -> list[EvalResult]:
+    def bind(self, task: Any) -> None:
+        """Evaluate `task` from now on, with this runner's settings (running workers are stopped first)."""
+        self.close()
+        self.task = task
+
+    def map(self, X: Sequence[Any], on_result: OnResult | None = None) -> list[EvalResult]:
         raise NotImplementedError
 
     def close(self) -> None:
@@ -129,14 +149,16 @@ class SerialRunner(Runner):
         self._ready = False
         self._n = 0
 
-    def map(self, X: np.ndarray | list[np.ndarray]) -> list[EvalResult]:
+    def map(self, X: Sequence[Any], on_result: OnResult | None = None) -> list[EvalResult]:
         out = []
-        for x in X:
+        for i, x in enumerate(X):
             if not self._ready:
                 self.task.setup()
                 self._ready, self._n = True, 0
                 self.stats["workers_started"] += 1
-            out.append(evaluate_one(self.task, np.asarray(x, dtype=np.float64)))
+            out.append(evaluate_one(self.task, as_job(self.task, x)))
+            if on_result is not None:
+                on_result(i, out[-1])
             self._n += 1
             if self.recycle_after and self._n >= self.recycle_after:
                 self.close()
@@ -240,14 +262,22 @@ class PoolRunner(Runner):
         self.max_setup_failures = max_setup_failures
         self.max_retries = max_retries
         self._ctx = mp.get_context(start_method)
+        self._slots: list[_Slot] = []
+        self._setup_failures = 0
+        self._task_bytes = self._pickle(task)
+
+    @staticmethod
+    def _pickle(task: Any) -> bytes:
         try:
-            self._task_bytes = pickle.dumps(task)
+            return pickle.dumps(task)
         except Exception as exc:
             raise TypeError(
                 f"the task spec {type(task).__name__} cannot be pickled for worker processes: {exc}"
             ) from exc
-        self._slots: list[_Slot] = []
-        self._setup_failures = 0
+
+    def bind(self, task: Any) -> None:
+        super().bind(task)
+        self._task_bytes = self._pickle(task)
 
     @property
     def n_workers(self) -> int:
@@ -295,13 +325,21 @@ class PoolRunner(Runner):
                 f"worker failed to set up the task {self._setup_failures} times in a row: {why}"
             )
 
-    def map(self, X: np.ndarray | list[np.ndarray]) -> list[EvalResult]:
-        X = [np.asarray(x, dtype=np.float64) for x in X]
+    def map(self, X: Sequence[Any], on_result: OnResult | None = None) -> list[EvalResult]:
+        X = [as_job(self.task, x) for x in X]
         n = len(X)
         results: list[EvalResult | None] = [None] * n
         attempts = [0] * n
         queue = deque(range(n))
         remaining = n
+
+        def done(i: int, r: EvalResult) -> None:
+            nonlocal remaining
+            results[i] = r
+            remaining -= 1
+            if on_result is not None:
+                on_result(i, r)
+
         while len(self._slots) < self.workers:
             self._slots.append(self._spawn())
         while remaining:
@@ -330,10 +368,9 @@ class PoolRunner(Runner):
                             s.ready, s.pid, self._setup_failures = True, payload, 0
                         elif kind == "result":
                             i, f, info, status, secs = payload
-                            results[i] = EvalResult(f, info, status, secs)
-                            remaining -= 1
                             s.job = None
                             s.n_done += 1
+                            done(i, EvalResult(f, info, status, secs))
                         elif kind == "setup_error":
                             typ, msg, tb = payload
                             self.close()
@@ -355,23 +392,30 @@ class PoolRunner(Runner):
                     elif s.job is not None:
                         status = "lost" if external else "crash"
                         tries = f" {attempts[s.job] + 1} times" if external else ""
-                        results[s.job] = EvalResult(
-                            math.nan, {"error": f"worker process died{tries} ({why})"}, status, now - s.job_t0
+                        done(
+                            s.job,
+                            EvalResult(
+                                math.nan,
+                                {"error": f"worker process died{tries} ({why})"},
+                                status,
+                                now - s.job_t0,
+                            ),
                         )
-                        remaining -= 1
                     elif not s.ready:
                         self._setup_failed(f"worker died during setup ({why})")
                     replace = True
                     self._kill(s)
                 elif s.job is not None and self.timeout and now - s.job_t0 > self.timeout:
                     self._kill(s)
-                    results[s.job] = EvalResult(
-                        math.nan,
-                        {"error": f"evaluation exceeded {self.timeout:g} s; worker killed"},
-                        "timeout",
-                        now - s.job_t0,
+                    done(
+                        s.job,
+                        EvalResult(
+                            math.nan,
+                            {"error": f"evaluation exceeded {self.timeout:g} s; worker killed"},
+                            "timeout",
+                            now - s.job_t0,
+                        ),
                     )
-                    remaining -= 1
                     replace = True
                 elif not s.ready and now - s.started > self.setup_timeout:
                     self._kill(s)
@@ -407,27 +451,46 @@ class PoolRunner(Runner):
 
 _DASK_RUNNERS: dict[tuple[str, int], Runner] = {}  # in each dask worker: (token, thread) -> its runner
 
+DAEMONIC_WORKERS = (
+    "the dask workers{where} are daemonic processes, which cannot start the process that gives each "
+    "evaluation its timeout and crash protection: start the cluster inside "
+    "`with dask.config.set({{'distributed.worker.daemon': False}}):` (LocalCluster(..., processes=True); "
+    "for `dask worker` set DASK_DISTRIBUTED__WORKER__DAEMON=False), or pass allow_in_process=True to "
+    "evaluate inside the dask workers without that protection"
+)
+
+
+def _worker_is_daemonic() -> bool:
+    """Runs on a dask worker: True when it may not start child processes (distributed.worker.daemon)."""
+    return bool(mp.current_process().daemon)
+
 
 def _dask_evaluate(
-    task_bytes: bytes, token: str, x: np.ndarray, timeout: float | None, recycle_after: int
+    task_bytes: bytes,
+    token: str,
+    x: Any,
+    timeout: float | None,
+    recycle_after: int,
+    allow_in_process: bool = False,
 ) -> tuple:
     """Runs on a dask worker: each worker thread keeps a one-process PoolRunner (so a segfault or a hang
-    kills only that child, never the dask worker) and reuses it for every evaluation of this task."""
+    kills only that child, never the dask worker) and reuses it for every evaluation of this task. A
+    daemonic worker cannot start that process: refused, or in-process if the caller allowed it."""
     import threading
 
     key = (token, threading.get_ident())
     runner = _DASK_RUNNERS.get(key)
     if runner is None:
         task = pickle.loads(task_bytes)
-        runner = PoolRunner(task, 1, timeout, recycle_after)
+        if _worker_is_daemonic():
+            if not allow_in_process:
+                return ("setup_error", DAEMONIC_WORKERS.format(where=""), "UserError", "")
+            runner = SerialRunner(task, recycle_after)
+        else:
+            runner = PoolRunner(task, 1, timeout, recycle_after)
         _DASK_RUNNERS[key] = runner
     try:
-        try:
-            r = runner.map([x])[0]
-        except AssertionError:  # daemonic dask worker (distributed.worker.daemon = True): no children
-            runner.close()
-            runner = _DASK_RUNNERS[key] = SerialRunner(runner.task, recycle_after)
-            r = runner.map([x])[0]
+        r = runner.map([x])[0]
     except Exception as exc:  # setup failed (missing FMU ...): the parent raises it for the user
         _DASK_RUNNERS.pop(key, None)
         return ("setup_error", str(exc), type(exc).__name__, traceback.format_exc())
@@ -448,9 +511,10 @@ class DaskRunner(Runner):
 
     Each dask worker thread keeps one persistent evaluation process (a one-worker PoolRunner), so the task
     is set up once per thread, a crash or hang is contained and timed out per evaluation as in
-    PoolRunner, and recycling works the same. Remote workers must allow child processes
-    (`distributed.worker.daemon: false`); daemonic ones fall back to evaluating in the worker itself.
-    A dask worker lost while evaluating (e.g. out of memory) gives status "lost" (penalised, never cached;
+    PoolRunner, and recycling works the same. Workers must allow child processes
+    (`distributed.worker.daemon: false`): daemonic ones are refused with a UserError that says how to
+    start the cluster, unless `allow_in_process=True` (evaluated in the dask worker, no timeout and no
+    crash protection). A dask worker lost while evaluating (e.g. out of memory) gives status "lost" (penalised, never cached;
     dask itself retries a task on another worker as configured by `distributed.scheduler.allowed-failures`).
     """
 
@@ -461,16 +525,27 @@ class DaskRunner(Runner):
         workers: int = 2,
         timeout: float | None = None,
         recycle_after: int = 0,
+        allow_in_process: bool = False,
     ) -> None:
         super().__init__(task)
         self.address = address
         self.workers = workers
         self.timeout = timeout
         self.recycle_after = recycle_after
+        self.allow_in_process = allow_in_process
         self._task_bytes = pickle.dumps(task)
         self._token = os.urandom(8).hex()
         self._client: Any = None
         self._cluster: Any = None
+
+    def bind(self, task: Any) -> None:
+        """A new task gets a new token: the workers' evaluation processes of the old one are not reused."""
+        if self._client is not None:
+            with contextlib.suppress(Exception):
+                self._client.run(_dask_cleanup, self._token)
+        self.task = task
+        self._task_bytes = pickle.dumps(task)
+        self._token = os.urandom(8).hex()
 
     def _start(self) -> None:
         import dask
@@ -491,6 +566,12 @@ class DaskRunner(Runner):
                     silence_logs=logging.CRITICAL,  # failures are reported per evaluation, not as log noise
                 )
             self._client = Client(self._cluster)
+        if not self.allow_in_process:
+            daemonic = sorted(a for a, d in self._client.run(_worker_is_daemonic).items() if d)
+            if daemonic:
+                self.close()
+                where = f" at {', '.join(daemonic)}" if len(daemonic) <= 3 else f" ({len(daemonic)} of them)"
+                raise UserError(DAEMONIC_WORKERS.format(where=where))
 
     @property
     def n_workers(self) -> int:
@@ -498,24 +579,33 @@ class DaskRunner(Runner):
             return self.workers
         return max(1, sum(w["nthreads"] for w in self._client.scheduler_info()["workers"].values()))
 
-    def map(self, X: np.ndarray | list[np.ndarray]) -> list[EvalResult]:
+    def map(self, X: Sequence[Any], on_result: OnResult | None = None) -> list[EvalResult]:
         if self._client is None:
             self._start()
-        X = [np.asarray(x, dtype=np.float64) for x in X]
+        X = [as_job(self.task, x) for x in X]
         futures = [
             self._client.submit(
-                _dask_evaluate, self._task_bytes, self._token, x, self.timeout, self.recycle_after, pure=False
+                _dask_evaluate,
+                self._task_bytes,
+                self._token,
+                x,
+                self.timeout,
+                self.recycle_after,
+                self.allow_in_process,
+                pure=False,
             )
             for x in X
         ]
         out: list[EvalResult] = []
-        for fut in futures:  # gathered in input order
+        for i, fut in enumerate(futures):  # gathered in input order
             try:
                 kind, *rest = fut.result()
             except Exception as exc:  # KilledWorker: the dask worker itself died (OOM, lost node): not x's
                 out.append(
                     EvalResult(math.nan, {"error": f"{type(exc).__name__}: {exc}".splitlines()[0]}, "lost")
                 )
+                if on_result is not None:
+                    on_result(i, out[-1])
                 continue
             if kind == "setup_error":
                 msg, typ, tb = rest
@@ -526,6 +616,8 @@ class DaskRunner(Runner):
                 raise RuntimeError(f"task setup failed on a dask worker: {typ}: {msg}\n{tb}")
             f, info, status, secs = rest
             out.append(EvalResult(f, info, status, secs))
+            if on_result is not None:
+                on_result(i, out[-1])
         self._count(out)
         return out
 
