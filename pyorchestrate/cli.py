@@ -21,6 +21,7 @@ COMMAND_MODULES = [
     "pyorchestrate.build.cli",
     "pyorchestrate.data.cli",
     "pyorchestrate.running.cli",
+    "pyorchestrate.batch.cli",
     "pyorchestrate.gait.cli",
     "pyorchestrate.optimize.cli",
     "pyorchestrate.report.cli",

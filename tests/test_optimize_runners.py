@@ -109,6 +109,23 @@ def test_dask_local_cluster_same_results_and_crash_is_penalised() -> None:
     ]
 
 
+def test_dask_daemonic_workers_are_refused_not_run_unprotected() -> None:
+    pytest.importorskip("distributed")
+    import logging
+
+    from distributed import LocalCluster
+
+    task = faulty_task("segfault")
+    with LocalCluster(  # a plain LocalCluster: daemonic worker processes, no child processes allowed
+        n_workers=1, threads_per_worker=1, dashboard_address=None, silence_logs=logging.CRITICAL
+    ) as cluster:
+        with pytest.raises(UserError, match=r"daemonic.*processes=True.*allow_in_process=True"):
+            DaskRunner(task, cluster.scheduler_address, timeout=60).map(X[:1])
+        with DaskRunner(task, cluster.scheduler_address, allow_in_process=True) as runner:
+            results = runner.map(X[[0, 2]])
+    assert [r.f for r in results] == [expected_f(X[0]), expected_f(X[2])]
+
+
 class BadSetupTask(ScenarioTask):
     """A task whose FMU 'cannot be found' when the worker sets it up."""
 

@@ -3,6 +3,7 @@ result in input order with its status; with `out`, one run folder per set and ba
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import math
 from collections.abc import Callable, Iterable, Mapping
@@ -144,39 +145,58 @@ def run_batch(
     pairs = tuple((unit, str(Path(sys_obj.components[unit].path).resolve())) for unit in (replace or {}))
     jobs = [RunJob(str(sys_obj.path), s, float(stop), float(step), pairs, out is not None, dict(metrics or {}))
             for s in sets]  # fmt: skip
+    if not jobs:
+        return []
+    if out is not None:
+        check_out(out)
+    the_runner, own = _make_runner(runner, RunTask(), workers, timeout, dask_address, allow_in_process)
     claim = outdir.claim(out, what="out") if out is not None else None
+    created = out is not None and not Path(out).exists()
     results: list[BatchResult | None] = [None] * len(sets)
+    width = max(3, len(str(len(sets))))
+    done = 0
+
+    def on_result(i: int, ev: Any) -> None:
+        nonlocal done
+        r = _batch_result(i, sets[i], ev)
+        csv_text = ev.info.pop("csv", None)  # large: written now, not kept
+        if out is not None and csv_text is not None:
+            r.run_dir = Path(out) / f"run_{i + 1:0{width}d}"
+            _write_run(r, csv_text, figures)
+        results[i] = r
+        done += 1
+        if progress is not None:
+            progress(done, len(sets), r)
+
     try:
         if out is not None:
             Path(out).mkdir(parents=True, exist_ok=True)
-        the_runner, own = _make_runner(runner, RunTask(), workers, timeout, dask_address, allow_in_process)
-        width = max(3, len(str(len(sets))))
-        done = 0
-
-        def on_result(i: int, ev: Any) -> None:
-            nonlocal done
-            r = _batch_result(i, sets[i], ev)
-            csv_text = ev.info.pop("csv", None)  # large: written now, not kept
-            if out is not None and csv_text is not None:
-                r.run_dir = Path(out) / f"run_{i + 1:0{width}d}"
-                _write_run(r, csv_text, figures)
-            results[i] = r
-            done += 1
-            if progress is not None:
-                progress(done, len(sets), r)
-
-        try:
-            the_runner.map(jobs, on_result=on_result)
-        finally:
-            if own:
-                the_runner.close()
+        the_runner.map(jobs, on_result=on_result)
     finally:
-        if out is not None:
+        if own:
+            the_runner.close()
+        if out is not None and done:  # an interrupted batch says which sets ran
             write_batch_csv(Path(out) / "batch.csv", sets, results)
-            outdir.sweep([out])  # publish folders of a worker that was killed while writing
+        elif created:
+            with contextlib.suppress(OSError):
+                Path(out).rmdir()  # nothing ran (a refused cluster): no empty folder left behind
         if claim is not None:
             claim.release()
     return [r for r in results if r is not None]
+
+
+def check_out(out: str | Path, what: str = "out") -> None:
+    """A one-line UserError unless `out` is a new or empty folder that can be written: a batch never
+    writes over earlier results."""
+    path = Path(out)
+    if path.exists() and not path.is_dir():
+        raise UserError(f"{what} {path}: exists and is not a directory")
+    if path.is_dir() and any(path.iterdir()):
+        raise UserError(
+            f"{what} {path}: already exists and is not empty; choose another directory "
+            "(a batch never writes over earlier results)"
+        )
+    outdir.check_writable(path, what)
 
 
 def _write_run(r: BatchResult, csv_text: str, figures: bool) -> None:

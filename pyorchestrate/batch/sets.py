@@ -74,14 +74,14 @@ def read_sets(path: str | Path, system: Any) -> list[dict[str, float]]:
         if len(row) != len(names):
             raise UserError(f"{path}: row {n}: {len(row)} cells, the header has {len(names)} columns")
         values: dict[str, float] = {}
-        for name, cell in zip(names, row, strict=True):
+        for col, (name, cell) in enumerate(zip(names, row, strict=True), start=1):
             try:
                 value = float(cell)
             except ValueError:
                 value = math.nan
             if not math.isfinite(value):
                 raise UserError(
-                    f"{path}: row {n}, column '{name}': expected a finite number, got {cell.strip()!r}"
+                    f"{path}: row {n}, column {col} '{name}': expected a finite number, got {cell.strip()!r}"
                 )
             values[name] = value
         sets.append(values)

@@ -1,0 +1,109 @@
+"""`pyorchestrate batch`: one run per row of a CSV of parameter sets, on worker processes or Dask.
+
+    pyorchestrate batch systems/amputee_right.ssd --sets stiffness.csv --out results/stiffness \\
+        --stop 16 --replace sach=fmus/LinearSpring.fmu --workers 2
+
+SETS.csv has one column per unit.parameter and one row per set. Writes --out/run_NNN/ (result.csv,
+summary.json) per set and --out/batch.csv (parameters, status, gait verdict, metrics); --out must be new
+or empty. Exit 0 when every run ran, 1 when one failed, timed out or crashed (batch.csv says which).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+from pyorchestrate.errors import UserError
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {v}")
+    return v
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "batch",
+        help="run an SSP system once per row of a CSV of parameter sets (worker pool or Dask)",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("system", help="SSP system: an .ssd file, an .ssp archive or a shipped system's name")
+    p.add_argument(
+        "--sets", type=Path, required=True, metavar="SETS.csv", help="one column per unit.parameter"
+    )
+    p.add_argument("--out", type=Path, required=True, help="output folder (new or empty)")
+    p.add_argument("--stop", type=float, default=None, help="stop time [s] (default: the .ssd's, else 5)")
+    p.add_argument("--step", type=float, default=1e-3, help="macro (communication) step [s] (default 1e-3)")
+    p.add_argument(
+        "--replace",
+        action="append",
+        default=[],
+        metavar="UNIT=FMU",
+        help="swap a unit's FMU, e.g. sach=fmus/LinearSpring.fmu (interface checked; repeatable)",
+    )
+    p.add_argument("--workers", type=_positive_int, default=2, help="worker processes (default 2)")
+    p.add_argument(
+        "--dask",
+        metavar="local|ADDRESS",
+        default=None,
+        help="run on a dask.distributed scheduler at ADDRESS ('local' starts a LocalCluster of --workers)",
+    )
+    p.add_argument(
+        "--timeout", type=float, default=600.0, help="seconds per run before it is killed (default 600)"
+    )
+    p.add_argument("--figures", action="store_true", help="also draw each run's figures (slower)")
+    p.add_argument("--quiet", action="store_true", help="no line per finished run")
+    p.set_defaults(func=batch)
+
+
+def batch(args: argparse.Namespace) -> int:
+    from pyorchestrate.batch.run import check_out, run_batch
+    from pyorchestrate.batch.sets import read_sets
+    from pyorchestrate.cosim.system import System
+    from pyorchestrate.running.cli import _pairs
+
+    if not (math.isfinite(args.timeout) and args.timeout > 0):
+        raise UserError(f"--timeout {args.timeout}: expected a finite number of seconds > 0")
+    check_out(args.out, "--out")
+    replace = dict(_pairs(args.replace, "--replace", "UNIT=path/to/unit.fmu"))
+    system = System.load(args.system)
+    for unit, path in replace.items():
+        system.replace(unit, path)
+    sets = read_sets(args.sets, system)
+    stop = args.stop if args.stop is not None else (system.stop_time or 5.0)
+
+    def progress(done: int, total: int, r) -> None:  # noqa: ANN001
+        verdict = r.summary.get("gait_verdict")
+        tail = f"gait {verdict}" if r.ok else r.reason
+        print(f"[{done}/{total}] run {r.index + 1}: {r.status}" + (f" ({tail})" if tail else ""), flush=True)
+
+    results = run_batch(
+        args.system,
+        sets,
+        stop=stop,
+        step=args.step,
+        replace=replace,
+        runner="dask" if args.dask else "pool",
+        workers=args.workers,
+        timeout=args.timeout,
+        out=args.out,
+        dask_address=args.dask,
+        figures=args.figures,
+        progress=None if args.quiet else progress,
+    )
+    bad = [r for r in results if not r.ok]
+    if not args.quiet:
+        print(f"{len(results) - len(bad)} of {len(results)} runs ran -> {args.out}/batch.csv")
+    if bad:
+        print(f"error: {len(bad)} of {len(results)} runs did not run to the end (see {args.out}/batch.csv)",
+              file=sys.stderr)  # fmt: skip
+        return 1
+    return 0
