@@ -15,6 +15,7 @@ from pyorchestrate.batch import read_sets, run_batch
 from pyorchestrate.cli import main
 from pyorchestrate.cosim.system import System
 from pyorchestrate.errors import UserError
+from pyorchestrate.optimize.runners import PoolRunner
 
 ROOT = Path(__file__).resolve().parent.parent
 SYSTEM = ROOT / "systems" / "amputee_right.ssd"
@@ -59,6 +60,14 @@ def test_a_run_past_the_timeout_is_killed_and_reported() -> None:
     )
     assert results[0].status == "timed out"
     assert "exceeded 0.3 s" in results[0].reason
+
+
+def test_a_runner_object_is_used_with_its_settings_and_keeps_its_workers() -> None:
+    with PoolRunner(None, workers=1, timeout=60) as pool:
+        first = run_batch(SYSTEM, [{"sach.stiffness": 300.0}], stop=STOP, replace=REPLACE, runner=pool)
+        second = run_batch(SYSTEM, [{"sach.stiffness": 800.0}], stop=STOP, replace=REPLACE, runner=pool)
+        assert pool.stats["workers_started"] == 1  # the second batch reused the first one's worker
+    assert [r.summary["parameters"]["sach.stiffness"] for r in first + second] == [300.0, 800.0]
 
 
 def test_out_writes_run_folders_and_batch_csv_and_refuses_a_non_empty_folder(tmp_path: Path) -> None:

@@ -8,6 +8,7 @@ Every run goes through the optimiser's runners (`pyorchestrate.optimize.runners`
 is timed out and one that crashes its process is reported, never taking the batch down with it.
 """
 
+from pyorchestrate import resources  # noqa: F401  shipped system names and the FMU folder, for the core
 from pyorchestrate.batch.jobs import RunJob, RunTask
 from pyorchestrate.batch.run import STATUSES, BatchResult, run_batch
 from pyorchestrate.batch.sets import read_sets

@@ -276,8 +276,11 @@ class PoolRunner(Runner):
             ) from exc
 
     def bind(self, task: Any) -> None:
-        super().bind(task)
-        self._task_bytes = self._pickle(task)
+        """A task that pickles as the running one keeps the workers (and the FMUs they loaded)."""
+        task_bytes = self._pickle(task)
+        if task_bytes != self._task_bytes:
+            super().bind(task)
+        self.task, self._task_bytes = task, task_bytes
 
     @property
     def n_workers(self) -> int:
