@@ -109,6 +109,19 @@ def test_dask_local_cluster_same_results_and_crash_is_penalised() -> None:
     ]
 
 
+def test_on_result_sees_each_result_once_and_its_errors_reach_the_caller() -> None:
+    seen: list[tuple[int, float]] = []
+    with PoolRunner(faulty_task("nan"), workers=2) as runner:
+        results = runner.map(X[[0, 2, 3]], on_result=lambda i, r: seen.append((i, r.f)))
+        assert sorted(seen) == [(i, r.f) for i, r in enumerate(results)]
+
+        def disk_full(i: int, r: EvalResult) -> None:
+            raise OSError(28, "No space left on device")
+
+        with pytest.raises(OSError, match="No space left"):  # not mistaken for a dead worker's pipe
+            runner.map(X[[0]], on_result=disk_full)
+
+
 def test_dask_daemonic_workers_are_refused_not_run_unprotected() -> None:
     pytest.importorskip("distributed")
     import logging

@@ -335,13 +335,14 @@ class PoolRunner(Runner):
         attempts = [0] * n
         queue = deque(range(n))
         remaining = n
+        finished: list[int] = []  # handed to on_result outside the pipe handling (its OSErrors are its own)
 
         def done(i: int, r: EvalResult) -> None:
             nonlocal remaining
             results[i] = r
             remaining -= 1
             if on_result is not None:
-                on_result(i, r)
+                finished.append(i)
 
         while len(self._slots) < self.workers:
             self._slots.append(self._spawn())
@@ -429,6 +430,9 @@ class PoolRunner(Runner):
                     replace = True
                 if replace:
                     self._slots[k] = self._spawn()
+            while finished:
+                i = finished.pop(0)
+                on_result(i, results[i])
         out = [r for r in results if r is not None]
         assert len(out) == n
         self._count(out)
