@@ -109,6 +109,23 @@ def test_daemonic_dask_workers_are_refused_unless_in_process_is_allowed(tmp_path
                             dask_address=cluster.scheduler_address, allow_in_process=True)  # fmt: skip
     assert [r.status for r in results] == ["ok"]
     assert results[0].summary["parameters"]["sach.stiffness"] == 500.0
+    # the LocalCluster the batch starts itself has non-daemonic workers: protected runs, in order
+    sets = [{"sach.stiffness": 500.0}, {"sach.stiffness": math.nan}, {"sach.stiffness": 600.0}]
+    results = run_batch(SYSTEM, sets, stop=STOP, replace=REPLACE, runner="dask", workers=1)
+    assert [(r.status, r.summary.get("parameters", {}).get("sach.stiffness")) for r in results] == [
+        ("ok", 500.0),
+        ("failed", None),
+        ("ok", 600.0),
+    ]
+
+
+def test_a_name_the_system_lacks_stops_the_batch_before_it_starts(tmp_path: Path) -> None:
+    sets = [{"sach.stiffness": 500.0}, {"sach.stiffnes": 600.0}]
+    with pytest.raises(
+        UserError, match=r"^parameter set 1: sach.stiffnes: unit 'sach' \(LinearSpring.fmu\) has no"
+    ):
+        run_batch(SYSTEM, sets, stop=STOP, replace=REPLACE, out=tmp_path / "b")
+    assert not (tmp_path / "b").exists()
 
 
 @pytest.fixture(scope="module")
