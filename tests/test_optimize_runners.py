@@ -109,6 +109,36 @@ def test_dask_local_cluster_same_results_and_crash_is_penalised() -> None:
     ]
 
 
+def test_on_result_sees_each_result_once_and_its_errors_reach_the_caller() -> None:
+    seen: list[tuple[int, float]] = []
+    with PoolRunner(faulty_task("nan"), workers=2) as runner:
+        results = runner.map(X[[0, 2, 3]], on_result=lambda i, r: seen.append((i, r.f)))
+        assert sorted(seen) == [(i, r.f) for i, r in enumerate(results)]
+
+        def disk_full(i: int, r: EvalResult) -> None:
+            raise OSError(28, "No space left on device")
+
+        with pytest.raises(OSError, match="No space left"):  # not mistaken for a dead worker's pipe
+            runner.map(X[[0]], on_result=disk_full)
+
+
+def test_dask_daemonic_workers_are_refused_not_run_unprotected() -> None:
+    pytest.importorskip("distributed")
+    import logging
+
+    from distributed import LocalCluster
+
+    task = faulty_task("segfault")
+    with LocalCluster(  # a plain LocalCluster: daemonic worker processes, no child processes allowed
+        n_workers=1, threads_per_worker=1, dashboard_address=None, silence_logs=logging.CRITICAL
+    ) as cluster:
+        with pytest.raises(UserError, match=r"daemonic.*processes=True.*allow_in_process=True"):
+            DaskRunner(task, cluster.scheduler_address, timeout=60).map(X[:1])
+        with DaskRunner(task, cluster.scheduler_address, allow_in_process=True) as runner:
+            results = runner.map(X[[0, 2]])
+    assert [r.f for r in results] == [expected_f(X[0]), expected_f(X[2])]
+
+
 class BadSetupTask(ScenarioTask):
     """A task whose FMU 'cannot be found' when the worker sets it up."""
 
