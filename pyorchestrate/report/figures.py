@@ -25,6 +25,7 @@ import numpy as np  # noqa: E402
 
 from pyorchestrate.data.reference import toe_off_pct_at  # noqa: E402
 from pyorchestrate.errors import UserError  # noqa: E402
+from pyorchestrate.report.html import Figure  # noqa: E402
 from pyorchestrate.report.kinematics import joint_positions  # noqa: E402
 from pyorchestrate.report.results import (  # noqa: E402
     N_POINTS,
@@ -587,7 +588,7 @@ def fig_prosthetic_ankle(run: RunData, ref: ReferenceCurves, out: Path) -> Path:
     axes[0].legend(fontsize=7, loc="best")
     rms_txt = ", ".join(f"{names[s]} {v:.1f}°" for s, v in rms.items())
     given = run.summary.get("ankle_rms_deg")
-    given_txt = f"; summary ankle_rms_deg = {_fmt_value(given)}" if given is not None else ""
+    given_txt = f"; run summary: {_fmt_value(given)}° against the reference" if given is not None else ""
     fig.suptitle(
         f"Prosthetic vs normal ankle: RMS of the stride mean vs reference: {rms_txt}{given_txt}\n"
         + _model_title(run, folder, ref),
@@ -656,7 +657,7 @@ def fig_grf(run: RunData, ref: ReferenceCurves, out: Path) -> Path:
             ax.axhline(0, color="0.4", lw=0.6)
     axes[0].legend(fontsize=7)
     peak = run.summary.get("grf_peak_bw")
-    peak_txt = f", summary grf_peak_bw = {_fmt_value(peak)}" if peak is not None else ""
+    peak_txt = f", vertical GRF peak {_fmt_value(peak)} BW" if peak is not None else ""
     fig.suptitle(
         f"Ground reaction forces per stance (stances after the first, BW = {bw:.0f} N): "
         + ", ".join(stance_txt)
@@ -761,59 +762,68 @@ FigureFn = Callable[[RunData, ReferenceCurves, Path], "Path | tuple[Path, list[s
 FIGURES: list[tuple[str, str, str, list[str], FigureFn]] = [
     (
         "stick_figure.png",
-        "Stick figures (Fig. 5)",
-        "Stick figures every 40 ms at their true positions, prosthetic leg in red.",
+        "Stick figures (the paper's Fig. 5)",
+        "Stick figures every 40 ms at their true forward positions, one strip after the start-up and one at the "
+        "end of the run; the prosthetic leg is drawn in red.",
         ["body.q[1..9]", "body.contactR"],
         fig_stick,
     ),
     (
-        "stick_animation.gif",
-        "Animated stick figure",
-        "The run as an animation (25 fps, view follows the hip, GRF arrows at the centre of pressure).",
-        ["body.q[1..9]", "body.grfR/L[1..2]", "body.copR/L"],
-        fig_animation,
-    ),
-    (
         "segment_angles.png",
-        "Segment angles and velocities (Figs. 6-7)",
-        "HAT, thigh, shank, foot angles and angular velocities per leg over % of stride vs reference ± 1 SD.",
+        "Segment angles and angular velocities (the paper's Figs. 6-7)",
+        "Segment angles (top) and angular velocities (bottom) of the HAT, thigh, shank and foot per leg over % "
+        "of stride from foot strike, model mean ± 1 SD over the strides after the first, against the measured "
+        "running of Hamner & Delp (2013), mean ± 1 SD between subjects.",
         ["body.q[3..9]", "body.qd[3..9]", "body.contactR", "body.contactL"],
         fig_segments,
     ),
     (
-        "joint_angles.png",
-        "Joint angles and velocities",
-        "Anatomical hip, knee, ankle angles and velocities per leg vs reference ± 1 SD and the controller reference.",
-        ["body.jointAngle[1..6]", "body.jointVel[1..6]", "controller.thetaRef[1..3]", "body.contactR/L"],
-        fig_joints,
-    ),
-    (
         "prosthetic_ankle.png",
-        "Prosthetic vs normal ankle (Fig. 8)",
-        "Prosthetic-side ankle angle and velocity vs the intact side and the reference; moment-angle loop.",
+        "Prosthetic and normal ankle (the paper's Fig. 8)",
+        "Prosthetic ankle angle and angular velocity over % of stride against the intact ankle and the normal "
+        "ankle of Hamner & Delp (2013) ± 1 SD, and the ankle moment-angle loop with the net work per stride.",
         ["body.jointAngle[3,6]", "body.jointVel[3,6]", "body.tauApplied[3,6]", "body.contactR/L"],
         fig_prosthetic_ankle,
     ),
     (
         "grf.png",
         "Ground reaction forces",
-        "Vertical and fore-aft GRF (BW) per foot over % of stance vs the measured stance GRF ± 1 SD.",
+        "Vertical and fore-aft ground reaction forces per foot, in body weights over % of stance, model mean "
+        "± 1 SD over the stances after the first, against the measured stance forces ± 1 SD.",
         ["body.grfR[1..2]", "body.grfL[1..2]"],
         fig_grf,
     ),
     (
         "residuals.png",
         "Residual forces",
-        "Pelvis residual forces (% BW) with ±5 % guide lines and the residual HAT moment over time.",
+        "Residual actuators at the pelvis over time: forward and vertical residual force in % of body weight "
+        "(dashed: ±5 % guide) and the residual moment on the HAT.",
         ["body.resApplied[1..3]"],
         fig_residuals,
     ),
     (
         "joint_torques.png",
         "Joint torques",
-        "Applied hip, knee, ankle torques per leg over % of stride (N·m/kg, anatomical signs).",
+        "Applied hip, knee and ankle torques per leg over % of stride in N·m per kg body mass (+ flexing, "
+        "dorsiflexing), mean ± 1 SD over the strides after the first.",
         ["body.tauApplied[1..6]", "body.contactR/L"],
         fig_torques,
+    ),
+    (
+        "joint_angles.png",
+        "Joint angles and angular velocities",
+        "Hip, knee and ankle angles (flexion and dorsiflexion +) and angular velocities per leg over % of "
+        "stride against Hamner & Delp (2013) ± 1 SD and the controller's reference angles.",
+        ["body.jointAngle[1..6]", "body.jointVel[1..6]", "controller.thetaRef[1..3]", "body.contactR/L"],
+        fig_joints,
+    ),
+    (
+        "stick_animation.gif",
+        "Animated stick figure",
+        "The run animated at 25 frames per second; the view follows the hip and the arrows are the ground "
+        "reaction forces at the centre of pressure (1 body weight = 0.25 m).",
+        ["body.q[1..9]", "body.grfR/L[1..2]", "body.copR/L"],
+        fig_animation,
     ),
 ]
 
@@ -880,6 +890,37 @@ def read_index(result_dir: str | Path) -> list[dict]:
     return list(json.loads(path.read_text(encoding="utf-8"))["figures"])
 
 
+def captioned_figures(result_dir: str | Path, label: str | None = None) -> list[Figure]:
+    """The run's written figures in the paper's order (FIGURES) with their captions, for a report; `label`
+    (e.g. "Normal runner") starts each caption. Draws the figures first when the run has none yet."""
+    d = Path(result_dir)
+    index = read_index(d)
+    if not index:
+        run_figures(d, gif=False)
+        index = read_index(d)
+    entries = {e["file"]: e for e in index}
+    out = []
+    for file, title, desc, _cols, _fn in FIGURES:
+        e = entries.get(file)
+        path = d / "figures" / file
+        if not e or not e.get("written") or not path.is_file():
+            continue
+        notes = "".join(f" Note: {n}." for n in e.get("notes", []))
+        head = f"{label}: {title[0].lower()}{title[1:]}" if label else title
+        out.append(Figure(path, f"{head}. {desc}{notes}", Path(file).stem))
+    return out
+
+
+def skipped_figures(result_dir: str | Path) -> list[str]:
+    """One line per figure of the run that was not drawn, with the reason ("Ground reaction forces: ...")."""
+    titles = {f: t for f, t, *_ in FIGURES}
+    return [
+        f"{titles.get(e['file'], e['file'])}: {(e.get('note') or 'not drawn').removeprefix('skipped: ')}"
+        for e in read_index(result_dir)
+        if not e.get("written")
+    ]
+
+
 # ----------------------------------------------------------------------------------------------- Fig. 9
 
 
@@ -922,3 +963,118 @@ def sensitivity_figure(
     out = Path(out_png)
     out.parent.mkdir(parents=True, exist_ok=True)
     return _save(fig, out)
+
+
+#: caption of sensitivity_figure's plot (Fig. 9) in a report
+SENSITIVITY_CAPTION = (
+    "Prosthetic ankle angle over % of stride, stride means, with the SACH foot's optimised stiffness "
+    "scaled by each factor, against the normal ankle of Hamner & Delp (2013) ± 1 SD (the paper's Fig. 9); "
+    "the legend gives each run's RMS difference from the reference mean."
+)
+
+
+# ----------------------------------------------------------------------------------------------- optimisation
+
+
+def _read_log(opt_dir: Path) -> list[dict[str, str]]:
+    import csv
+
+    path = opt_dir / "log.csv"
+    if not path.is_file():
+        raise UserError(
+            f"{path}: not found (expected an optimisation folder written by `pyorchestrate optimize`)"
+        )
+    with open(path, newline="", encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    if not rows or not {"stage", "iteration", "n_eval", "best"} <= set(rows[0]):
+        raise UserError(
+            f"{path}: expected the columns stage, iteration, n_eval, best (an optimiser's log.csv)"
+        )
+    return rows
+
+
+def _evaluations(opt_dir: Path) -> dict[tuple[str, int], list[float]]:
+    """Finite objective values per (stage, iteration) from evaluations.jsonl (empty when absent)."""
+    path = opt_dir / "evaluations.jsonl"
+    out: dict[tuple[str, int], list[float]] = {}
+    if not path.is_file():
+        return out
+    for line in path.read_text(encoding="utf-8").splitlines():
+        try:
+            rec = json.loads(line)
+            f = float(rec["f"])
+        except (ValueError, KeyError, TypeError):
+            continue
+        if math.isfinite(f):
+            out.setdefault((str(rec.get("stage")), int(rec.get("iteration", 0))), []).append(f)
+    return out
+
+
+def _float(text: str | None) -> float:
+    try:
+        return float(text) if text not in (None, "") else math.nan
+    except ValueError:
+        return math.nan
+
+
+def convergence_figure(opt_dir: str | Path, out_png: str | Path, label: str | None = None) -> Figure:
+    """The optimiser's convergence from its folder's log.csv (and evaluations.jsonl): best objective so far
+    and each GA generation's median against the evaluations used, pattern-search evaluations as dots;
+    logarithmic when the values span more than a factor of 30."""
+    d = Path(opt_dir)
+    rows = _read_log(d)
+    evals = _evaluations(d)
+    n = np.array([_float(r["n_eval"]) for r in rows])
+    best = np.array([_float(r["best"]) for r in rows])
+    ga = [i for i, r in enumerate(rows) if r["stage"] == "ga"]
+    pat = [i for i, r in enumerate(rows) if r["stage"] == "pattern"]
+    fig, ax = plt.subplots(figsize=(8.0, 4.4), layout="constrained")
+    ax.step(n, best, where="post", color=C_RIGHT, lw=2.0, label="best objective so far")
+    shown = [best[np.isfinite(best)]]
+    if ga:
+        med = []
+        for i in ga:
+            fs = evals.get(("ga", int(_float(rows[i]["iteration"]))))
+            med.append(float(np.median(fs)) if fs else _float(rows[i].get("mean")))
+        what = "median" if evals else "mean"
+        ax.plot(n[ga], med, "o-", color=C_LEFT, ms=4, lw=1.0, label=f"GA generation {what}")
+        shown.append(np.array(med)[np.isfinite(med)])
+    if pat:
+        fs = [f for i in pat for f in evals.get(("pattern", int(_float(rows[i]["iteration"]))), [])]
+        xs = [n[i] for i in pat for _ in evals.get(("pattern", int(_float(rows[i]["iteration"]))), [])]
+        if fs:
+            ax.plot(xs, fs, ".", color=C_PROSTH, ms=4, alpha=0.7, label="pattern-search evaluations")
+            shown.append(np.array(fs))
+        if ga:
+            ax.axvline(n[ga[-1]], color="0.5", ls=":", lw=1.0)
+            ax.text(
+                n[ga[-1]], 1.0, " pattern search", transform=ax.get_xaxis_transform(), fontsize=7, va="top"
+            )
+    values = np.concatenate(shown) if shown else np.array([])
+    if values.size and values.min() > 0 and values.max() / values.min() > 30:
+        ax.set_yscale("log")
+    ax.set_xlabel("objective evaluations", fontsize=8)
+    ax.set_ylabel("objective F", fontsize=8)
+    ax.tick_params(labelsize=7)
+    ax.grid(alpha=0.25, lw=0.5, which="both")
+    ax.legend(fontsize=7)
+    final = best[np.isfinite(best)]
+    title = f"{label}: " if label else ""
+    ax.set_title(
+        f"{title}optimiser convergence" + (f", best F = {final[-1]:.4g}" if final.size else ""), fontsize=9
+    )
+    out = Path(out_png)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    _save(fig, out)
+    parts = [f"{len(ga)} GA generations"] if ga else []
+    if pat:
+        parts.append(f"{len(pat)} pattern-search evaluations")
+    head = f"{label}: optimiser" if label else "Optimiser"
+    caption = (
+        f"{head} convergence ({', '.join(parts) or 'no iteration logged'}): the best objective value found so "
+        "far against the number of objective evaluations"
+        + (", with each GA generation's median" if ga else "")
+        + (" and every pattern-search evaluation (dots)" if pat else "")
+        + "."
+    )
+    return Figure(out, caption, f"convergence-{d.name}")

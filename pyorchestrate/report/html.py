@@ -18,6 +18,7 @@ from pathlib import Path
 
 from pyorchestrate.errors import UserError
 from pyorchestrate.provenance import versions
+from pyorchestrate.report.labels import Status, describe, flatten, label, records, scaled
 
 MIME = {
     ".png": "image/png",
@@ -31,17 +32,39 @@ _CSS = """
 body{font-family:-apple-system,Segoe UI,Helvetica,Arial,sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;
 color:#222;line-height:1.45}
 h1{font-size:1.6em;border-bottom:2px solid #ccc;padding-bottom:.3em}h2{font-size:1.25em;margin-top:2em}
-h3{font-size:1.05em}figure{margin:1em 0}figure img{max-width:100%;border:1px solid #ddd}
-figcaption{font-size:.9em;color:#555}table{border-collapse:collapse;margin:.6em 0;font-size:.9em}
-th,td{border:1px solid #ccc;padding:.25em .6em;text-align:left;vertical-align:top}
-th{background:#f2f2f2}td.num{text-align:right;font-variant-numeric:tabular-nums}
-.note{color:#8a4b00;font-size:.9em}nav a{margin-right:1em}code{font-size:.9em}
+h3{font-size:1.05em}figure{margin:1.2em 0;break-inside:avoid}figure img{max-width:100%;border:1px solid #ddd}
+figcaption{font-size:.9em;color:#333;margin-top:.3em}figcaption b{color:#000}
+.table-wrap{overflow-x:auto;max-width:100%;margin:.6em 0}
+table{border-collapse:collapse;font-size:.85em}
+th,td{border:1px solid #ccc;padding:.2em .5em;text-align:left;vertical-align:top;overflow-wrap:anywhere}
+td{max-width:36em}th{background:#f2f2f2}td.num{text-align:right;font-variant-numeric:tabular-nums;white-space:nowrap}
+.failed{color:#b00000;font-weight:600}.banner{background:#fff3cd;border:1px solid #d9b44a;padding:.6em 1em;
+font-weight:600}.note{color:#8a4b00;font-size:.9em}nav a{margin-right:1em}code{font-size:.9em}
+@media print{body{max-width:none;margin:0;font-size:10pt}nav{display:none}.table-wrap{overflow:visible}
+table{font-size:7.5pt}th,td{padding:.1em .3em}h2{break-after:avoid}tr{break-inside:avoid}}
 """
+
+#: the banner of a `--quick` study (write_report's `banner`)
+QUICK_BANNER = "Quick run: small population and short horizons; numbers are not the study's."
+
+
+@dataclass(frozen=True)
+class Figure:
+    """A figure of the report: the image file, its caption (without the number) and a short key used as
+    its anchor (``#fig-KEY``). write_report numbers the figures "Figure 1.", "Figure 2." in page order."""
+
+    path: Path | str
+    caption: str
+    key: str = ""
 
 
 @dataclass
 class Table:
-    """A table: `data` is {key: value} (two columns), {row: {column: value}} or [{column: value}, ...]."""
+    """A table: `data` is {key: value} (two columns), {row: {column: value}} or [{column: value}, ...].
+
+    Keys are shown through the metric registry (label and unit), values in the key's display unit; nested
+    dicts become rows "parent, child"; a wide {row: {column: value}} table is turned so quantities are rows.
+    """
 
     title: str
     data: Mapping | Sequence[Mapping]
@@ -53,73 +76,124 @@ class Section:
 
     heading: str
     text: str = ""
-    figures: Sequence[Path | str | tuple[Path | str, str]] = ()  # path, or (path, caption)
+    figures: Sequence[Figure | Path | str | tuple[Path | str, str]] = ()  # Figure, path, or (path, caption)
     tables: Sequence[Table | Mapping] = ()  # Table, or {"title": ..., "data": ...}
     notes: Sequence[str] = field(default_factory=list)
+    alerts: Sequence[str] = ()  # shown in red above the text, e.g. "FAILED: fell at 3.2 s"
 
 
-def _fmt(v: object) -> str:
-    """A cell: floats to 4 significant digits, None as a dash, lists comma-joined; escaped."""
-    if v is None:
-        return "—"
-    if isinstance(v, bool):
-        return "yes" if v else "no"
-    if isinstance(v, float):
-        if not math.isfinite(v):
-            return html.escape(str(v))
-        return f"{v:.4g}"
-    if isinstance(v, list | tuple):
-        if len(v) > 12:
-            return html.escape(", ".join(_plain(x) for x in v[:12])) + f", … ({len(v)} values)"
-        return html.escape(", ".join(_plain(x) for x in v))
-    if isinstance(v, Mapping):
-        return html.escape("; ".join(f"{k}: {_plain(x)}" for k, x in v.items()))
-    return html.escape(str(v))
+def _num(v: float) -> str:
+    return f"{v:.4g}" if math.isfinite(v) else str(v)
 
 
 def _plain(v: object) -> str:
-    return f"{v:.4g}" if isinstance(v, float) else str(v)
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        return _num(v)
+    if isinstance(v, Mapping):
+        return ", ".join(f"{label(k, with_unit=False)} {_plain(x)}" for k, x in v.items())
+    return str(v)
+
+
+def _fmt(v: object) -> str:
+    """A cell's text: floats to 4 significant digits, None as a dash, booleans yes/no, lists joined; escaped."""
+    if v is None:
+        return "—"
+    if isinstance(v, list | tuple):
+        if records(v):
+            return "; ".join(html.escape(_plain(x)) for x in v)
+        if len(v) > 12:
+            return html.escape(", ".join(_plain(x) for x in v[:12])) + f", … ({len(v)} values)"
+        return html.escape(", ".join(_plain(x) for x in v)) if v else "none"
+    return html.escape(_plain(v))
 
 
 def _is_num(v: object) -> bool:
     return isinstance(v, int | float) and not isinstance(v, bool)
 
 
-def _cell(v: object) -> str:
+def _cell(key: str, v: object) -> str:
+    v = scaled(key, v)
+    if isinstance(v, Status):
+        return f'<td class="failed">{_fmt(v.text)}</td>' if v.failed else f"<td>{_fmt(v.text)}</td>"
     return f'<td class="num">{_fmt(v)}</td>' if _is_num(v) else f"<td>{_fmt(v)}</td>"
 
 
+def _th(key: str, *, with_unit: bool = True) -> str:
+    """A heading cell: the key's readable label (the registry's description as its tooltip)."""
+    info = describe(key)
+    tip = f' title="{html.escape(info.description)}"' if info.description else ""
+    return f"<th{tip}>{html.escape(label(key, with_unit=with_unit))}</th>"
+
+
+def _union(rows: Sequence[list[tuple[str, object]]]) -> list[str]:
+    cols: list[str] = []
+    for row in rows:
+        cols += [k for k, _ in row if k not in cols]
+    return cols
+
+
+def _grid(heads: list[str], names: list[str], rows: list[dict[str, object]], corner: str = "") -> list[str]:
+    """Rows = quantities (names), columns = entities (heads), values rows[entity][quantity]."""
+    out = [f"<tr><th>{html.escape(corner)}</th>" + "".join(heads) + "</tr>"]
+    for n in names:
+        out.append("<tr>" + _th(n) + "".join(_cell(n, r.get(n)) for r in rows) + "</tr>")
+    return out
+
+
 def table_html(title: str, data: Mapping | Sequence[Mapping]) -> str:
-    """HTML of one table (see Table for the accepted shapes)."""
-    out = [f"<h3>{html.escape(title)}</h3>" if title else "", "<table>"]
+    """HTML of one table (see Table for the accepted shapes), in a wrapper that scrolls when too wide."""
+    out = [f"<h3>{html.escape(title)}</h3>" if title else "", '<div class="table-wrap"><table>']
     if isinstance(data, Mapping) and data and all(isinstance(v, Mapping) for v in data.values()):
-        cols: list[str] = []
-        for row in data.values():
-            cols += [c for c in row if c not in cols]
-        out.append("<tr><th></th>" + "".join(f"<th>{html.escape(str(c))}</th>" for c in cols) + "</tr>")
-        for key, row in data.items():
-            out.append(
-                f"<tr><th>{html.escape(str(key))}</th>" + "".join(_cell(row.get(c)) for c in cols) + "</tr>"
-            )
+        flat = [flatten(v) for v in data.values()]
+        cols = _union(flat)
+        rows = [dict(f) for f in flat]
+        if len(cols) > len(rows):  # wide: one column per entity, one row per quantity
+            out += _grid([_th(str(k), with_unit=False) for k in data], cols, rows)
+        else:
+            out.append("<tr><th></th>" + "".join(_th(c) for c in cols) + "</tr>")
+            for key, row in zip(data, rows, strict=True):
+                out.append(
+                    "<tr>" + _th(str(key), with_unit=False) + "".join(_cell(c, row.get(c)) for c in cols)
+                )
+                out[-1] += "</tr>"
     elif isinstance(data, Mapping):
         out.append("<tr><th>quantity</th><th>value</th></tr>")
-        for key, v in data.items():
-            out.append(f"<tr><th>{html.escape(str(key))}</th>{_cell(v)}</tr>")
+        for key, v in flatten(data):
+            out.append(f"<tr>{_th(key)}{_cell(key, v)}</tr>")
     else:
-        rows = list(data)
-        cols = []
-        for row in rows:
-            cols += [c for c in row if c not in cols]
-        out.append("<tr>" + "".join(f"<th>{html.escape(str(c))}</th>" for c in cols) + "</tr>")
-        for row in rows:
-            out.append("<tr>" + "".join(_cell(row.get(c)) for c in cols) + "</tr>")
-    out.append("</table>")
+        flat = [flatten(r) for r in data]
+        cols = _union(flat)
+        rows = [dict(f) for f in flat]
+        if len(cols) > 8 and len(rows) <= 6:  # wide and short: quantities as rows
+            first = cols[0]
+            heads = [
+                f"<th>{html.escape(label(first, with_unit=False) + ' ' + _plain(r.get(first)))}</th>"
+                for r in rows
+            ]
+            out += _grid(heads, cols[1:], rows)
+        else:
+            out.append("<tr>" + "".join(_th(c) for c in cols) + "</tr>")
+            for row in rows:
+                out.append("<tr>" + "".join(_cell(c, row.get(c)) for c in cols) + "</tr>")
+    out.append("</table></div>")
     return "\n".join(out)
 
 
-def figure_html(path: str | Path, caption: str = "") -> str:
-    """An <img> with the file's bytes inlined as a data: URI (PNG, GIF, JPEG, SVG)."""
+def as_figure(f: Figure | Path | str | tuple[Path | str, str]) -> Figure:
+    """A Figure from what a Section accepts; a bare path gets its file name in words as the caption."""
+    if isinstance(f, Figure):
+        return f
+    path, cap = f if isinstance(f, tuple) else (f, "")
     p = Path(path)
+    return Figure(p, cap or p.stem.replace("_", " "), p.stem)
+
+
+def figure_html(fig: Figure | str | Path, number: int | None = None) -> str:
+    """A <figure>: the image inlined as a data: URI (PNG, GIF, JPEG, SVG) and "Figure N. caption"."""
+    fig = as_figure(fig)
+    p = Path(fig.path)
     mime = MIME.get(p.suffix.lower())
     if mime is None:
         raise UserError(
@@ -129,9 +203,13 @@ def figure_html(path: str | Path, caption: str = "") -> str:
         data = base64.b64encode(p.read_bytes()).decode("ascii")
     except FileNotFoundError:
         raise UserError(f"{p}: figure file not found") from None
-    alt = html.escape(caption or p.stem)
-    cap = f"<figcaption>{html.escape(caption)}</figcaption>" if caption else ""
-    return f'<figure><img alt="{alt}" src="data:{mime};base64,{data}">{cap}</figure>'
+    caption = fig.caption.strip()
+    num = f"<b>Figure {number}.</b> " if number is not None else ""
+    anchor = f' id="fig-{html.escape(fig.key)}"' if fig.key else ""
+    return (
+        f'<figure{anchor}><img alt="{html.escape(caption)}" src="data:{mime};base64,{data}">'
+        f"<figcaption>{num}{html.escape(caption)}</figcaption></figure>"
+    )
 
 
 def _text_html(text: str) -> str:
@@ -174,18 +252,26 @@ def write_report(
     title: str,
     sections: Sequence[Section | Mapping],
     provenance: Mapping[str, Mapping] | None = None,
+    *,
+    banner: str | None = None,
 ) -> Path:
-    """Write one self-contained HTML page; `provenance` is {table title: dict} shown last. Returns the path."""
+    """Write one self-contained HTML page; `provenance` is {table title: dict} shown last, `banner` a line
+    shown above everything (e.g. QUICK_BANNER). Figures are numbered in page order. Returns the path."""
     out = Path(out_html)
     secs = [_as_section(s) for s in sections]
     body = [f"<h1>{html.escape(title)}</h1>"]
+    if banner:
+        body.append(f'<p class="banner">{html.escape(banner)}</p>')
     if len(secs) > 2:
         body.append(
             "<nav>" + "".join(f'<a href="#s{i}">{html.escape(s.heading)}</a>' for i, s in enumerate(secs))
         )
         body.append('<a href="#provenance">provenance</a></nav>' if provenance else "</nav>")
+    number = 0
     for i, s in enumerate(secs):
         body.append(f'<section id="s{i}"><h2>{html.escape(s.heading)}</h2>')
+        for a in s.alerts:
+            body.append(f'<p class="failed">{html.escape(a)}</p>')
         body.append(_text_html(s.text))
         for n in s.notes:
             body.append(f'<p class="note">{html.escape(n)}</p>')
@@ -193,8 +279,8 @@ def write_report(
             t = t if isinstance(t, Table) else Table(str(t.get("title", "")), t["data"])
             body.append(table_html(t.title, t.data))
         for f in s.figures:
-            path, cap = f if isinstance(f, tuple) else (f, "")
-            body.append(figure_html(path, cap))
+            number += 1
+            body.append(figure_html(f, number))
         body.append("</section>")
     if provenance:
         body.append('<section id="provenance"><h2>Provenance</h2>')
@@ -214,50 +300,60 @@ def write_report(
     return out
 
 
+def run_summary_table(summary: Mapping) -> dict[str, object]:
+    """The registry's metrics a run summary holds, keyed as the registry has them (for a Table)."""
+    from pyorchestrate.running.schema import SUMMARY, lookup
+
+    keep = ("status", "gait_verdict", "fell", "fall_time", "fall_reason", "gait_failures", "error")
+    out: dict[str, object] = {k: summary[k] for k in keep if summary.get(k) is not None}
+    if "status" not in out:
+        out["status"] = summary.get("status")
+    for k in SUMMARY:
+        v = lookup(summary, k)
+        if v is not None and k not in out and not isinstance(v, Mapping):
+            out[k] = v
+    return out
+
+
 def run_report(result_dir: str | Path, out_html: str | Path | None = None, *, gif: bool = True) -> Path:
     """Figures (run_figures) and a one-page report of a result directory (default result_dir/report.html)."""
-    from pyorchestrate.report.figures import FIGURES, read_index, run_figures
+    from pyorchestrate.report.figures import captioned_figures, run_figures, skipped_figures
+    from pyorchestrate.report.labels import run_status
+    from pyorchestrate.report.parameters import fmu_sources, parameter_rows
     from pyorchestrate.report.results import load_run
 
     run = load_run(result_dir)
     run_figures(run.path, gif=gif)
-    index = {e["file"]: e for e in read_index(run.path)}
     summary = run.summary
-    from pyorchestrate.running.schema import rows
-
-    flat = dict(rows(summary))
-    if summary.get("gait_failures"):
-        flat["gait failures"] = "; ".join(summary["gait_failures"])
-    tables: list[Table] = [Table("", flat)] if flat else []
+    tables: list[Table] = [Table("Metrics", run_summary_table(summary))]
     for k in ("tracking_rms_deg", "tracking_rms_strike_deg"):
         if isinstance(summary.get(k), Mapping):
-            tables.append(Table(k.replace("_", " ").replace(" deg", " [deg]"), summary[k]))
+            tables.append(Table(f"{label(k, with_unit=False)} per segment [deg]", summary[k]))
     text = (
-        f"System {summary.get('system', '?')}, speed {run.speed:g} m/s, "
+        f"System {Path(str(summary.get('system', '?'))).name}, speed {run.speed:g} m/s, "
         f"{'amputation: ' + run.amputation if run.amputation else 'no amputation'}, body mass {run.body_mass:.1f} kg. "
         "Model curves are folded on each foot's strikes and shown as mean ± 1 SD over the strides after the first; "
         "the reference is Hamner & Delp (2013), mean ± 1 SD between subjects."
     )
-    sections: list[Section] = [Section("Summary", text, tables=tables, notes=list(run.notes))]
-    for file, title, desc, _cols, _fn in FIGURES:
-        entry = index.get(file, {})
-        path = run.path / "figures" / file
-        notes = list(entry.get("notes", []))
-        if entry.get("written") and path.is_file():
-            sections.append(Section(title, desc, figures=[(path, file)], notes=notes))
-        else:
-            sections.append(Section(title, desc, notes=[entry.get("note") or "not written", *notes]))
+    status = run_status(summary)
+    alerts = [f"Run {status.text}"] if status is not None and status.failed else []
+    sections: list[Section] = [Section("Summary", text, tables=tables, notes=list(run.notes), alerts=alerts)]
+    figures = captioned_figures(run.path)
+    skipped = [f"Not drawn: {line}" for line in skipped_figures(run.path)]
+    sections.append(Section("Figures", "", figures=figures, notes=skipped))
     params = summary.get("parameters") or {}
     if params:
-        by_unit: dict[str, dict] = {}
-        for k, v in params.items():
-            unit, _, name = str(k).partition(".")
-            by_unit.setdefault(unit, {})[name] = v
+        source = fmu_sources(summary) or summary.get("system")
+        try:
+            rows = parameter_rows(source, params) if source else None
+        except UserError:
+            rows = None
+        data = rows or [{"parameter": k, "value": v} for k, v in params.items()]
         sections.append(
             Section(
                 "Parameters",
-                "Every parameter set for the run.",
-                tables=[Table(u, p) for u, p in by_unit.items()],
+                "Every parameter set for the run, with its unit and meaning from its FMU.",
+                tables=[Table("", data)],
             )
         )
     out = Path(out_html) if out_html is not None else run.path / "report.html"

@@ -64,7 +64,8 @@ class RunData:
         if name.startswith(".") and ".tmp-" in name:  # `pyorchestrate run` draws in .OUT.tmp-XXXX
             name = name[1 : name.index(".tmp-")]
         system = self.summary.get("system")
-        return f"{name} ({Path(str(system)).stem})" if system else name
+        stem = Path(str(system)).stem if system else ""
+        return f"{name} ({stem})" if stem and stem != name else name
 
     def has(self, *names: str) -> bool:
         """True when every named column was recorded."""

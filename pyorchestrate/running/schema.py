@@ -75,7 +75,109 @@ SUMMARY: dict[str, Key] = {
     ),
     "mean_speed_ms": Key("mean speed", "m/s", "mean forward hip velocity over whole strides"),
     "realtime_factor": Key("speed", "× real time", "simulated time over wall time"),
+    "residual.fx.peak": Key("forward residual peak", "N", "pelvis residual force x, peak |F|"),
+    "residual.fx.mean": Key("forward residual mean", "N", "pelvis residual force x, time mean"),
+    "residual.fx.rms": Key("forward residual RMS", "N", "pelvis residual force x, RMS"),
+    "residual.fy.peak": Key("vertical residual peak", "N", "pelvis residual force y, peak |F|"),
+    "residual.fy.mean": Key("vertical residual mean", "N", "pelvis residual force y, time mean"),
+    "residual.fy.rms": Key("vertical residual RMS", "N", "pelvis residual force y, RMS"),
+    "residual.mz.rms": Key("HAT residual moment RMS", "N.m", "residual moment on the HAT, RMS"),
+    "residual_peak_N": Key("residual force peak (whole run)", "N", "resultant |(Fx, Fy)| peak"),
+    "residual_rms_N": Key("residual force RMS (whole run)", "N", "resultant |(Fx, Fy)| RMS"),
+    "residual_peak_steady_bw": Key(
+        "residual force peak (strides after the first)", "%BW", "resultant |(Fx, Fy)| peak after start-up"
+    ),
+    "ankle_work.stored_J_per_stride": Key(
+        "prosthetic ankle energy stored", "J/stride", "work the foot does on the ankle spring per stride"
+    ),
+    "ankle_work.returned_J_per_stride": Key(
+        "prosthetic ankle energy returned", "J/stride", "work the ankle spring does on the foot per stride"
+    ),
+    "ankle_work.net_J_per_stride": Key(
+        "prosthetic ankle net work", "J/stride", "returned − stored: + the ankle adds energy"
+    ),
+    "ankle_work.strides_used": Key(
+        "strides in the ankle work", "", "whole strides the work is averaged over"
+    ),
+    "wall_time_s": Key("wall time", "s", "seconds the run took"),
 }
+
+#: keys of the study's tables (pyorchestrate reproduce) that a run summary does not hold
+STUDY: dict[str, Key] = {
+    "end_time_s": Key("end time", "s", "simulated time when the run stopped"),
+    "fell": Key("fell", "", "stopped by the fall rule (hip height or trunk angle)"),
+    "fall_time_s": Key("fall time", "s", "time the fall rule stopped the run"),
+    "fall_reason": Key("fall reason", "", "which fall rule stopped the run"),
+    "gait_failures": Key("gait failures", "", "the gait checks the run failed"),
+    "tracking_rms_deg": Key(
+        "tracking RMS, clock-aligned", "deg", SUMMARY["tracking_rms_deg.overall"].description
+    ),
+    "tracking_rms_strike_deg": Key(
+        "tracking RMS, strike-aligned", "deg", SUMMARY["tracking_rms_strike_deg.overall"].description
+    ),
+    "intact_grf_peak_bw": Key(
+        "vGRF peak, intact foot", "BW", "largest vertical ground force of the intact foot"
+    ),
+    "prosthetic_grf_peak_bw": Key(
+        "vGRF peak, prosthetic foot", "BW", "largest vertical ground force of the prosthetic foot"
+    ),
+    "torque_peak_Nm_per_kg": Key(
+        "joint torque peak", "N.m/kg", "peak |applied torque| over body mass, per joint"
+    ),
+    "extra_torque_rms_Nm": Key(
+        "torque beyond the normal runner's feed-forward",
+        "N.m",
+        "RMS of the applied torque minus the normal runner's feed-forward torque, per joint",
+    ),
+    "prosthetic_ankle_work": Key(
+        "prosthetic ankle work", "J/stride", "energy the prosthetic ankle stores and returns"
+    ),
+    "at_bound": Key(
+        "parameters at a bound", "", "optimised parameters that ended on their lower or upper bound"
+    ),
+    "mode": Key("mode", "", "paper: the paper's controller; ocp: gait from the optimal-control solve"),
+    "foot": Key("prosthetic foot", "", "the prosthetic foot model"),
+    "quick": Key("quick run", "", "small population and short horizons (a check, not the study)"),
+    "seed": Key("random seed", "", "seed of the genetic algorithms"),
+    "factor": Key("stiffness factor", "×", "scale applied to the optimised SACH coefficients"),
+    "passed": Key("passed", "", "the check found nothing to flag"),
+    "flags": Key("flags", "", "what the check flagged"),
+    "horizon_s": Key("horizon", "s", "simulated time of the check's runs"),
+    "internal_steps_s": Key("internal steps", "s", "the Body's internal step sizes compared"),
+    "worst_difference_deg": Key(
+        "worst segment RMS difference", "deg", "largest segment-angle RMS difference between the two steps"
+    ),
+    "segment_rms_difference_deg": Key(
+        "segment RMS difference", "deg", "segment-angle RMS difference between the two steps"
+    ),
+    "mean_vertical_force_bw": Key(
+        "mean vertical force", "BW", "mean vertical external force over whole strides"
+    ),
+    "joints_open_loop": Key("joints driven open loop", "", "joints that replay the recorded torques"),
+    "verdict": Key("outcome", "", "what the run did"),
+    "note": Key("setup", "", "how the run was driven"),
+    "skipped": Key("skipped", "", "why the stage did not run"),
+    "value": Key("value", "", "the measured value"),
+    "met": Key("met", "", "whether the value meets the goal"),
+    "bound": Key("bound", "", "the bound the parameter sits on"),
+    "side": Key("side", "", "lower or upper bound"),
+    "name": Key("parameter", "", "unit.parameter"),
+    "variables": Key("optimised values", "", "the optimiser's best values"),
+    "start": Key("start values", "", "the values the optimiser started from"),
+    "pop": Key("population", "", "individuals per generation"),
+    "gens": Key("generations", "", "GA generations"),
+    "pattern_evals": Key("pattern-search evaluations", "", "at most this many pattern-search evaluations"),
+    "opt_stop": Key("optimisation horizon", "s", "simulated time of each evaluation"),
+    "gate_stop": Key("check horizon", "s", "simulated time of the step-size check"),
+    "final_stop": Key("final runs' horizon", "s", "simulated time of the final runs"),
+    "workers": Key("workers", "", "parallel simulation processes"),
+    "gif": Key("animation", "", "whether the animated stick figure was drawn"),
+}
+
+
+def key_info(key: str) -> Key | None:
+    """The registry entry of a run-summary or study key, or None."""
+    return SUMMARY.get(key) or STUDY.get(key)
 
 
 def lookup(summary: Mapping, key: str) -> Any:
@@ -92,7 +194,8 @@ def format_value(key: str, value: Any) -> str:
     """The value in its display unit, e.g. 0.051 with "%BW" → "5.1 % BW"."""
     if value is None:
         return "n/a"
-    unit = SUMMARY[key].unit if key in SUMMARY else ""
+    info = key_info(key)
+    unit = info.unit if info else ""
     if isinstance(value, bool) or isinstance(value, str):
         return str(value)
     if isinstance(value, int):
