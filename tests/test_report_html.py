@@ -87,3 +87,99 @@ def test_cli_report_command(tmp_path, capsys):
     args = parser.parse_args(["sensitivity-figure", "--run", "bad", "--out", str(tmp_path / "s.png")])
     with pytest.raises(UserError, match="LABEL=RESULT_DIR"):
         args.func(args)
+
+
+def test_tables_show_registry_labels_units_and_percent_body_weight(tmp_path):
+    data = {
+        "residual_peak_bw": 0.1608,
+        "fell": True,
+        "end_time_s": 2.0,
+        "residual": {"fx": {"unit": "N", "peak": 50.0, "peak_bw": 0.07}},
+        "torque_peak_Nm_per_kg": {"hip": 2.1},
+        "some_new_key_s": 1.5,
+    }
+    page = write_report(tmp_path / "r.html", "t", [Section("s", tables=[Table("", data)])]).read_text()
+    assert 'residual force peak (whole run) [% BW]</th><td class="num">16.08<' in page  # as the CLI: 16 % BW
+    assert '>forward residual peak [N]</th><td class="num">50<' in page
+    assert ">joint torque peak, hip [N.m/kg]<" in page and ">end time [s]<" in page and ">yes<" in page
+    assert ">some new key [s]<" in page
+    assert not re.search(r">[^<]*\w_\w[^<]*<", page.split("</style>")[1])  # no key with "_" shown
+
+
+def test_every_known_key_has_a_label_without_underscores():
+    from pyorchestrate.report.labels import LABELS, label
+    from pyorchestrate.running.schema import STUDY, SUMMARY
+
+    bad = {k: label(k) for k in [*SUMMARY, *STUDY, *LABELS] if "_" in label(k)}
+    assert bad == {}
+
+
+def test_a_run_whose_gait_failed_or_that_fell_is_failed_not_completed():
+    from pyorchestrate.report.labels import run_status
+
+    ok = run_status({"status": "completed", "gait_verdict": "passed"})
+    assert (ok.text, ok.failed) == ("completed", False)
+    s = run_status({"status": "completed", "gait_verdict": "failed", "gait_failures": ["double contacts: 2"]})
+    assert (s.text, s.failed) == ("FAILED: double contacts: 2", True)
+    fell = {"status": "fell", "fell": True, "fall_time": 3.25, "fall_reason": "trunk angle", "gait_verdict": "failed",
+            "gait_failures": ["no fall: 3.25 (limit none)"]}  # fmt: skip
+    assert run_status(fell).text == "FAILED: fell at 3.25 s (trunk angle)"
+
+
+def test_figures_are_numbered_in_page_order_and_a_banner_is_shown(tmp_path):
+    from pyorchestrate.report.html import QUICK_BANNER, Figure
+
+    a, b = _png(tmp_path / "a.png", (200, 0, 0)), _png(tmp_path / "b.png", (0, 0, 200))
+    sections = [Section("one", figures=[Figure(b, "Second file first.", "b")]), Section("two", figures=[a])]
+    page = write_report(tmp_path / "r.html", "t", sections, banner=QUICK_BANNER).read_text()
+    caps = re.findall(r"<figcaption>(.*?)</figcaption>", page)
+    assert caps == ["<b>Figure 1.</b> Second file first.", "<b>Figure 2.</b> a"]
+    assert page.index(base64.b64encode(b.read_bytes()).decode()) < page.index(
+        base64.b64encode(a.read_bytes()).decode()
+    )
+    assert f'<p class="banner">{QUICK_BANNER.replace(chr(39), "&#x27;")}</p>' in page
+
+
+def test_parameter_rows_carry_the_fmus_units_and_descriptions():
+    from pyorchestrate.report.parameters import parameter_rows
+
+    root = Path(__file__).resolve().parents[1]
+    rows = parameter_rows(
+        root / "systems" / "normal.ssd", {"body.mHAT": 42.2, "controller.K[1]": 750.0, "x.y": 1}
+    )
+    assert rows[0] == {
+        "parameter": "body.mHAT",
+        "value": 42.2,
+        "unit": "kg",
+        "description": "HAT (head, arms, trunk) mass",
+    }
+    assert rows[1]["unit"] == "N.m/rad" and "gains" in rows[1]["description"]
+    assert rows[2] == {
+        "parameter": "x.y",
+        "value": 1,
+        "unit": "",
+        "description": "",
+    }  # unknown unit: no crash
+
+
+def test_run_figures_come_in_the_papers_order_with_captions(tmp_path):
+    from pyorchestrate.report.figures import captioned_figures
+
+    d = synthetic_result(tmp_path / "amp", duration=2.2, amputation="right")
+    figs = captioned_figures(d, "Amputee")  # draws them: the run has none yet
+    keys = [f.key for f in figs]
+    assert keys == ["stick_figure", "segment_angles", "prosthetic_ankle", "grf", "residuals", "joint_torques",
+                    "joint_angles"]  # fmt: skip
+    assert all(f.caption.startswith("Amputee: ") and Path(f.path).is_file() for f in figs)
+
+
+def test_convergence_figure_from_an_optimisation_folder(tmp_path):
+    from pyorchestrate.report.figures import convergence_figure
+    from tests.report_page import fake_optimisation
+
+    fig = convergence_figure(fake_optimisation(tmp_path / "opt"), tmp_path / "conv.png")
+    assert Image.open(fig.path).size[0] > 400
+    assert "3 GA generations, 3 pattern-search evaluations" in fig.caption
+    with pytest.raises(UserError, match=r"log.csv: not found"):
+        convergence_figure(tmp_path / "nothing", tmp_path / "c.png")
+    assert not (tmp_path / "c.png").exists()

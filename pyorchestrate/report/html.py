@@ -91,6 +91,8 @@ def _plain(v: object) -> str:
         return "yes" if v else "no"
     if isinstance(v, float):
         return _num(v)
+    if isinstance(v, Mapping) and {"name", "value", "side"} <= set(v):  # a parameter at its bound
+        return f"{v['name']} = {_plain(v['value'])} ({v['side']} bound {_plain(v.get('bound'))})"
     if isinstance(v, Mapping):
         return ", ".join(f"{label(k, with_unit=False)} {_plain(x)}" for k, x in v.items())
     return str(v)

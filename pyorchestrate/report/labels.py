@@ -182,22 +182,21 @@ def run_status(summary: Mapping) -> Status | None:
         reasons.append(f"simulation failed ({summary.get('error') or 'FMI error'})")
     failures = summary.get("gait_failures") or []
     if verdict is not None and verdict != "passed":
-        reasons += [str(f) for f in failures if not (fell and str(f).startswith("fell"))] or [
-            f"gait {verdict}"
-        ]
+        more = [str(f) for f in failures if not (fell and str(f).startswith(("no fall", "fell")))]
+        reasons += more if more or reasons else [f"gait {verdict}"]
     if reasons:
         return Status("FAILED: " + "; ".join(reasons), True)
     return Status(str(status) if status is not None else "passed", False)
 
 
 def flatten(data: Mapping, prefix: str = "") -> list[tuple[str, Any]]:
-    """(dotted key, value) of a nested mapping, nested dicts expanded; a "unit" entry beside numbers is
-    dropped (the registry gives the unit) and a run's "status" becomes its Status."""
+    """(dotted key, value) of a nested mapping, nested dicts expanded; a nested "unit" entry (a residual
+    channel's) is dropped, the registry gives the unit; a run's "status" becomes its Status."""
     out: list[tuple[str, Any]] = []
     status = run_status(data) if "status" in data else None
     for k, v in data.items():
         key = f"{prefix}{k}"
-        if k == "unit" and isinstance(v, str) and len(data) > 1:
+        if k == "unit" and prefix and isinstance(v, str) and len(data) > 1:
             continue
         if k == "status" and status is not None:
             out.append((key, status))
