@@ -25,7 +25,7 @@ import numpy as np  # noqa: E402
 
 from pyorchestrate.data.reference import toe_off_pct_at  # noqa: E402
 from pyorchestrate.errors import UserError  # noqa: E402
-from pyorchestrate.report.html import Figure  # noqa: E402
+from pyorchestrate.report.elements import Figure  # noqa: E402
 from pyorchestrate.report.kinematics import joint_positions  # noqa: E402
 from pyorchestrate.report.results import (  # noqa: E402
     N_POINTS,

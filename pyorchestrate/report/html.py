@@ -13,11 +13,11 @@ import html
 import math
 import os
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
 
 from pyorchestrate.errors import UserError
 from pyorchestrate.provenance import versions
+from pyorchestrate.report.elements import Figure, Section, Table
 from pyorchestrate.report.labels import Status, describe, flatten, label, records, scaled
 
 MIME = {
@@ -46,40 +46,6 @@ table{font-size:7.5pt}th,td{padding:.1em .3em}h2{break-after:avoid}tr{break-insi
 
 #: the banner of a `--quick` study (write_report's `banner`)
 QUICK_BANNER = "Quick run: small population and short horizons; numbers are not the study's."
-
-
-@dataclass(frozen=True)
-class Figure:
-    """A figure of the report: the image file, its caption (without the number) and a short key used as
-    its anchor (``#fig-KEY``). write_report numbers the figures "Figure 1.", "Figure 2." in page order."""
-
-    path: Path | str
-    caption: str
-    key: str = ""
-
-
-@dataclass
-class Table:
-    """A table: `data` is {key: value} (two columns), {row: {column: value}} or [{column: value}, ...].
-
-    Keys are shown through the metric registry (label and unit), values in the key's display unit; nested
-    dicts become rows "parent, child"; a wide {row: {column: value}} table is turned so quantities are rows.
-    """
-
-    title: str
-    data: Mapping | Sequence[Mapping]
-
-
-@dataclass
-class Section:
-    """A heading, a short text (plain; blank lines separate paragraphs), figures and tables."""
-
-    heading: str
-    text: str = ""
-    figures: Sequence[Figure | Path | str | tuple[Path | str, str]] = ()  # Figure, path, or (path, caption)
-    tables: Sequence[Table | Mapping] = ()  # Table, or {"title": ..., "data": ...}
-    notes: Sequence[str] = field(default_factory=list)
-    alerts: Sequence[str] = ()  # shown in red above the text, e.g. "FAILED: fell at 3.2 s"
 
 
 def _num(v: float) -> str:

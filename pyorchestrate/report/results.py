@@ -65,7 +65,7 @@ class RunData:
             name = name[1 : name.index(".tmp-")]
         system = self.summary.get("system")
         stem = Path(str(system)).stem if system else ""
-        return f"{name} ({stem})" if stem and stem != name else name
+        return f"{name} ({stem})" if stem and stem not in name and name not in stem else name
 
     def has(self, *names: str) -> bool:
         """True when every named column was recorded."""
