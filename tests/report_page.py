@@ -136,6 +136,17 @@ def fake_optimisation(d: Path) -> Path:
     return d
 
 
+def fake_optimisation_result(d: Path) -> Path:
+    """fake_optimisation plus the result.json the optimiser writes last (best values, system)."""
+    fake_optimisation(d)
+    system = str(ROOT / "systems" / "normal.ssd")
+    best = {"f": 0.0095, "status": "ok", "variables": {"controller.K[1]": 2105.0}, "info": {"system": system}}
+    (d / "result.json").write_text(
+        json.dumps({"scenario": "normal_gains", "method": "ga+pattern", "best": best})
+    )
+    return d
+
+
 def _run_row(fell: bool) -> dict:
     """A final run's numbers as the study's tables hold them, upcoming keys included."""
     return {

@@ -13,7 +13,15 @@ import pytest
 
 from pyorchestrate.report.figures import FIGURES
 from pyorchestrate.report.html import QUICK_BANNER, run_report
-from tests.report_page import ROOT, caption_problems, parse, raw_keys_in, study_like_report
+from pyorchestrate.report.optreport import optimisation_report
+from tests.report_page import (
+    ROOT,
+    caption_problems,
+    fake_optimisation_result,
+    parse,
+    raw_keys_in,
+    study_like_report,
+)
 
 CHROMIUM = next(
     (shutil.which(n) for n in ("chromium", "chromium-browser", "google-chrome") if shutil.which(n)), None
@@ -41,9 +49,12 @@ def _run_report(tmp: Path) -> Path:
     return run_report(out, gif=False)
 
 
-@pytest.mark.parametrize("kind", ["run", "study"])
+@pytest.mark.parametrize("kind", ["run", "study", "optimisation"])
 def test_report_in_a_browser_shows_no_internal_key_and_numbered_figures(kind, tmp_path):
-    html = _run_report(tmp_path) if kind == "run" else study_like_report(tmp_path)
+    if kind == "optimisation":
+        html = optimisation_report(fake_optimisation_result(tmp_path / "opt"))
+    else:
+        html = _run_report(tmp_path) if kind == "run" else study_like_report(tmp_path)
     page = parse(dump_dom(html))
     text = page.visible
     assert raw_keys_in(text) == []
@@ -56,7 +67,7 @@ def test_report_in_a_browser_shows_no_internal_key_and_numbered_figures(kind, tm
         assert len(shown) == 6  # all but the prosthetic ankle (no amputation) and the animation
         assert "Run FAILED: net residual work [J/stride]: n/a (limit 2.0)" in red
         assert "completed" not in text  # the run ended, but its gait failed
-    else:
+    elif kind == "study":
         assert QUICK_BANNER in text
         assert red.count("FAILED: fell at 2.10 s (hip below 0.6 m)") == 2  # the amputee and the open-loop run
         assert "optimiser convergence" in text.lower()

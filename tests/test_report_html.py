@@ -183,3 +183,20 @@ def test_convergence_figure_from_an_optimisation_folder(tmp_path):
     with pytest.raises(UserError, match=r"log.csv: not found"):
         convergence_figure(tmp_path / "nothing", tmp_path / "c.png")
     assert not (tmp_path / "c.png").exists()
+
+
+def test_cli_report_of_an_optimisation_folder_shows_its_convergence_and_units(tmp_path, capsys):
+    from tests.report_page import fake_optimisation_result
+
+    d = fake_optimisation_result(tmp_path / "opt")
+    parser = argparse.ArgumentParser()
+    register(parser.add_subparsers())
+    args = parser.parse_args(["report", str(d)])
+    assert args.func(args) == 0
+    page = (d / "report.html").read_text(encoding="utf-8")
+    assert "<b>Figure 1.</b> Optimiser convergence (3 GA generations, 3 pattern-search evaluations)" in page
+    assert '<td>controller.K[1]</td><td class="num">2105</td><td>N.m/rad</td>' in page
+    assert (d / "figures" / "convergence.png").is_file() and "normal_gains" not in page.split("</style>")[1]
+    (d / "result.json").write_text("{")
+    with pytest.raises(UserError, match=r"result.json: not an optimiser's result"):
+        args.func(args)

@@ -11,12 +11,17 @@ from pyorchestrate.errors import UserError
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    """Regenerate result_dir/figures/ and write the run's HTML report."""
+    """Regenerate result_dir/figures/ and write the run's HTML report (an optimisation folder's: its
+    convergence and best values)."""
     from pyorchestrate.outdir import check_writable
     from pyorchestrate.report.figures import read_index
     from pyorchestrate.report.html import run_report
+    from pyorchestrate.report.optreport import is_optimisation_dir, optimisation_report
 
     check_writable(args.result_dir if args.out is None else Path(args.out).resolve().parent, "report")
+    if is_optimisation_dir(args.result_dir):
+        print(f"report: {optimisation_report(args.result_dir, args.out)}")
+        return 0
     out = run_report(args.result_dir, args.out, gif=not args.no_gif)
     for entry in read_index(args.result_dir):
         state = "written" if entry["written"] else entry["note"]
@@ -73,9 +78,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         "report",
         help="figures and a self-contained HTML report of a result directory",
         description="Write RESULT_DIR/figures/*.png, the stick-figure GIF, figures/index.json and "
-        "RESULT_DIR/report.html (or --out) from result.csv and summary.json.",
+        "RESULT_DIR/report.html (or --out) from result.csv and summary.json. For a folder written by "
+        "`pyorchestrate optimize`: figures/convergence.png and a report.html of the convergence and best values.",
     )
-    p.add_argument("result_dir", type=Path, help="a directory written by `pyorchestrate run`")
+    p.add_argument(
+        "result_dir",
+        type=Path,
+        help="a directory written by `pyorchestrate run` (or `pyorchestrate optimize`)",
+    )
     p.add_argument("--out", type=Path, default=None, help="HTML file (default RESULT_DIR/report.html)")
     p.add_argument(
         "--no-gif", action="store_true", help="skip the animated stick figure (the slowest figure)"

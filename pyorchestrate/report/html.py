@@ -123,7 +123,9 @@ def table_html(title: str, data: Mapping | Sequence[Mapping]) -> str:
             out.append("<tr><th></th>" + "".join(_th(c) for c in cols) + "</tr>")
             for key, row in zip(data, rows, strict=True):
                 out.append(
-                    "<tr>" + _th(str(key), with_unit=False) + "".join(_cell(c, row.get(c)) for c in cols)
+                    "<tr>"
+                    + _th(str(key), with_unit=False)
+                    + "".join(_cell(f"{key}.{c}", row.get(c)) for c in cols)
                 )
                 out[-1] += "</tr>"
     elif isinstance(data, Mapping):

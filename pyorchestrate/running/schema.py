@@ -171,6 +171,17 @@ STUDY: dict[str, Key] = {
     "gate_stop": Key("check horizon", "s", "simulated time of the step-size check"),
     "final_stop": Key("final runs' horizon", "s", "simulated time of the final runs"),
     "workers": Key("workers", "", "parallel simulation processes"),
+    "normal_strides_ge_20": Key("normal runner: at least 20 strides without a fall", "", "the study's goal"),
+    "normal_tracking_rms_le_3deg": Key(
+        "normal runner: tracking RMS at most 3 deg", "deg", "the study's goal"
+    ),
+    "normal_residual_peak_le_10pct_bw": Key(
+        "normal runner: residual force peak at most 10 % BW", "%BW", "the study's goal"
+    ),
+    "amputee_strides_ge_10": Key("amputee: at least 10 strides without a fall", "", "the study's goal"),
+    "amputee_ankle_rms_le_5deg": Key(
+        "amputee: prosthetic ankle RMS at most 5 deg", "deg", "the study's goal"
+    ),
     "gif": Key("animation", "", "whether the animated stick figure was drawn"),
 }
 
