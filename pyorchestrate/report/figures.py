@@ -588,7 +588,7 @@ def fig_prosthetic_ankle(run: RunData, ref: ReferenceCurves, out: Path) -> Path:
     axes[0].legend(fontsize=7, loc="best")
     rms_txt = ", ".join(f"{names[s]} {v:.1f}°" for s, v in rms.items())
     given = run.summary.get("ankle_rms_deg")
-    given_txt = f"; run summary: {_fmt_value(given)}° against the reference" if given is not None else ""
+    given_txt = f"; prosthetic ankle RMS (Eq. 7) {_fmt_value(given)}°" if given is not None else ""
     fig.suptitle(
         f"Prosthetic vs normal ankle: RMS of the stride mean vs reference: {rms_txt}{given_txt}\n"
         + _model_title(run, folder, ref),

@@ -41,9 +41,6 @@ LABELS: dict[str, str] = {
     "mean_bw": "mean",
     "work_J_per_stride": "work",
     "net_work_J_per_stride": "net work",
-    "stored_J_per_stride": "stored",
-    "returned_J_per_stride": "returned",
-    "net_J_per_stride": "net",
     "normal": "normal runner",
     "amputee": "amputee",
     "default_step": "default internal step",
@@ -55,7 +52,6 @@ LABELS: dict[str, str] = {
     "sensitivity": "SACH stiffness sensitivity",
     "open_loop": "open loop",
     "impulse_balance": "impulse check",
-    "impulse_error_bw": "impulse error",
     "summaries": "runs",
     "figures": "figures",
     "paper": "the paper's controller",
@@ -81,9 +77,10 @@ _SUFFIX_UNITS: tuple[tuple[str, str], ...] = (
 _WORDS = {"rms": "RMS", "grf": "GRF", "vgrf": "vGRF", "hat": "HAT", "bw": "BW", "sach": "SACH", "ga": "GA"}
 
 
-def _humanise(key: str) -> tuple[str, str]:
-    """(label, unit) of a key neither the registry nor LABELS know: unit from its suffix, words spaced."""
-    unit = ""
+def _humanise(key: str) -> tuple[str, str | None]:
+    """(label, unit) of a key neither the registry nor LABELS know: unit from its suffix (None when it has
+    none), words spaced."""
+    unit = None
     for suffix, u in _SUFFIX_UNITS:
         if key.endswith(suffix) and len(key) > len(suffix):
             key, unit = key[: -len(suffix)], u
@@ -98,19 +95,27 @@ def _humanise(key: str) -> tuple[str, str]:
     return " ".join(out), unit
 
 
-def _part(key: str) -> tuple[str, str]:
-    """(label, unit) of one key without dots."""
+def _part(key: str) -> tuple[str, str | None]:
+    """(label, unit) of one key without dots; unit None when the part has none of its own (a segment or
+    channel name: the parent's unit holds)."""
     info = key_info(key)
     if info is not None:
         return info.label, info.unit
     if key in LABELS:
-        return LABELS[key], ""
+        return LABELS[key], _humanise(key)[1]
     return _humanise(key)
+
+
+def _compose(parts: list[tuple[str, str | None]], unit: str) -> tuple[list[str], str]:
+    """The labels of the parts and the unit of the last part that has one (else `unit`)."""
+    own = [u for _, u in parts if u is not None]
+    return [lab for lab, _ in parts], own[-1] if own else unit
 
 
 def describe(key: str) -> Key:
     """Label, unit and description of a (dotted) key: the registry's entry, else the longest registered
-    prefix followed by the labels of the remaining parts ("tracking_rms_deg.thighR")."""
+    prefix followed by the labels of the remaining parts ("tracking_rms_deg.thighR"); an FMU variable
+    ("body.lThigh[1]", "sach.acoef") keeps its name."""
     key = str(key)
     info = key_info(key)
     if info is not None:
@@ -119,14 +124,12 @@ def describe(key: str) -> Key:
     for n in range(len(parts) - 1, 0, -1):
         head = key_info(".".join(parts[:n]))
         if head is not None:
-            rest = [_part(p) for p in parts[n:]]
-            unit = next((u for _, u in reversed(rest) if u), head.unit)
-            return Key(", ".join([head.label, *(lab for lab, _ in rest)]), unit, head.description)
-    if "_" not in key and not any(p in LABELS or key_info(p) for p in parts):
-        return Key(key, "", "")  # an FMU variable ("body.lThigh[1]"): its own name is its label
-    rest = [_part(p) for p in parts]
-    unit = next((u for _, u in reversed(rest) if u), "")
-    return Key(", ".join(lab for lab, _ in rest), unit, "")
+            labels, unit = _compose([_part(p) for p in parts[n:]], head.unit)
+            return Key(", ".join([head.label, *labels]), unit, head.description)
+    if "_" not in key and ("[" in key or not any(p in LABELS or key_info(p) for p in parts[1:])):
+        return Key(key, "", "")
+    labels, unit = _compose([_part(p) for p in parts], "")
+    return Key(", ".join(labels), unit, "")
 
 
 def unit_text(unit: str) -> str:

@@ -182,6 +182,14 @@ STUDY: dict[str, Key] = {
     "amputee_ankle_rms_le_5deg": Key(
         "amputee: prosthetic ankle RMS at most 5 deg", "deg", "the study's goal"
     ),
+    "stored_J_per_stride": Key(
+        "ankle energy stored", "J/stride", "work the foot does on the ankle per stride"
+    ),
+    "returned_J_per_stride": Key(
+        "ankle energy returned", "J/stride", "work the ankle does on the foot per stride"
+    ),
+    "net_J_per_stride": Key("ankle net work", "J/stride", "returned − stored: + the ankle adds energy"),
+    "strides_used": Key("strides used", "", "whole strides the value is averaged over"),
     "gif": Key("animation", "", "whether the animated stick figure was drawn"),
 }
 
