@@ -14,7 +14,7 @@ from pyorchestrate.report.figures import (
     convergence_figure,
     sensitivity_figure,
 )
-from pyorchestrate.report.html import QUICK_BANNER, Figure, Section, Table, write_report
+from pyorchestrate.report.html import QUICK_BANNER, Figure, Section, Table, figures_section, write_report
 from pyorchestrate.report.labels import LABELS
 from pyorchestrate.report.parameters import parameter_rows
 from pyorchestrate.report.synthetic import synthetic_result
@@ -239,7 +239,7 @@ def study_like_report(tmp: Path) -> Path:
             figures=[conv],
         ),
         Section("Normal running", figures=captioned_figures(normal, "Normal runner")),
-        Section("Amputee running", figures=captioned_figures(amputee, "Amputee")),
+        figures_section(amputee, "Amputee running", "Amputee"),
         Section("Step-size checks", tables=[Table("Normal running", gate)]),
         Section(
             "SACH stiffness sensitivity",

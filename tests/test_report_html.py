@@ -200,3 +200,19 @@ def test_cli_report_of_an_optimisation_folder_shows_its_convergence_and_units(tm
     (d / "result.json").write_text("{")
     with pytest.raises(UserError, match=r"result.json: not an optimiser's result"):
         args.func(args)
+
+
+def test_figures_section_of_a_run_that_fell_says_failed(tmp_path):
+    import json
+
+    from pyorchestrate.report.html import figures_section
+
+    d = synthetic_result(tmp_path / "amp", duration=2.2, amputation="right")
+    s = json.loads((d / "summary.json").read_text())
+    s.update(status="fell", fell=True, fall_time=2.05, fall_reason="trunk angle", gait_verdict="failed")
+    (d / "summary.json").write_text(json.dumps(s))
+    sec = figures_section(d, "Amputee running", "Amputee")
+    assert sec.alerts == ["Amputee: run FAILED: fell at 2.05 s (trunk angle)"]
+    assert [f.key for f in sec.figures][:3] == ["stick_figure", "segment_angles", "prosthetic_ankle"]
+    page = write_report(tmp_path / "r.html", "t", [sec]).read_text()
+    assert '<p class="failed">Amputee: run FAILED: fell at 2.05 s (trunk angle)</p>' in page

@@ -285,9 +285,30 @@ def run_summary_table(summary: Mapping) -> dict[str, object]:
     return out
 
 
+def figures_section(run_dir: str | Path, heading: str, label: str | None = None, text: str = "") -> Section:
+    """A section of one run folder's figures in the paper's order with captions (`label` starts each), a
+    line for each figure not drawn, and the run's FAILED status in red when its gait failed or it fell."""
+    import json
+
+    from pyorchestrate.report.figures import captioned_figures, skipped_figures
+    from pyorchestrate.report.labels import run_status
+
+    d = Path(run_dir)
+    try:
+        summary = json.loads((d / "summary.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        summary = {}
+    status = run_status(summary) if isinstance(summary, Mapping) else None
+    alerts = (
+        [f"{label + ': ' if label else ''}run {status.text}"] if status is not None and status.failed else []
+    )
+    notes = [f"Not drawn: {line}" for line in skipped_figures(d)]
+    return Section(heading, text, figures=captioned_figures(d, label), notes=notes, alerts=alerts)
+
+
 def run_report(result_dir: str | Path, out_html: str | Path | None = None, *, gif: bool = True) -> Path:
     """Figures (run_figures) and a one-page report of a result directory (default result_dir/report.html)."""
-    from pyorchestrate.report.figures import captioned_figures, run_figures, skipped_figures
+    from pyorchestrate.report.figures import run_figures
     from pyorchestrate.report.labels import run_status
     from pyorchestrate.report.parameters import fmu_sources, parameter_rows
     from pyorchestrate.report.results import load_run
@@ -308,9 +329,8 @@ def run_report(result_dir: str | Path, out_html: str | Path | None = None, *, gi
     status = run_status(summary)
     alerts = [f"Run {status.text}"] if status is not None and status.failed else []
     sections: list[Section] = [Section("Summary", text, tables=tables, notes=list(run.notes), alerts=alerts)]
-    figures = captioned_figures(run.path)
-    skipped = [f"Not drawn: {line}" for line in skipped_figures(run.path)]
-    sections.append(Section("Figures", "", figures=figures, notes=skipped))
+    sections.append(figures_section(run.path, "Figures"))
+    sections[-1].alerts = []  # the summary above says it
     params = summary.get("parameters") or {}
     if params:
         source = fmu_sources(summary) or summary.get("system")
