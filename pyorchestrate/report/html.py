@@ -102,9 +102,9 @@ def _union(rows: Sequence[list[tuple[str, object]]]) -> list[str]:
     return cols
 
 
-def _grid(heads: list[str], names: list[str], rows: list[dict[str, object]], corner: str = "") -> list[str]:
+def _grid(heads: list[str], names: list[str], rows: list[dict[str, object]]) -> list[str]:
     """Rows = quantities (names), columns = entities (heads), values rows[entity][quantity]."""
-    out = [f"<tr><th>{html.escape(corner)}</th>" + "".join(heads) + "</tr>"]
+    out = ["<tr><th></th>" + "".join(heads) + "</tr>"]
     for n in names:
         out.append("<tr>" + _th(n) + "".join(_cell(n, r.get(n)) for r in rows) + "</tr>")
     return out
@@ -122,12 +122,8 @@ def table_html(title: str, data: Mapping | Sequence[Mapping]) -> str:
         else:
             out.append("<tr><th></th>" + "".join(_th(c) for c in cols) + "</tr>")
             for key, row in zip(data, rows, strict=True):
-                out.append(
-                    "<tr>"
-                    + _th(str(key), with_unit=False)
-                    + "".join(_cell(f"{key}.{c}", row.get(c)) for c in cols)
-                )
-                out[-1] += "</tr>"
+                cells = "".join(_cell(f"{key}.{c}", row.get(c)) for c in cols)
+                out.append(f"<tr>{_th(str(key), with_unit=False)}{cells}</tr>")
     elif isinstance(data, Mapping):
         out.append("<tr><th>quantity</th><th>value</th></tr>")
         for key, v in flatten(data):
