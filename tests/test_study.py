@@ -96,7 +96,7 @@ def test_report_is_one_self_contained_page(quick_study):
         "Fig. 9",
         "Open loop",
         "Prosthetic feet compared",
-        "paper's mode",
+        "normal torques on the healthy joints",
         "Quick run",
     ):
         assert heading in html
@@ -131,3 +131,24 @@ def test_demo_writes_both_runs(tmp_path):
     assert proc.returncode == 2 and "--force" in proc.stderr
     proc = subprocess.run([*again, "--force"], capture_output=True, text=True, cwd=ROOT, timeout=300)
     assert proc.returncode == 0, proc.stderr
+
+
+def test_quick_study_report_in_a_browser_has_no_raw_key_and_captioned_figures(quick_study):
+    """The report of `reproduce --quick` as headless Chromium renders it: no internal key in the visible text,
+    every image a numbered, captioned figure, the quick run labelled, every failed gait marked FAILED."""
+    from tests.report_page import caption_problems, parse, raw_keys_in
+    from tests.test_report_browser import CHROMIUM, dump_dom
+
+    if CHROMIUM is None:
+        pytest.skip("chromium is not installed (apt-get install chromium; .ci/run installs it)")
+    out, _ = quick_study
+    study = json.loads((out / "study.json").read_text())
+    page = parse(dump_dom(out / "report.html"))
+    text = page.visible
+    assert raw_keys_in(text) == []
+    assert len(page.images) >= 15 and caption_problems(page) == []
+    assert "Quick run (--quick)" in text
+    red = " | ".join(" ".join(r.split()) for r in page.red)
+    for r in study["comparison"]["rows"]:
+        if r["failed"]:
+            assert f"gait FAILED: {r['label']}" in red

@@ -478,7 +478,9 @@ def open_loop_own(amputee: dict[str, float], stop: float, out: Path) -> dict:
         if s.get("fell")
         else f"ran {s.get('strides')} strides"
     )
-    note = "healthy joints: the synthesised stride's feed-forward only (K = C = 0, no trunk law, no phase lock)"
+    note = (
+        "healthy joints: the synthesised stride's feed-forward only (K = C = 0, no trunk law, no phase lock)"
+    )
     return {"summary": s, "verdict": verdict, "note": note}
 
 

@@ -10,7 +10,16 @@ from typing import Any
 QUICK_BANNER = (
     "Quick run (--quick): small populations, two generations and 2-3 s horizons. These numbers check that "
     "the pipeline works; they are not the study's results."
-)
+)  # the study's own wording of report.html.QUICK_BANNER
+
+
+#: the GA stages as the report names them
+STAGES = {"normal_gains": "normal runner's PD gains", "sach": "SACH foot", "esr": "ESR foot",
+          "powered": "powered ankle"}  # fmt: skip
+
+
+def _stage(key: str) -> str:
+    return STAGES.get(key, key.replace("_", " "))
 
 
 def _n(v: Any, spec: str = ".3g") -> Any:
@@ -81,7 +90,7 @@ def _parameters(study: Mapping) -> list[dict[str, Any]]:
             h = hits.get(name)
             rows.append(
                 {
-                    "GA stage": stage,
+                    "GA stage": _stage(stage),
                     "parameter": name,
                     "optimum": _n(value, ".5g"),
                     "start": _n((st.get("start") or {}).get(name), ".5g"),
@@ -110,44 +119,50 @@ def _per_joint(d: Mapping, cols: Mapping[str, str]) -> list[dict[str, Any]]:
 
 def write(out: Path, study: Mapping) -> Path:
     """out/report.html from study.json's content."""
-    from pyorchestrate.report.html import Section, Table, write_report
+    from pyorchestrate.report.figures import SENSITIVITY_CAPTION, convergence_figure
+    from pyorchestrate.report.html import Figure, Section, Table, figures_section, write_report
 
     st = study["stages"]
-
-    def figs(run_dir: str) -> list:
-        d = out / run_dir / "figures"
-        return [(p, p.stem.replace("_", " ")) for p in sorted(d.glob("*.png"))] if d.exists() else []
-
     comp = study["comparison"]
     pm = st["paper_mode"]
+    failed = [r["label"] for r in comp["rows"] if r["failed"]]
+    sens_failed = [r["label"] for r in st["sensitivity"]["runs"] if r["failed"]]
+    ga_stages = [k for k, v in st.items() if "variables" in v]
+    convergence = []
+    for k in ga_stages:
+        try:
+            convergence.append(
+                convergence_figure(out / k, out / k / "convergence.png", label=f"GA stage: {_stage(k)}")
+            )
+        except Exception as exc:  # noqa: BLE001 - a missing log is reported, not fatal
+            convergence.append(None)
+            st[k]["convergence_note"] = f"no convergence plot: {exc}"
     sections = [
         Section(
             "Targets",
             "What this study set out to show, against its final runs.",
             tables=[Table("targets", _targets(study["targets"]))],
+            alerts=[f"NOT met: {v['label']}" for v in study["targets"].values() if not v["met"]],
         ),
-        Section(
+        figures_section(
+            out / "runs" / "normal",
             "Normal running (Figs. 5-7)",
+            "Normal runner",
             "The normal runner with the optimised PD gains.",
-            figures=figs("runs/normal"),
         ),  # fmt: skip
-        Section(
+        figures_section(
+            out / "runs" / "sach",
             "Amputee running with the SACH foot (Figs. 5-8)",
-            "The optimised SACH foot.",
-            figures=figs("runs/sach"),
+            "Amputee, SACH foot",
+            "The SACH foot after its GA.",
         ),  # fmt: skip
         Section(
             "SACH stiffness sensitivity (Fig. 9)",
             "The optimised SACH coefficients scaled together. The prosthetic ankle angle is the paper's Fig. 9; "
             "the table shows what the rest of the body does.",
-            figures=[
-                (
-                    out / st["sensitivity"]["figure"],
-                    "Prosthetic ankle angle per stiffness factor against "
-                    "the normal reference ± 1 SD (stride means).",
-                )
-            ],  # fmt: skip
+            figures=[Figure(out / st["sensitivity"]["figure"], SENSITIVITY_CAPTION, "fig9")],
             tables=[Table("sensitivity runs", comparison_rows(st["sensitivity"]["runs"]))],
+            alerts=[f"gait FAILED: {lbl}" for lbl in sens_failed],
         ),
         Section(
             "Prosthetic feet compared",
@@ -155,14 +170,16 @@ def write(out: Path, study: Mapping) -> Path:
             "synthesised with the prosthesis in the dynamics and the optimised gains), the paper's mode "
             "and the open loop.",
             figures=[
-                (
+                Figure(
                     out / comp["figure"],
-                    "(a) prosthetic ankle against the normal reference, (b) intact-side "
-                    "vertical GRF against the measured band, (c) prosthetic ankle work per stride, "
-                    "(d) joint-torque peaks per body mass. Dashed: gait failed.",
+                    "The feet compared: (a) prosthetic ankle against the normal "
+                    "reference, (b) intact-side vertical GRF against the measured band, (c) prosthetic "
+                    "ankle work per stride, (d) joint-torque peaks per body mass. Dashed: gait failed.",
+                    "feet",
                 )
             ],  # fmt: skip
             tables=[Table("comparison", comparison_rows(comp["rows"]))],
+            alerts=[f"gait FAILED: {lbl}" for lbl in failed],
         ),
         Section(
             "The paper's mode: normal torques on the healthy joints",
@@ -198,9 +215,16 @@ def write(out: Path, study: Mapping) -> Path:
             f"torques (dynamically consistent for its body) and no feedback: {st['open_loop_own']['verdict']}.",
         ),
         Section(
-            "Optimised parameters",
+            "Optimised parameters and GA convergence",
             "Each GA stage's optimum, its start and its bounds; an optimum on a bound is flagged.",
             tables=[Table("optimised parameters", _parameters(study))],
+            figures=[f for f in convergence if f is not None],
+            alerts=[
+                f"{h['name']} = {h['value']:.5g} ON ITS {h['side'].upper()} BOUND ({_stage(k)})"
+                for k in ga_stages
+                for h in st[k].get("at_bound") or []
+            ],  # fmt: skip
+            notes=[st[k]["convergence_note"] for k in ga_stages if "convergence_note" in st[k]],
         ),
         Section(
             "Validity gates",
@@ -209,12 +233,13 @@ def write(out: Path, study: Mapping) -> Path:
             tables=[
                 Table(
                     "validity gates",
-                    [_gate(k.replace("_gate", ""), v) for k, v in st.items() if k.endswith("_gate")],
+                    [_gate(_stage(k.removesuffix("_gate")), v) for k, v in st.items() if k.endswith("_gate")],
                 )
             ],  # fmt: skip
         ),
     ]
     title = "Running with a below-knee prosthesis: study" + (" (quick run)" if study.get("quick") else "")
-    if study.get("quick"):
-        sections.insert(0, Section("Quick run", QUICK_BANNER))
-    return write_report(out / "report.html", title, sections, study.get("provenance"))
+    return write_report(
+        out / "report.html", title, sections, study.get("provenance"),
+        banner=QUICK_BANNER if study.get("quick") else None,
+    )  # fmt: skip
