@@ -1,6 +1,9 @@
 """Command-line entry point. Each subcommand lives next to the code it drives and registers itself here.
 
 A command module exposes `register(subparsers)`, which adds its parser and sets `func(args) -> int`.
+The options every command shares are defined here once: --quiet / --verbose (added to each command by
+make_parser, routed through pyorchestrate.progress), and the helpers `add_out` (--out is a folder) and
+`add_force` (the one meaning of --force, pyorchestrate.outdir.FORCE_HELP).
 """
 
 from __future__ import annotations
@@ -9,9 +12,11 @@ import argparse
 import importlib
 import sys
 import traceback
+from pathlib import Path
 
 from pyorchestrate import (
     outdir,
+    progress,
     resources,  # noqa: F401  shipped system names and the FMU folder, for the core
 )
 from pyorchestrate.errors import UserError
@@ -39,6 +44,38 @@ def _version() -> str:
         return __version__
 
 
+def add_out(
+    p: argparse.ArgumentParser,
+    writes: str,
+    *,
+    required: bool = True,
+    default: Path | None = None,
+    help: str = "",
+) -> None:
+    """--out DIR: the folder the command writes `writes` into (a file-like name is refused in main())."""
+    p.add_argument(
+        "--out", type=Path, required=required, default=default, metavar="DIR",
+        help=help or f"output folder: {writes} are written in it",
+    )  # fmt: skip
+    p.set_defaults(out_writes=writes)
+
+
+def add_force(p: argparse.ArgumentParser) -> None:
+    """--force with its one meaning (outdir.FORCE_HELP)."""
+    p.add_argument("--force", action="store_true", help=outdir.FORCE_HELP)
+
+
+def add_verbosity(p: argparse.ArgumentParser) -> None:
+    """-q/--quiet and -v/--verbose, on every command."""
+    g = p.add_mutually_exclusive_group()
+    g.add_argument(
+        "-q", "--quiet", action="store_true", help="print only errors and the final result line(s)"
+    )
+    g.add_argument(
+        "-v", "--verbose", action="store_true", help="also print per-stage / per-evaluation details"
+    )
+
+
 def make_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="pyorchestrate",
@@ -51,6 +88,8 @@ def make_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMAND_MODULES:
         importlib.import_module(name).register(sub)
+    for command in sub.choices.values():
+        add_verbosity(command)
     return parser
 
 
@@ -60,9 +99,14 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 1
+    progress.set_level(
+        progress.QUIET if args.quiet else progress.VERBOSE if args.verbose else progress.NORMAL
+    )
     outdir.install_signal_handlers()
     outdir.sweep()  # temporary folders of processes that were killed
     try:
+        if getattr(args, "out", None) is not None and getattr(args, "out_writes", None):
+            outdir.check_out_folder(args.out, args.out_writes, args.command)
         return int(args.func(args) or 0)
     except UserError as exc:
         if args.debug:

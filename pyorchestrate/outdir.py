@@ -3,6 +3,9 @@
 - `claim(out, ...)`: take `out` for this process alone. A lock file `.NAME.lock` beside it is created with
   O_EXCL and holds the owner's pid; a second writer gets a one-line UserError. A lock whose process is
   gone is taken over. Existing contents are refused unless the caller allows them (`--force`, `--resume`).
+- `--force` means one thing everywhere (FORCE_HELP): `Claim.make_way()` / `move_aside(out)` rename a non-empty
+  `out` to `<out>.previous-<timestamp>` just before the first write; nothing is deleted.
+- `check_out_folder(out, writes)`: --out names a folder; a file-like name (report.html) is refused.
 - `check_writable(path)`: a one-line UserError before any work when the folder cannot be written.
 - `owned_tempdir(tag)`: a temporary folder named `pyorch_PID_TAG_*`, removed when this process exits
   (normally, by an exception, or by SIGTERM/SIGINT once `install_signal_handlers()` ran).
@@ -14,6 +17,7 @@ from __future__ import annotations
 
 import atexit
 import contextlib
+import datetime
 import errno
 import os
 import re
@@ -24,7 +28,19 @@ import tempfile
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 
+from pyorchestrate import progress
 from pyorchestrate.errors import UserError
+
+#: the one meaning of --force, shown in every command's --help (docs/orchestrator.md)
+FORCE_HELP = (
+    "write into a non-empty --out; what was there is first moved aside to OUT.previous-<timestamp> "
+    "(nothing is deleted)"
+)
+#: suffixes that make an --out look like a file name rather than a folder
+FILE_SUFFIXES = frozenset(
+    ".html .htm .png .svg .gif .pdf .jpg .jpeg .json .csv .txt .toml .ssp .ssd .ssv .fmu .mot .xml .zip "
+    ".pkl .npz .mp4".split()
+)
 
 TEMP_PREFIX = "pyorch_"
 _OWNED_RE = re.compile(r"^pyorch_(\d+)_")
@@ -180,12 +196,69 @@ def _release(lock: Path) -> None:
             lock.unlink()
 
 
+def check_out_folder(out: str | os.PathLike, writes: str, command: str = "", what: str = "--out") -> None:
+    """--out names a folder: a name with a file suffix (report.html, fig.png) that is not an existing
+    folder is a one-line UserError saying what the command writes in the folder."""
+    p = Path(out)
+    if p.suffix.lower() in FILE_SUFFIXES and not p.is_dir():
+        who = f"{command} writes" if command else "it will hold"
+        raise UserError(f"{what} {out}: expected a folder, not a file name ({who} {writes} in it)")
+
+
+def is_nonempty(out: Path) -> bool:
+    """True for an existing folder with at least one entry."""
+    try:
+        return out.is_dir() and any(out.iterdir())
+    except OSError:
+        return False
+
+
+def refuse_nonempty(out: Path, force: bool, allow: Iterable[str] = (), what: str = "--out") -> None:
+    """The one rule for an existing --out: a non-empty folder needs --force (or holds a name in `allow`)."""
+    if out.exists() and not out.is_dir():
+        raise UserError(f"{what} {out}: exists and is not a directory")
+    if force or not is_nonempty(out):
+        return
+    allowed = set(allow)
+    if allowed and allowed & {p.name for p in out.iterdir()}:
+        return
+    raise UserError(
+        f"{what} {out}: already exists and is not empty; choose another directory or pass --force "
+        f"(moves it aside to {out.name}.previous-<timestamp>)"
+    )
+
+
+def move_aside(out: str | os.PathLike) -> Path | None:
+    """--force: rename a non-empty `out` to `<out>.previous-<YYYYmmdd-HHMMSS>[-N]` (nothing is deleted);
+    returns the new name, or None when there was nothing to move."""
+    out = Path(out)
+    if not is_nonempty(out):
+        return None
+    stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
+    aside = out.with_name(f"{out.name}.previous-{stamp}")
+    n = 1
+    while aside.exists():
+        n += 1
+        aside = out.with_name(f"{out.name}.previous-{stamp}-{n}")
+    try:
+        os.rename(out, aside)
+    except OSError as exc:
+        raise UserError(f"--force: cannot move {out} aside to {aside} ({exc.strerror or exc})") from None
+    progress.note(f"moved the previous {out} to {aside}")
+    return aside
+
+
 class Claim:
     """Exclusive hold on an output path until release() (or process exit)."""
 
-    def __init__(self, out: Path, lock: Path) -> None:
+    def __init__(self, out: Path, lock: Path, force: bool = False) -> None:
         self.out = out
         self.lock = lock
+        self.force = force
+
+    def make_way(self) -> Path | None:
+        """Call just before the first write: with --force a non-empty `out` is moved aside (move_aside)."""
+        return move_aside(self.out) if self.force else None
 
     def release(self) -> None:
         _release(self.lock)
@@ -205,10 +278,10 @@ def claim(
     what: str = "--out",
 ) -> Claim:
     """Lock `out` for this process. An existing non-empty `out` is refused unless `force`, or unless it
-    holds one of the names in `allow` (e.g. a checkpoint to resume). Raises a one-line UserError."""
+    holds one of the names in `allow` (e.g. a checkpoint to resume). Raises a one-line UserError.
+    With `force` nothing is moved yet: the command calls `make_way()` once its input is checked."""
     out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise UserError(f"{what} {out}: exists and is not a directory")
+    refuse_nonempty(out, True, what=what)  # only "exists and is not a directory" here
     check_writable(out, what)
     parent = out.resolve().parent
     parent.mkdir(parents=True, exist_ok=True)
@@ -239,14 +312,9 @@ def claim(
         raise UserError(f"{what} {out}: cannot take its lock file {lock}")
     _locks.add(lock)
     sweep([parent])
-    held = Claim(out, lock)
+    held = Claim(out, lock, force)
     try:
-        contents = [p.name for p in out.iterdir()] if out.is_dir() else []
-        allowed = set(allow)
-        if contents and not force and not (allowed and allowed & set(contents)):
-            raise UserError(
-                f"{what} {out}: already exists and is not empty; choose another directory or pass --force"
-            )
+        refuse_nonempty(out, force, allow, what)
     except BaseException:
         held.release()
         raise

@@ -96,7 +96,7 @@ def test_no_import_cycle_between_modules():
 
 
 #: the base every layer may use: the error type, owned temporary folders / output directories, plain data
-BASE = {"pyorchestrate.errors", "pyorchestrate.outdir", "pyorchestrate.plain"}
+BASE = {"pyorchestrate.errors", "pyorchestrate.outdir", "pyorchestrate.plain", "pyorchestrate.progress"}
 
 
 def test_cosim_core_knows_nothing_of_running():

@@ -6,8 +6,10 @@ import argparse
 import time
 from pathlib import Path
 
-from pyorchestrate import resources
+from pyorchestrate import progress, resources
 from pyorchestrate.build.manifest import build_all
+from pyorchestrate.cli import add_out
+from pyorchestrate.errors import UserError
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -22,25 +24,29 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=None,
         help="folder with the .mo sources (default: the shipped modelica/)",
     )
-    p.add_argument(
-        "--out",
-        type=Path,
-        default=None,
-        help=f"where the .fmu files go (default: ${resources.FMU_DIR_ENV}, else the checkout's fmus/, else the "
+    add_out(
+        p,
+        "the .fmu files",
+        required=False,
+        help=f"folder for the .fmu files (default: ${resources.FMU_DIR_ENV}, else the checkout's fmus/, else the "
         "installed package's fmus/ if writable, else ~/.cache/pyorchestrate/fmus); other commands find the "
         f"FMUs there when ${resources.FMU_DIR_ENV} names the same folder",
     )
-    p.add_argument("--force", action="store_true", help="rebuild even if up to date")
-    p.add_argument("-q", "--quiet", action="store_true")
+    p.add_argument("--rebuild", action="store_true", help="rebuild even if up to date")
+    p.add_argument("--force", action="store_true", help=argparse.SUPPRESS)  # renamed --rebuild
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.force:
+        raise UserError("build --force: renamed; use --rebuild to rebuild FMUs that are up to date")
     t0 = time.perf_counter()
     manifest = args.manifest or resources.manifest()
     modelica = args.modelica or resources.shipped("modelica")
     out = args.out or resources.fmu_dir()
-    status = build_all(manifest, modelica, out, args.names or None, args.force, not args.quiet)
+    status = build_all(manifest, modelica, out, args.names or None, args.rebuild, not progress.quiet())
     built = sum(v == "built" for v in status.values())
-    print(f"{built} built, {len(status) - built} up to date, {time.perf_counter() - t0:.1f} s -> {out}")
+    progress.result(
+        f"{built} built, {len(status) - built} up to date, {time.perf_counter() - t0:.1f} s -> {out}"
+    )
     return 0

@@ -10,9 +10,13 @@ import tempfile
 import warnings
 from pathlib import Path
 
+from pyorchestrate import outdir, progress
+from pyorchestrate.cli import add_force, add_out
 from pyorchestrate.data.fourier import FMU_ORDER
 from pyorchestrate.errors import UserError
-from pyorchestrate.outdir import check_writable
+
+#: the file `subject` writes into --out
+SUBJECT_FILE = "subject.json"
 
 
 def write_json_atomic(path: Path, obj: object) -> None:
@@ -40,24 +44,23 @@ def cmd_reference(args: argparse.Namespace) -> int:
 
     subject = load_subject_file(args.subject) if args.subject else None
     out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise UserError(f"--out {out}: exists and is not a directory")
-    check_writable(out)
-    if (out / "reference.json").exists() and not getattr(args, "force", False):
-        raise UserError(f"--out {out}: already holds a reference.json; choose another folder or pass --force")
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        ref = reference_for_speed(args.speed, data=args.data, order=args.order, subject=subject)
-    for w in caught:
-        print(f"warning: {w.message}", file=sys.stderr)
-    doc = ref.to_json_dict()
-    doc["warnings"] = sorted(set(doc["warnings"]) | {str(w.message) for w in caught})
-    plots = plot_fits(ref, out)
-    doc["plots"] = [p.name for p in plots]
-    write_json_atomic(out / "reference.json", doc)
-    print(f"wrote {out / 'reference.json'} and {len(plots)} plots ({ref.speed:g} m/s, order {ref.order})")
+    with outdir.claimed(out, force=args.force) as held:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            ref = reference_for_speed(args.speed, data=args.data, order=args.order, subject=subject)
+        for w in caught:
+            print(f"warning: {w.message}", file=sys.stderr)
+        doc = ref.to_json_dict()
+        doc["warnings"] = sorted(set(doc["warnings"]) | {str(w.message) for w in caught})
+        held.make_way()
+        plots = plot_fits(ref, out)
+        doc["plots"] = [p.name for p in plots]
+        write_json_atomic(out / "reference.json", doc)
     for name, fit in ref.fits.items():
-        print(f"  {name:12s} fit RMS {fit.rms:.3f} {'deg' if name not in ('vgrf', 'apgrf') else 'BW'}")
+        progress.say(f"  {name:12s} fit RMS {fit.rms:.3f} {'deg' if name not in ('vgrf', 'apgrf') else 'BW'}")
+    progress.result(
+        f"wrote {out / 'reference.json'} and {len(plots)} plots ({ref.speed:g} m/s, order {ref.order})"
+    )
     return 0
 
 
@@ -66,12 +69,13 @@ def cmd_subject(args: argparse.Namespace) -> int:
     from pyorchestrate.data.anthropometry import subject_parameters
 
     subj = subject_parameters(args.mass, args.height, args.sex, args.amputation)
-    out = Path(args.out)
-    if out.is_dir():
-        raise UserError(f"--out {out}: is a directory; expected a .json file path")
-    check_writable(out.parent if str(out.parent) else Path("."))
-    write_json_atomic(out, subj.to_json_dict())
-    print(f"wrote {out}: {len(subj.parameters)} Body parameters, total mass {subj.total_mass:.2f} kg")
+    with outdir.claimed(args.out, force=args.force) as held:
+        held.make_way()
+        out = Path(args.out) / SUBJECT_FILE
+        write_json_atomic(out, subj.to_json_dict())
+    progress.result(
+        f"wrote {out}: {len(subj.parameters)} Body parameters, total mass {subj.total_mass:.2f} kg"
+    )
     return 0
 
 
@@ -91,19 +95,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--subject", metavar="FILE.json", help="subject file for leg lengths (default: 70.9 kg, 1.77 m male)"
     )
-    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
-    p.add_argument("--force", action="store_true", help="replace the reference.json already in DIR")
+    add_out(p, "reference.json and the PNG fit plots")
+    add_force(p)
     p.set_defaults(func=cmd_reference)
 
     s = subparsers.add_parser(
         "subject",
         help="Body FMU parameter set from mass, height and sex (de Leva 1996), optionally with a prosthesis",
-        description="Scale de Leva (1996) segment parameters to a subject; writes a JSON object whose "
-        "`parameters` use the Body FMU's parameter names (SI).",
+        description="Scale de Leva (1996) segment parameters to a subject; writes DIR/subject.json, a JSON "
+        "object whose `parameters` use the Body FMU's parameter names (SI).",
     )
     s.add_argument("--mass", type=float, required=True, help="body mass in kg (intact-equivalent)")
     s.add_argument("--height", type=float, required=True, help="stature in m")
     s.add_argument("--sex", choices=("male", "female"), required=True)
     s.add_argument("--amputation", choices=("right", "left"), help="side of a below-knee prosthesis")
-    s.add_argument("--out", required=True, metavar="FILE.json")
+    add_out(s, SUBJECT_FILE)
+    add_force(s)
     s.set_defaults(func=cmd_subject)

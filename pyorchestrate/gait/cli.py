@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
+from pyorchestrate import progress
+from pyorchestrate.cli import add_force, add_out
 from pyorchestrate.errors import UserError
 
 
@@ -36,8 +37,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--name", default=None, help="system name (default: normal / amputee_right)")
     p.add_argument("--nodes", type=int, default=100, help="collocation nodes per stride (default 100)")
     p.add_argument("--check-time", type=float, default=16.0, help="closed-loop check run [s] (default 16)")
-    p.add_argument("--out", type=Path, required=True, help="output folder (new or empty; --force replaces)")
-    p.add_argument("--force", action="store_true", help="replace a non-empty --out")
+    add_out(p, "NAME.ssd with its .ssv files, stride.npz, check/, gait.json and gait.html")
+    add_force(p)
     p.add_argument("--no-figures", action="store_true", help="skip the figures and gait.html")
     p.add_argument("--allow-failed-gates", action="store_true", help="exit 0 even when a gate fails")
     p.set_defaults(func=cmd_gait)
@@ -56,10 +57,11 @@ def cmd_gait(args: argparse.Namespace) -> int:
     )  # fmt: skip
     res = synthesize(spec, args.out, force=args.force, figures=not args.no_figures)
     t = res.report["timing_s"]
-    print(f"{res.system}: {'every gate passed' if res.passed else 'gates FAILED'} "
-          f"(solve {t['solve']:.1f} s, closed-loop checks {t['check_runs']:.1f} s, total {t['total']:.1f} s)")  # fmt: skip
-    print_gates(res.gates)
-    print(f"run it: pyorchestrate run {res.system} --out <dir>")
+    if not progress.quiet():
+        print_gates(res.gates)
+        progress.say(f"run it: pyorchestrate run {res.system} --out <dir>")
+    progress.result(f"{res.system}: {'every gate passed' if res.passed else 'gates FAILED'} "
+                    f"(solve {t['solve']:.1f} s, closed-loop checks {t['check_runs']:.1f} s, total {t['total']:.1f} s)")  # fmt: skip
     if not res.passed and not args.allow_failed_gates:
         print(
             "error: a gate failed (see above and gait.json); --allow-failed-gates to accept it",

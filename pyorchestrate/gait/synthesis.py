@@ -18,7 +18,6 @@ import json
 import math
 import os
 import shutil
-import sys
 import tempfile
 import time
 from collections.abc import Callable, Mapping
@@ -28,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from pyorchestrate import resources
+from pyorchestrate import outdir, progress, resources
 from pyorchestrate.errors import UserError
 from pyorchestrate.gait.system import DEFAULT_PROSTHESIS
 from pyorchestrate.running.gates import Gate, all_gates
@@ -93,7 +92,8 @@ class GaitResult:
 
 
 def _log(msg: str) -> None:
-    print(f"[{time.strftime('%H:%M:%S')}] {msg}", file=sys.stderr, flush=True)
+    """A stage line (--quiet hides it)."""
+    progress.say(progress.stamped(msg))
 
 
 def subject(spec: GaitSpec):
@@ -428,11 +428,8 @@ def align_strikes(
 
 def _claim(out: Path, force: bool) -> Path:
     """A fresh staging folder beside `out` (moved into place at the end); `out` must be new, empty, or
-    replaced with force."""
-    if out.exists() and not out.is_dir():
-        raise UserError(f"--out {out}: exists and is not a directory")
-    if out.exists() and any(out.iterdir()) and not force:
-        raise UserError(f"--out {out}: exists and is not empty; choose another directory or pass --force")
+    given with force (then the old `out` is moved aside at the end: outdir.move_aside)."""
+    outdir.refuse_nonempty(out, force)
     parent = out.resolve().parent
     try:
         parent.mkdir(parents=True, exist_ok=True)
@@ -562,8 +559,7 @@ def synthesize(
             gait_page(stage, sol, cycle, data, report)
         report["timing_s"]["total"] = time.perf_counter() - t_all
         (stage / "gait.json").write_text(json.dumps(finite(report), indent=2) + "\n", encoding="utf-8")
-        if out.exists():
-            shutil.rmtree(out)
+        outdir.move_aside(out)  # only a non-empty out (with force: _claim refused it otherwise)
         os.replace(stage, out)
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from pyorchestrate import progress
+from pyorchestrate.cli import add_force, add_out
 from pyorchestrate.errors import UserError
 
 
@@ -45,9 +47,9 @@ def expand_params(text: str) -> list[str]:
     return out
 
 
-def _add_run_options(p: argparse.ArgumentParser) -> None:
+def _add_run_options(p: argparse.ArgumentParser, writes: str) -> None:
     p.add_argument("scenario", type=Path, help="scenario TOML file (see docs/optimize.md)")
-    p.add_argument("--out", type=Path, required=True, help="output folder")
+    add_out(p, writes)
     p.add_argument(
         "--workers",
         type=_int_at_least(0),
@@ -65,10 +67,7 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
         default=None,
         help="run the scenario on this system instead of its own: an .ssd, an .ssp archive or a shipped name",
     )
-    p.add_argument("--quiet", action="store_true", help="no progress bar and no per-generation lines")
-    p.add_argument(
-        "--force", action="store_true", help="start afresh in a non-empty --out (its old results are deleted)"
-    )
+    add_force(p)
 
 
 def _scenario(args: argparse.Namespace):
@@ -91,7 +90,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "evaluation cache into --out. A killed run continues with --resume and ends where an unbroken "
         "run would.",
     )
-    _add_run_options(p)
+    _add_run_options(p, "result.json, log.csv, evaluations.jsonl, checkpoint.pkl and cache.sqlite")
     p.add_argument("--seed", type=_int_at_least(0), default=None, help="random seed; default: the scenario's")
     p.add_argument("--resume", action="store_true", help="continue the run whose checkpoint is in --out")
     p.set_defaults(func=_optimize)
@@ -101,9 +100,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="scale-factor sweep of parameters (e.g. SACH stiffness x 0.8, 1.0, 1.2), summaries collected",
         description="Run the scenario with PARAMS scaled by each factor (all together, or --each alone) "
         "around a base (--base result.json of an optimisation, else [parameters] / variable starts). "
-        "Writes sweep.csv and sweep.json into --out.",
+        "Writes sweep.csv and sweep.json into --out and, for a system, one run folder per point "
+        "(OUT/<label>: result.csv, summary.json; `pyorchestrate report OUT/<label>` draws its figures) with "
+        "its gait verdict, and Fig. 9 (OUT/fig9_sensitivity.png) when the system has a prosthetic ankle.",
     )
-    _add_run_options(s)
+    _add_run_options(s, "sweep.csv, sweep.json, one run folder per point and fig9_sensitivity.png")
     s.add_argument(
         "--params",
         type=str,
@@ -119,9 +120,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _optimize(args: argparse.Namespace) -> int:
-    from pyorchestrate.optimize.run import optimize
+    from pyorchestrate.optimize.run import best_line, optimize
 
-    optimize(
+    result = optimize(
         _scenario(args),
         args.out,
         workers=args.workers,
@@ -129,9 +130,11 @@ def _optimize(args: argparse.Namespace) -> int:
         resume=args.resume,
         force=args.force,
         dask=args.dask,
-        progress=not args.quiet,
-        echo=None if args.quiet else print,
+        progress=not progress.quiet(),
+        echo=None if progress.quiet() else progress.result,
     )
+    if progress.quiet():
+        progress.result(best_line(result))
     return 0
 
 
@@ -148,10 +151,14 @@ def _sweep(args: argparse.Namespace) -> int:
         base=args.base,
         workers=args.workers,
         dask=args.dask,
-        echo=None if args.quiet else print,
+        echo=progress.say,
         force=args.force,
     )
-    failed = sum(r["status"] != "ok" for r in records)
-    if failed and not args.quiet:
-        print(f"{failed} of {len(records)} runs failed (objective set to the penalty)")
+    failed = [r for r in records if r["run"] == "failed"]
+    if failed:
+        progress.result(
+            f"{len(failed)} of {len(records)} runs failed: {', '.join(r['label'] for r in failed)} -> {args.out}/"
+        )
+    else:
+        progress.result(f"{len(records)} runs completed -> {args.out}/")
     return 0

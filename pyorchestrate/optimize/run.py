@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from pyorchestrate import outdir
+from pyorchestrate import outdir, progress
 from pyorchestrate.errors import UserError
 from pyorchestrate.optimize import checkpoint
 from pyorchestrate.optimize.algorithms import (
@@ -45,6 +45,7 @@ from pyorchestrate.optimize.objectives import make_task
 from pyorchestrate.optimize.problem import OptimizationProblem
 from pyorchestrate.optimize.runners import EvalResult, Runner, jsonable, make_runner
 from pyorchestrate.optimize.scenario import Scenario, SweepSettings, Variable, load_scenario
+from pyorchestrate.optimize.simulation import SimulationTask
 from pyorchestrate.provenance import versions
 
 LOG_FIELDS = [
@@ -142,6 +143,10 @@ class _Logger:
                 "info": r.info,
             }
             self._evals.write(json.dumps(rec, allow_nan=True) + "\n")
+            progress.detail(
+                f"  {self.stage} {self.iteration}: x [{', '.join(f'{t:.6g}' for t in x)}]  f {v:.6g}  "
+                f"{r.status}{' (cached)' if r.cached else ''}  {r.seconds:.2f} s"
+            )
         self._evals.flush()
 
     def offset(self) -> int:
@@ -228,7 +233,8 @@ def optimize(
     replaces the runner the scenario would get (tests, custom clusters); on_generation(row) is called
     after each generation's checkpoint is on disk (raising there simulates an interruption).
     out_dir is claimed for this process alone; a non-empty out_dir without a checkpoint is refused unless
-    force (which starts afresh, also over an old checkpoint).
+    force (which starts afresh, also over an old checkpoint: the old out_dir is moved aside to
+    out_dir.previous-<timestamp>, nothing is deleted).
     """
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
@@ -239,14 +245,14 @@ def optimize(
     out = Path(out_dir)
     held = outdir.claim(out, force=force, allow=() if force else (CHECKPOINT,))
     try:
+        if force and not resume:
+            held.make_way()  # a new run: nothing of the old one is mixed in, and nothing is lost
         return _optimize(scenario, out, resume, force, dask, runner, progress, echo, on_generation, settings)
     finally:
         held.release()
 
 
 CHECKPOINT = "checkpoint.pkl"
-OUTPUTS = (CHECKPOINT, "cache.sqlite", "cache.sqlite-wal", "cache.sqlite-shm", "log.csv")
-OUTPUTS += ("evaluations.jsonl", "result.json", "scenario.toml")
 
 
 def _optimize(
@@ -263,10 +269,7 @@ def _optimize(
 ) -> OptimizeResult:
     out.mkdir(parents=True, exist_ok=True)
     ckpt_path = out / CHECKPOINT
-    if force and not resume:
-        for name in OUTPUTS:  # --force: a new run, nothing of the old one is mixed in
-            (out / name).unlink(missing_ok=True)
-    elif resume and not ckpt_path.exists():
+    if resume and not ckpt_path.exists():
         print(f"note: {out}: no checkpoint to resume; starting a new run", file=sys.stderr)
 
     task = make_task(scenario)
@@ -353,11 +356,17 @@ def _optimize(
     )
     _write_result(out, scenario, result, state, runner)
     if echo is not None:
-        echo(
-            f"best {result.f:.6g} ({result.status}) after {result.counts['evaluations']} evaluations "
-            f"({result.counts['cached']} cached, {result.counts['failed']} failed) -> {out / 'result.json'}"
-        )
+        echo(best_line(result))
     return result
+
+
+def best_line(result: OptimizeResult) -> str:
+    """The final line of an optimisation: best value, status, counts and where result.json is."""
+    c = result.counts
+    return (
+        f"best {result.f:.6g} ({result.status}) after {c['evaluations']} evaluations "
+        f"({c['cached']} cached, {c['failed']} failed) -> {Path(result.out_dir or '.') / 'result.json'}"
+    )
 
 
 def _make_problem(
@@ -599,11 +608,13 @@ def evaluate_parameter_sets(
     dask: str | None = None,
     cache_path: str | Path | None = None,
     runner: Runner | None = None,
+    run_dirs: list[Path] | None = None,
 ) -> list[EvalResult]:
     """Evaluate each `{unit.parameter: value}` set (on top of the scenario's fixed [parameters]).
 
     All sets must name the same parameters. Failed runs come back as EvalResults with their status;
-    the `f` of a failed run is the scenario's penalty.
+    the `f` of a failed run is the scenario's penalty. With `run_dirs` (one folder per set) a system's
+    run is also written there (report.rundir.write_run_dir); then nothing comes from the cache.
     """
     if not sets:
         return []
@@ -627,6 +638,12 @@ def evaluate_parameter_sets(
     derived = scenario.replace(variables=variables, parameters=fixed)
     settings = derived.algorithm if workers is None else derived.with_algorithm(workers=workers).algorithm
     task = make_task(derived)
+    if run_dirs is not None and isinstance(task, SimulationTask):
+        folders: dict[tuple[float, ...], list[str]] = {}
+        for row, d in zip(X, run_dirs, strict=True):
+            folders.setdefault(tuple(float(v) for v in row), []).append(str(Path(d).resolve()))
+        task.write_run_dirs(names, folders)
+        cache_path = None  # a cached result has no run folder
     cache = EvaluationCache(cache_path) if cache_path is not None else None
     own = runner is None
     runner = runner or make_runner(
@@ -680,8 +697,11 @@ def sweep(
 ) -> list[dict[str, Any]]:
     """Scale `parameters` by each factor (all together, or each alone) around a base; collect summaries.
 
-    Writes sweep.csv (one row per run: label, factor, values, objective, status, scalar summary values)
-    and sweep.json (the same with full summaries). Returns the records.
+    Writes sweep.csv (one row per run: label, factor, values, objective, status, run verdict, scalar
+    summary values) and sweep.json (the same with full summaries). For a system, each point's run folder
+    OUT/<label> (result.csv, summary.json) and, with a prosthetic ankle, Fig. 9 (OUT/fig9_sensitivity.png).
+    A run's verdict (`run`) is "failed" when its evaluation failed, it fell or its gait verdict is not
+    "passed". With force a non-empty OUT is first moved aside (outdir.move_aside). Returns the records.
     """
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
@@ -713,7 +733,8 @@ def sweep(
             for f in factors:
                 points.append((f"{p} x{f:g}", p, f, {q: values[q] * (f if q == p else 1.0) for q in params}))
     out = Path(out_dir)
-    with outdir.claimed(out, force=force):
+    with outdir.claimed(out, force=force) as held:
+        held.make_way()
         out.mkdir(parents=True, exist_ok=True)
         return _sweep(scenario, out, params, factors, mode, points, values, workers, dask, echo)
 
@@ -739,11 +760,22 @@ def _sweep(
             if v.name in params
         ),
     )
+    dirs = [out / run_folder_name(p[0]) for p in points]
+    progress.detail(
+        f"sweep: {len(points)} runs of {', '.join(params)} x {', '.join(f'{f:g}' for f in factors)}"
+    )
     results = evaluate_parameter_sets(
-        scen, [p[3] for p in points], workers=workers, dask=dask, cache_path=out / "cache.sqlite"
+        scen,
+        [p[3] for p in points],
+        workers=workers,
+        dask=dask,
+        cache_path=out / "cache.sqlite",
+        run_dirs=dirs if scenario.system is not None else None,
     )
     records = []
-    for (label, param, factor, vals), r in zip(points, results, strict=True):
+    for (label, param, factor, vals), r, d in zip(points, results, dirs, strict=True):
+        verdict, why = run_verdict(r.status, r.info)
+        summary = {k: v for k, v in r.info.items() if k != "status"}  # the run's verdict replaces it
         records.append(
             {
                 "label": label,
@@ -752,19 +784,24 @@ def _sweep(
                 "values": vals,
                 "f": r.f,
                 "status": r.status,
+                "run": verdict,
+                "why": why,
+                "dir": d.name if (d / "summary.json").is_file() else None,
                 "cached": r.cached,
                 "seconds": r.seconds,
-                "summary": r.info,
+                "summary": summary,
             }
         )
         if echo is not None:
-            echo(f"{label:>24}  f {r.f:.6g}  {r.status}")
+            echo(f"{label:>24}  f {r.f:.6g}  {r.status}  run {verdict}" + (f" ({why})" if why else ""))
+    figure = _sweep_figure(out, records)
     doc = {
         "scenario": scenario.name,
         "mode": mode,
         "parameters": params,
         "factors": factors,
         "base": {p: values[p] for p in params},
+        "figure": figure.name if figure is not None else None,
         "runs": records,
     }
     tmp = outdir.unique_tmp(out / "sweep.json")
@@ -777,7 +814,7 @@ def _sweep(
                 scalar_keys.append(k)
     with open(out / "sweep.csv", "w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)
-        fixed_cols = {"label", "parameter", "factor", "f", "status", *params}
+        fixed_cols = {"label", "parameter", "factor", "f", "status", "run", "why", "dir", *params}
         w.writerow(
             [
                 "label",
@@ -786,6 +823,9 @@ def _sweep(
                 *params,
                 "f",
                 "status",
+                "run",
+                "why",
+                "dir",
                 *[f"summary_{k}" if k in fixed_cols else k for k in scalar_keys],
             ]
         )
@@ -798,7 +838,41 @@ def _sweep(
                     *[rec["values"][p] for p in params],
                     rec["f"],
                     rec["status"],
+                    rec["run"],
+                    rec["why"],
+                    rec["dir"] or "",
                     *[rec["summary"].get(k, "") for k in scalar_keys],
                 ]
             )
     return records
+
+
+def run_folder_name(label: str) -> str:
+    """A sweep point's run folder: its label without spaces ('x0.8', 'sach.acoef_x0.8')."""
+    return label.replace(" ", "_").replace("/", "_")
+
+
+def run_verdict(status: str, info: dict[str, Any]) -> tuple[str, str]:
+    """("ok" | "failed", why) of one sweep point: failed when the evaluation failed, the runner fell or
+    the summary's gait_verdict is not "passed" (a summary without a gait verdict is judged by its status)."""
+    if status != "ok":
+        return "failed", f"{status}: {info.get('error', 'objective not finite')}"
+    if info.get("fell"):
+        return "failed", f"fell: {info.get('fall_reason') or 'fall'} at t={info.get('end_time')} s"
+    verdict = info.get("gait_verdict")
+    if verdict is not None and verdict != "passed":
+        return "failed", "gait " + str(verdict) + ": " + "; ".join(info.get("gait_failures") or [])
+    return "ok", ""
+
+
+def _sweep_figure(out: Path, records: list[dict[str, Any]]) -> Path | None:
+    """Fig. 9 of the sweep's run folders into OUT/fig9_sensitivity.png when the system has a prosthetic
+    ankle (report.figures.sensitivity_figure); None otherwise."""
+    from pyorchestrate.report.figures import sensitivity_figure
+    from pyorchestrate.report.results import load_run
+
+    runs = {r["label"]: out / r["dir"] for r in records if r["dir"]}
+    if not runs or all(load_run(d).amputation is None for d in runs.values()):
+        return None
+    progress.detail("sweep: drawing Fig. 9")
+    return sensitivity_figure(runs, out / "fig9_sensitivity.png")

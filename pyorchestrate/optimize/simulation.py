@@ -20,6 +20,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+from pathlib import Path
 from typing import Any
 
 from pyorchestrate.errors import UserError
@@ -55,6 +56,8 @@ class SimulationTask(ScenarioTask):
 
     transient = ("sim",)
     OPTIONS = frozenset({"metrics", "replace"})
+    run_dir_names: tuple[str, ...] = ()
+    run_dirs: dict[tuple[float, ...], list[str]] | None = None  # set by write_run_dirs (sweeps)
 
     def __init__(self, scenario: Scenario) -> None:
         super().__init__(scenario)
@@ -74,6 +77,11 @@ class SimulationTask(ScenarioTask):
         self.metrics = dict(metrics)
         self.replace = {unit: str(scenario.resolve(p)) for unit, p in replace.items()}
         self._check_names()
+
+    def write_run_dirs(self, names: list[str], dirs: dict[tuple[float, ...], list[str]]) -> None:
+        """Also write each run's folder (result.csv, summary.json; report.rundir): the run whose values of
+        `names` are a key of `dirs` goes into each folder listed there (a sweep's OUT/<label>)."""
+        self.run_dir_names, self.run_dirs = tuple(names), dirs
 
     def load_system(self) -> Any:
         """The SSP system with the `replace` swaps applied (parses files only; no FMU is instantiated)."""
@@ -98,7 +106,10 @@ class SimulationTask(ScenarioTask):
     def setup(self) -> None:
         from pyorchestrate.running import Simulation
 
-        self.sim = Simulation(self.load_system(), self.scenario.parameters, record=[], metrics=self.metrics)
+        record = None if self.run_dirs else []  # a run folder records every output
+        self.sim = Simulation(
+            self.load_system(), self.scenario.parameters, record=record, metrics=self.metrics
+        )
         self.sim.slaves()  # extract and instantiate the FMUs now, once per worker
 
     def close(self) -> None:
@@ -110,7 +121,14 @@ class SimulationTask(ScenarioTask):
         if self.sim is None:
             self.setup()
         stop = self.scenario.stop_time
-        summary = self.sim.run(stop, self.scenario.step_size, overrides=overrides).summary
+        result = self.sim.run(stop, self.scenario.step_size, overrides=overrides)
+        summary = result.summary
+        if self.run_dirs is not None:
+            from pyorchestrate.report.rundir import write_run_dir
+
+            key = tuple(float(overrides[n]) for n in self.run_dir_names)
+            for d in self.run_dirs.get(key, []):
+                write_run_dir(result, Path(d), figures=False, extra={"sweep_point": Path(d).name})
         if summary.get("status") == "failed":
             raise SimulationFailed(summary.get("error") or "simulation failed")
         info = {k: v for k, v in summary.items() if k not in _DROP}

@@ -7,21 +7,34 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from pyorchestrate import outdir, progress
+from pyorchestrate.cli import add_force, add_out
 from pyorchestrate.errors import UserError
+
+#: the files `report` and `sensitivity-figure` write into --out
+REPORT_FILE = "report.html"
+FIG9_FILE = "fig9_sensitivity.png"
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    """Regenerate result_dir/figures/ and write the run's HTML report."""
-    from pyorchestrate.outdir import check_writable
+    """Regenerate result_dir/figures/ and write the run's HTML report into --out (default RESULT_DIR)."""
     from pyorchestrate.report.figures import read_index
     from pyorchestrate.report.html import run_report
+    from pyorchestrate.report.results import load_run
 
-    check_writable(args.result_dir if args.out is None else Path(args.out).resolve().parent, "report")
-    out = run_report(args.result_dir, args.out, gif=not args.no_gif)
+    outdir.check_writable(args.result_dir, "report")
+    if args.out is None or args.out.resolve() == args.result_dir.resolve():
+        out = run_report(args.result_dir, args.result_dir / REPORT_FILE, gif=not args.no_gif)
+    else:
+        with outdir.claimed(args.out, force=args.force) as held:
+            load_run(args.result_dir)  # a missing or broken run folder fails before anything moves
+            held.make_way()
+            args.out.mkdir(parents=True, exist_ok=True)
+            out = run_report(args.result_dir, args.out / REPORT_FILE, gif=not args.no_gif)
     for entry in read_index(args.result_dir):
         state = "written" if entry["written"] else entry["note"]
-        print(f"  {entry['file']:<22} {state}")
-    print(f"report: {out}")
+        progress.say(f"  {entry['file']:<22} {state}")
+    progress.result(f"report: {out}")
     return 0
 
 
@@ -37,7 +50,9 @@ def cmd_sensitivity(args: argparse.Namespace) -> int:
     from pyorchestrate.report.figures import sensitivity_figure
 
     runs = dict(_run_pair(r) for r in args.run)
-    print(sensitivity_figure(runs, args.out))
+    with outdir.claimed(args.out, force=args.force) as held:
+        held.make_way()
+        progress.result(str(sensitivity_figure(runs, args.out / FIG9_FILE)))
     return 0
 
 
@@ -51,19 +66,18 @@ def _pair(text: str) -> tuple[float, float]:
 
 def cmd_opensim(args: argparse.Namespace) -> int:
     """kinematics.mot, grf.mot and external_loads.xml for OpenSim's gait10dof18musc."""
-    from pyorchestrate.outdir import check_writable
     from pyorchestrate.report.opensim import write_opensim
+    from pyorchestrate.report.results import load_run
 
-    check_writable(args.out, "--out")
-    paths = write_opensim(
-        args.result_dir,
-        args.out,
-        lumbar_share=args.lumbar_share,
-        hip_in_pelvis=args.hip_in_pelvis,
-        force=args.force,
-    )
+    with outdir.claimed(args.out, force=args.force) as held:
+        load_run(args.result_dir)  # a missing or broken run folder fails before anything moves
+        held.make_way()
+        paths = write_opensim(
+            args.result_dir, args.out, lumbar_share=args.lumbar_share, hip_in_pelvis=args.hip_in_pelvis
+        )
     for p in paths:
-        print(f"  {p}")
+        progress.say(f"  {p}")
+    progress.result(f"opensim: {len(paths)} files -> {args.out}/")
     return 0
 
 
@@ -73,10 +87,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         "report",
         help="figures and a self-contained HTML report of a result directory",
         description="Write RESULT_DIR/figures/*.png, the stick-figure GIF, figures/index.json and "
-        "RESULT_DIR/report.html (or --out) from result.csv and summary.json.",
+        "report.html into RESULT_DIR (or --out DIR) from result.csv and summary.json.",
     )
-    p.add_argument("result_dir", type=Path, help="a directory written by `pyorchestrate run`")
-    p.add_argument("--out", type=Path, default=None, help="HTML file (default RESULT_DIR/report.html)")
+    p.add_argument("result_dir", type=Path, help="a directory written by `pyorchestrate run` (or `sweep`)")
+    add_out(p, REPORT_FILE, required=False, help="folder for report.html (default: RESULT_DIR)")
+    add_force(p)
     p.add_argument(
         "--no-gif", action="store_true", help="skip the animated stick figure (the slowest figure)"
     )
@@ -89,7 +104,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "against the reference ± 1 SD.",
     )
     s.add_argument("--run", action="append", required=True, metavar="LABEL=DIR", help="one run (repeatable)")
-    s.add_argument("--out", type=Path, required=True, help="PNG file to write")
+    add_out(s, FIG9_FILE)
+    add_force(s)
     s.set_defaults(func=cmd_sensitivity)
 
     o = sub.add_parser(
@@ -100,7 +116,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "DIR/external_loads.xml (applies them to calcn_r and calcn_l) from RESULT_DIR/result.csv.",
     )
     o.add_argument("result_dir", type=Path, help="a directory written by `pyorchestrate run`")
-    o.add_argument("--out", type=Path, required=True, help="folder for the three files")
+    add_out(o, "kinematics.mot, grf.mot and external_loads.xml")
     o.add_argument(
         "--lumbar-share",
         type=float,
@@ -114,5 +130,5 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="X,Y",
         help="hip joint centre in the OpenSim pelvis frame, m (default -0.0707,-0.0661: the unscaled model)",
     )
-    o.add_argument("--force", action="store_true", help="replace the three files if DIR holds them")
+    add_force(o)
     o.set_defaults(func=cmd_opensim)

@@ -4,19 +4,37 @@
         --replace sach=fmus/LinearSpring.fmu --set sach.stiffness=300 --out results/linear
 
 Everything the user gives is checked before the run starts (one-line error, exit 2). Results are written
-into a temporary directory next to DIR and renamed into place, so DIR is either the old complete result or
-the new one, never a mixture; an existing DIR is only replaced with --force.
+into a temporary directory next to DIR and renamed into place, so DIR is never a half-written result; a
+non-empty DIR needs --force, which first moves it aside to DIR.previous-<timestamp> (nothing is deleted).
+--record takes one UNIT.VAR per use (repeat it, or give a comma-separated list), so the system argument
+may follow it.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import re
 import sys
 from pathlib import Path
 
-from pyorchestrate import outdir
+import numpy as np
+
+from pyorchestrate import outdir, progress
+from pyorchestrate.cli import add_force, add_out
+from pyorchestrate.cosim.observer import Observer
 from pyorchestrate.errors import UserError
+
+#: simulated seconds between two progress lines of `run --verbose`
+PROGRESS_EVERY_S = 2.0
+
+
+def record_names(text: str) -> list[str]:
+    """One --record value: 'body.q[1]' or a comma-separated list (commas inside [..] are indices)."""
+    names = [t.strip() for t in re.split(r",(?![^\[]*\])", text)]
+    if not all(names):
+        raise argparse.ArgumentTypeError(f"expected UNIT.VAR or a comma-separated list of them, got {text!r}")
+    return names
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -65,13 +83,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--record",
-        nargs="+",
+        action="append",
+        type=record_names,
         default=None,
-        metavar="UNIT.VAR",
-        help="variables to record (default: all outputs)",
+        metavar="UNIT.VAR[,UNIT.VAR...]",
+        help="variables to record, e.g. --record body.q[1] --record body.q[2] or --record body.q[1],body.q[2] "
+        "(default: all outputs)",
     )
-    p.add_argument("--out", required=True, help="result directory (must not exist unless --force)")
-    p.add_argument("--force", action="store_true", help="replace an existing --out directory (atomically)")
+    add_out(p, "result.csv, summary.json and figures/")
+    add_force(p)
     p.add_argument("--no-figures", action="store_true", help="skip the figures hook")
     p.set_defaults(func=run)
     e = sub.add_parser(
@@ -81,30 +101,33 @@ def register(sub: argparse._SubParsersAction) -> None:
         "referenced from the ParameterBindings) into one .ssp that other SSP tools open.",
     )
     e.add_argument("system", help="an .ssd, an .ssp or a shipped system's name")
-    e.add_argument("--out", required=True, help="the .ssp file to write")
+    add_out(e, "SYSTEM.ssp (named after the system)")
     e.add_argument("--set", action="append", default=[], metavar="UNIT.VAR=VALUE", help="as for run")
     e.add_argument("--replace", action="append", default=[], metavar="UNIT=FMU", help="as for run")
-    e.add_argument("--force", action="store_true", help="replace an existing --out file")
+    add_force(e)
     e.set_defaults(func=export)
 
 
 def export(args: argparse.Namespace) -> int:
+    """DIR/<system>.ssp: the system with its FMUs and parameter sets."""
     from pyorchestrate.cosim.system import System
 
-    out = Path(args.out)
-    if out.suffix.lower() != ".ssp":
-        raise UserError(f"--out {out}: expected a file name ending in .ssp")
-    if out.exists() and not args.force:
-        raise UserError(f"--out {out}: already exists; choose another file or pass --force")
-    system = System.load(args.system)
-    for unit, path in _pairs(args.replace, "--replace", "UNIT=path/to/unit.fmu"):
-        system.replace(unit, path)
-    for name, value in _pairs(args.set, "--set", "unit.variable=value, e.g. controller.K[1]=300"):
-        system.set(name, value)
-    system.check()
-    system.export_ssp(out)
+    with outdir.claimed(args.out, force=args.force) as held:
+        system = System.load(args.system)
+        for unit, path in _pairs(args.replace, "--replace", "UNIT=path/to/unit.fmu"):
+            system.replace(unit, path)
+        for name, value in _pairs(args.set, "--set", "unit.variable=value, e.g. controller.K[1]=300"):
+            system.set(name, value)
+        system.check()
+        held.make_way()
+        args.out.mkdir(parents=True, exist_ok=True)
+        stem = Path(system.path).stem if system.path else system.name
+        out = args.out / f"{stem}.ssp"
+        system.export_ssp(out)
     n = sum(len(c.parameters) for c in system.components.values())
-    print(f"{out}: {len(system.components)} FMUs, {n} parameter values, {out.stat().st_size / 1e6:.1f} MB")
+    progress.result(
+        f"{out}: {len(system.components)} FMUs, {n} parameter values, {out.stat().st_size / 1e6:.1f} MB"
+    )
     return 0
 
 
@@ -132,34 +155,27 @@ def prepare(args: argparse.Namespace):
     ):
         raise UserError(f"--record-interval {args.record_interval}: expected a finite number > 0 (seconds)")
     out = Path(args.out)
-    if out.exists() and not args.force:
-        raise UserError(
-            f"--out {out}: already exists; choose another directory or pass --force to replace it"
-        )
-    if out.exists() and not out.is_dir():
-        raise UserError(f"--out {out}: exists and is not a directory")
+    outdir.refuse_nonempty(out, args.force)
     outdir.check_writable(out)
     system = System.load(args.system)
     for unit, path in _pairs(args.replace, "--replace", "UNIT=path/to/unit.fmu"):
         system.replace(unit, path)
         if system.dropped_parameters.get(unit):
-            print(
-                f"note: {unit}: the system's values for {', '.join(system.dropped_parameters[unit])} belong to the "
-                f"replaced FMU and are not used by {Path(path).name}",
-                file=sys.stderr,
+            progress.note(
+                f"{unit}: the system's values for {', '.join(system.dropped_parameters[unit])} belong to the "
+                f"replaced FMU and are not used by {Path(path).name}"
             )
         if system.dropped_connections.get(unit):
-            print(
-                f"note: {unit}: {Path(path).name} has no input for {'; '.join(system.dropped_connections[unit])}"
-                " (an optional sensor input): connection dropped",
-                file=sys.stderr,
+            progress.note(
+                f"{unit}: {Path(path).name} has no input for {'; '.join(system.dropped_connections[unit])}"
+                " (an optional sensor input): connection dropped"
             )
     for name, value in _pairs(args.set, "--set", "unit.variable=value, e.g. controller.K[1]=300"):
         system.set(name, value)
     system.check()
     stop = args.stop if args.stop is not None else (system.stop_time or 5.0)
     step_count(system.start_time, stop, args.step)  # validates stop/step
-    record = args.record
+    record = [n for group in args.record for n in group] if args.record else None
     if record is not None:
         for name in record:
             unit, _, var = name.partition(".")
@@ -186,17 +202,44 @@ def prepare(args: argparse.Namespace):
     return sim, stop, out, inputs
 
 
+class ProgressLines(Observer):
+    """`run --verbose`: one line every PROGRESS_EVERY_S simulated seconds (works with the compiled loop)."""
+
+    name = "progress"
+
+    def __init__(self, stop: float, every: float = PROGRESS_EVERY_S) -> None:
+        self.stop, self.every, self.next = stop, every, every
+
+    def _tick(self, t: float) -> None:
+        while t >= self.next - 1e-9:
+            progress.detail(f"  t = {self.next:g} of {self.stop:g} s simulated")
+            self.next += self.every
+
+    def observe(self, n: int, t: float, values: np.ndarray) -> str | None:
+        self._tick(t)
+        return None
+
+    def observe_block(self, n0: int, t: np.ndarray, rows: np.ndarray) -> str | None:
+        if len(t):
+            self._tick(float(t[-1]))
+        return None
+
+
 def run(args: argparse.Namespace) -> int:
-    with outdir.claimed(args.out, force=args.force):
-        return _run(args)
+    with outdir.claimed(args.out, force=args.force) as held:
+        return _run(args, held)
 
 
-def _run(args: argparse.Namespace) -> int:
+def _run(args: argparse.Namespace, held: outdir.Claim | None = None) -> int:
     from pyorchestrate.report.rundir import write_run_dir
 
     sim, stop, out, inputs = prepare(args)
+    if held is not None:
+        held.make_way()
+    progress.detail(f"running {args.system} to t = {stop:g} s, step {args.step:g} s")
+    watch = [ProgressLines(stop)] if progress.verbose() else []
     with sim:
-        result = sim.run(stop, args.step, manipulators=inputs)
+        result = sim.run(stop, args.step, manipulators=inputs, extra_observers=watch)
     extra = {
         "command": ["pyorchestrate", "run", *sys.argv[2:]] if sys.argv[1:2] == ["run"] else None,
         "inputs": [str(Path(p).resolve()) for p in args.input],
@@ -228,7 +271,8 @@ CLI_KEYS = [
 
 
 def print_summary(s: dict, out: Path | None = None) -> None:
-    """The run's status, gait verdict and main metrics, one labelled value per line."""
+    """The run's status, gait verdict and main metrics, one labelled value per line (--quiet: the first
+    line only, with the output folder)."""
     from pyorchestrate.running.schema import lookup, rows
 
     head = f"{s['system']}: run {s['status']} at t={s['end_time']:.3f} s" + (
@@ -239,8 +283,11 @@ def print_summary(s: dict, out: Path | None = None) -> None:
         head += "; gait FAILED: " + "; ".join(s.get("gait_failures") or [])
     elif verdict:
         head += "; gait passed"
+    if progress.quiet():
+        progress.result(head + (f" -> {out}/" if out else ""))
+        return
     keys = [k for k in CLI_KEYS if lookup(s, k) is not None]
     lines = [head, *(f"  {label}: {value}" for label, value in rows(s, keys))]
     rt = s.get("realtime_factor")
     lines.append(f"  wall {s['wall_time_s']:.2f} s, {rt:.3g}x real time" + (f" -> {out}/" if out else ""))
-    print("\n".join(lines))
+    progress.result("\n".join(lines))

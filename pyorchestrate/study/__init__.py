@@ -56,7 +56,9 @@ QUICK = Settings(
 
 
 def _log(msg: str) -> None:
-    print(f"[{time.strftime('%H:%M:%S')}] {msg}", flush=True)
+    from pyorchestrate import progress  # the CLI's --quiet / --verbose level
+
+    progress.say(progress.stamped(msg))
 
 
 def system_path(name: str) -> Path:
