@@ -28,7 +28,7 @@ import tempfile
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 
-from pyorchestrate import progress
+from pyorchestrate.progress import note
 from pyorchestrate.errors import UserError
 
 #: the one meaning of --force, shown in every command's --help (docs/orchestrator.md)
@@ -244,7 +244,7 @@ def move_aside(out: str | os.PathLike) -> Path | None:
         os.rename(out, aside)
     except OSError as exc:
         raise UserError(f"--force: cannot move {out} aside to {aside} ({exc.strerror or exc})") from None
-    progress.note(f"moved the previous {out} to {aside}")
+    note(f"moved the previous {out} to {aside}")
     return aside
 
 

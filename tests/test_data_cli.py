@@ -39,10 +39,9 @@ def test_reference_extrapolation_warns_on_stderr(tmp_path: Path, capsys: pytest.
 
 
 def test_subject_writes_body_parameters(tmp_path: Path) -> None:
-    out = tmp_path / "s.json"
     args = ["subject", "--mass", "70", "--height", "1.75", "--sex", "female", "--amputation", "left"]
-    assert main([*args, "--out", str(out)]) == 0
-    doc = json.loads(out.read_text())
+    assert main([*args, "--out", str(tmp_path / "subj")]) == 0
+    doc = json.loads((tmp_path / "subj" / "subject.json").read_text())
     assert doc["sex"] == "female" and doc["amputation"] == "left"
     assert doc["total_mass"] < 70 and doc["parameters"]["mFoot[2]"] < doc["parameters"]["mFoot[1]"]
     assert doc["assumptions"]
@@ -55,8 +54,9 @@ def test_subject_writes_body_parameters(tmp_path: Path) -> None:
         ["reference", "--speed", "3", "--order", "9", "--out", "{d}"],
         ["reference", "--data", "{d}/missing.csv", "--out", "{d}"],
         ["reference", "--out", "{d}"],
-        ["subject", "--mass", "-3", "--height", "1.7", "--sex", "male", "--out", "{d}/s.json"],
-        ["subject", "--mass", "70", "--height", "170", "--sex", "male", "--out", "{d}/s.json"],
+        ["subject", "--mass", "-3", "--height", "1.7", "--sex", "male", "--out", "{d}/s"],
+        ["subject", "--mass", "70", "--height", "170", "--sex", "male", "--out", "{d}/s"],
+        ["subject", "--mass", "70", "--height", "1.7", "--sex", "male", "--out", "{d}/s.json"],
     ],
 )
 def test_bad_input_exits_2_with_one_line(
@@ -70,7 +70,7 @@ def test_bad_input_exits_2_with_one_line(
 
 def test_bad_sex_is_an_argparse_error(tmp_path: Path) -> None:
     with pytest.raises(SystemExit) as exc:
-        main(["subject", "--mass", "70", "--height", "1.7", "--sex", "x", "--out", str(tmp_path / "s.json")])
+        main(["subject", "--mass", "70", "--height", "1.7", "--sex", "x", "--out", str(tmp_path / "s")])
     assert exc.value.code == 2
 
 
@@ -90,10 +90,10 @@ def test_radians_user_file_exits_2(tmp_path: Path, capsys: pytest.CaptureFixture
     assert not (tmp_path / "o" / "reference.json").exists()
 
 
-def test_existing_output_replaced_whole(tmp_path: Path) -> None:
-    out = tmp_path / "s.json"
-    out.write_text("old")
+def test_existing_output_kept(tmp_path: Path) -> None:
+    out = tmp_path / "s"
     assert main(["subject", "--mass", "80", "--height", "1.8", "--sex", "male", "--out", str(out)]) == 0
-    assert json.loads(out.read_text())["mass"] == 80
-    assert main(["subject", "--mass", "-1", "--height", "1.8", "--sex", "male", "--out", str(out)]) == 2
-    assert json.loads(out.read_text())["mass"] == 80  # a failed run leaves the previous output intact
+    assert json.loads((out / "subject.json").read_text())["mass"] == 80
+    for mass in ("-1", "70"):  # bad input, or a non-empty --out without --force
+        assert main(["subject", "--mass", mass, "--height", "1.8", "--sex", "male", "--out", str(out)]) == 2
+        assert json.loads((out / "subject.json").read_text())["mass"] == 80  # the previous output intact

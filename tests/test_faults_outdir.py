@@ -96,6 +96,8 @@ def test_optimize_keeps_a_non_empty_out_without_force(tmp_path: Path, capsys: py
     assert (out / "evaluations.jsonl").read_text() == "keep\n" and not (out / "result.json").exists()
     assert main(["optimize", str(scenario(tmp_path)), "--out", str(out), "--quiet", "--force"]) == 0
     assert (out / "evaluations.jsonl").read_text() != "keep\n"
+    (aside,) = tmp_path.glob("X.previous-*")  # --force moved the old folder aside, nothing deleted
+    assert (aside / "evaluations.jsonl").read_text() == "keep\n"
 
 
 def test_resume_without_checkpoint_says_so(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
@@ -125,7 +127,7 @@ def test_unwritable_out_is_refused_before_any_work(
             "--sex",
             "male",
             "--out",
-            str(bad / "s.json"),
+            str(bad / "s"),
         ],
     }[command]
     import pyorchestrate.optimize.run as opt_run
@@ -261,7 +263,7 @@ def test_startup_sweep_removes_folders_of_dead_processes(
     alive.mkdir()
     unrelated = tmp_path / "pyorch_notes"
     unrelated.mkdir()
-    main(["subject", "--mass", "70", "--height", "1.7", "--sex", "male", "--out", str(tmp_path / "s.json")])
+    main(["subject", "--mass", "70", "--height", "1.7", "--sex", "male", "--out", str(tmp_path / "s")])
     assert not stale.exists() and alive.exists() and unrelated.exists()
 
 

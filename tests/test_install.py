@@ -74,8 +74,8 @@ def test_installed_package_runs_from_an_empty_folder(installed):
     run("pyorchestrate", "run", "systems/normal.ssd", "--stop", "0.2", "--no-figures", "--out", "r")
     assert (work / "r" / "result.csv").is_file()
     # .ssp out and in
-    run("pyorchestrate", "export", "normal", "--out", "normal.ssp")
-    run("pyorchestrate", "run", "normal.ssp", "--stop", "0.2", "--no-figures", "--out", "r_ssp")
+    run("pyorchestrate", "export", "normal", "--out", "exp")
+    run("pyorchestrate", "run", "exp/normal.ssp", "--stop", "0.2", "--no-figures", "--out", "r_ssp")
     assert (work / "r_ssp" / "summary.json").is_file()
     # the README's Python snippet, as written
     snippet = run("python", "-c", README_SNIPPET).stdout

@@ -240,7 +240,9 @@ def test_sweep_scales_parameters_and_collects_summaries(tmp_path: Path) -> None:
         assert r["summary"]["distance"] == pytest.approx(float(np.sqrt(d @ d)), rel=1e-12)
     assert scen.sweep is None
     csv_lines = (tmp_path / "sw" / "sweep.csv").read_text().splitlines()
-    assert csv_lines[0] == "label,parameter,factor,p.a,p.b,f,status,distance" and len(csv_lines) == 4
+    assert (
+        csv_lines[0] == "label,parameter,factor,p.a,p.b,f,status,run,why,dir,distance" and len(csv_lines) == 4
+    )
 
     # around an optimisation result, one parameter at a time
     optimize(path, tmp_path / "opt", progress=False, echo=None)

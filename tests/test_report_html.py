@@ -80,10 +80,10 @@ def test_cli_report_command(tmp_path, capsys):
     d = synthetic_result(tmp_path / "run", duration=2.2)
     parser = argparse.ArgumentParser()
     register(parser.add_subparsers())
-    args = parser.parse_args(["report", str(d), "--no-gif", "--out", str(tmp_path / "r.html")])
+    args = parser.parse_args(["report", str(d), "--no-gif", "--out", str(tmp_path / "r")])
     assert args.func(args) == 0
-    assert (tmp_path / "r.html").is_file()
+    assert (tmp_path / "r" / "report.html").is_file()
     assert "joint_angles.png" in capsys.readouterr().out
-    args = parser.parse_args(["sensitivity-figure", "--run", "bad", "--out", str(tmp_path / "s.png")])
+    args = parser.parse_args(["sensitivity-figure", "--run", "bad", "--out", str(tmp_path / "s")])
     with pytest.raises(UserError, match="LABEL=RESULT_DIR"):
         args.func(args)

@@ -69,7 +69,7 @@ def test_amputee_run_with_swapped_unit_writes_csv_and_summary(tmp_path, capsys):
     assert [p.name for p in tmp_path.iterdir()] == ["res"]  # no temporary directories left behind
 
 
-def test_existing_out_is_refused_then_replaced_atomically_with_force(tmp_path, capsys):
+def test_existing_out_is_refused_then_moved_aside_with_force(tmp_path, capsys):
     out = tmp_path / "res"
     out.mkdir()
     (out / "marker").write_text("old")
@@ -83,7 +83,10 @@ def test_existing_out_is_refused_then_replaced_atomically_with_force(tmp_path, c
     rc, _, err = run(capsys, *args, "--force")
     assert rc == 0, err
     assert sorted(p.name for p in out.iterdir()) == ["result.csv", "summary.json"]
-    assert [p.name for p in tmp_path.iterdir()] == ["res"]
+    # the old contents are kept beside it, nothing else is left behind
+    (aside,) = [p for p in tmp_path.iterdir() if p.name != "res"]
+    assert aside.name.startswith("res.previous-") and (aside / "marker").read_text() == "old"
+    assert "moved the previous" in err and aside.name in err
 
 
 def test_failure_during_the_run_leaves_no_partial_directory(tmp_path, capsys, monkeypatch):
@@ -228,11 +231,13 @@ def test_version_option(capsys):
     assert capsys.readouterr().out.strip() == f"pyorchestrate {pyorchestrate.__version__}"
 
 
-def test_export_refuses_a_non_ssp_name_and_an_existing_file(tmp_path, capsys):
+def test_export_refuses_a_file_name_and_a_non_empty_folder(tmp_path, capsys):
     from pyorchestrate.cli import main
 
-    assert main(["export", "normal", "--out", str(tmp_path / "x.zip")]) == 2
-    assert "expected a file name ending in .ssp" in capsys.readouterr().err
-    (tmp_path / "x.ssp").write_bytes(b"")
     assert main(["export", "normal", "--out", str(tmp_path / "x.ssp")]) == 2
-    assert "already exists" in capsys.readouterr().err
+    assert "expected a folder" in capsys.readouterr().err and not (tmp_path / "x.ssp").exists()
+    out = tmp_path / "exp"
+    out.mkdir()
+    (out / "normal.ssp").write_bytes(b"old")
+    assert main(["export", "normal", "--out", str(out)]) == 2
+    assert "not empty" in capsys.readouterr().err and (out / "normal.ssp").read_bytes() == b"old"

@@ -227,15 +227,15 @@ class ProgressLines(Observer):
 
 def run(args: argparse.Namespace) -> int:
     with outdir.claimed(args.out, force=args.force) as held:
-        return _run(args, held)
+        args.claim = held  # _run moves a non-empty --out aside (--force) once the input is checked
+        return _run(args)
 
 
-def _run(args: argparse.Namespace, held: outdir.Claim | None = None) -> int:
+def _run(args: argparse.Namespace) -> int:
     from pyorchestrate.report.rundir import write_run_dir
 
     sim, stop, out, inputs = prepare(args)
-    if held is not None:
-        held.make_way()
+    args.claim.make_way()
     progress.detail(f"running {args.system} to t = {stop:g} s, step {args.step:g} s")
     watch = [ProgressLines(stop)] if progress.verbose() else []
     with sim:
