@@ -28,8 +28,8 @@ import tempfile
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 
-from pyorchestrate.progress import note
 from pyorchestrate.errors import UserError
+from pyorchestrate.progress import note
 
 #: the one meaning of --force, shown in every command's --help (docs/orchestrator.md)
 FORCE_HELP = (

@@ -154,9 +154,7 @@ def prepare(args: argparse.Namespace):
         math.isfinite(args.record_interval) and args.record_interval > 0
     ):
         raise UserError(f"--record-interval {args.record_interval}: expected a finite number > 0 (seconds)")
-    out = Path(args.out)
-    outdir.refuse_nonempty(out, args.force)
-    outdir.check_writable(out)
+    out = Path(args.out)  # claimed (non-empty needs --force, writable) by run() before this
     system = System.load(args.system)
     for unit, path in _pairs(args.replace, "--replace", "UNIT=path/to/unit.fmu"):
         system.replace(unit, path)
