@@ -164,8 +164,9 @@ def test_sweep_writes_run_folders_gait_verdicts_and_fig9(
     assert main(["sweep", str(scen), "--out", str(out)]) == 0
     printed = capsys.readouterr().out.splitlines()
     # 0.5 s holds no whole stride: the gait verdict fails, so each run is listed as failed
-    assert len(printed) == 3 and all("run failed (gait failed" in ln for ln in printed[:2])
-    assert printed[2].startswith("2 of 2 runs failed: x0.8, x1.2")
+    assert len(printed) == 4 and printed[0].startswith("sweep: 2 runs of sach.acoef")
+    assert all("run failed (gait failed" in ln for ln in printed[1:3])
+    assert printed[3].startswith("2 of 2 runs failed: x0.8, x1.2")
     rows = list(csv.DictReader((out / "sweep.csv").open()))
     assert [r["label"] for r in rows] == ["x0.8", "x1.2"]
     assert [r["run"] for r in rows] == ["failed", "failed"] and all(

@@ -101,7 +101,8 @@ def test_sweep_cli(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
         == 0
     )
     lines = capsys.readouterr().out.splitlines()
-    assert len(lines) == 4 and lines[0].split()[0] == "x0.8" and lines[3].startswith("3 runs completed")
+    assert len(lines) == 5 and lines[0].startswith("sweep: 3 runs") and lines[1].split()[0] == "x0.8"
+    assert lines[4].startswith("3 runs completed")
     rows = list(csv.DictReader((out / "sweep.csv").open()))
     assert [float(r["factor"]) for r in rows] == [0.8, 1.0, 1.2]
     assert all(float(r["p.a"]) == 0.0 and r["status"] == "ok" for r in rows)  # 0 x factor

@@ -761,9 +761,10 @@ def _sweep(
         ),
     )
     dirs = [out / run_folder_name(p[0]) for p in points]
-    progress.detail(
-        f"sweep: {len(points)} runs of {', '.join(params)} x {', '.join(f'{f:g}' for f in factors)}"
-    )
+    if echo is not None:
+        echo(
+            f"sweep: {len(points)} runs of {', '.join(params)} x {', '.join(f'{f:g}' for f in factors)} -> {out}"
+        )
     results = evaluate_parameter_sets(
         scen,
         [p[3] for p in points],
