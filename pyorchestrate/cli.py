@@ -99,9 +99,18 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 1
+    before = progress.level()
     progress.set_level(
         progress.QUIET if args.quiet else progress.VERBOSE if args.verbose else progress.NORMAL
     )
+    try:
+        return _call(args)
+    finally:
+        progress.set_level(before)  # main() called from Python leaves the level as it found it
+
+
+def _call(args: argparse.Namespace) -> int:
+    """Run the parsed command: its errors become one line and an exit status."""
     outdir.install_signal_handlers()
     outdir.sweep()  # temporary folders of processes that were killed
     try:
