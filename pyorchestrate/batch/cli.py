@@ -15,6 +15,8 @@ import math
 import sys
 from pathlib import Path
 
+from pyorchestrate import outdir, progress
+from pyorchestrate.cli import add_force, add_out
 from pyorchestrate.errors import UserError
 
 
@@ -39,7 +41,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--sets", type=Path, required=True, metavar="SETS.csv", help="one column per unit.parameter"
     )
-    p.add_argument("--out", type=Path, required=True, help="output folder (new or empty)")
+    add_out(p, "batch.csv and one run folder per set")
+    add_force(p)
     p.add_argument("--stop", type=float, default=None, help="stop time [s] (default: the .ssd's, else 5)")
     p.add_argument("--step", type=float, default=1e-3, help="macro (communication) step [s] (default 1e-3)")
     p.add_argument(
@@ -60,7 +63,6 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--timeout", type=float, default=600.0, help="seconds per run before it is killed (default 600)"
     )
     p.add_argument("--figures", action="store_true", help="also draw each run's figures (slower)")
-    p.add_argument("--quiet", action="store_true", help="no line per finished run")
     p.set_defaults(func=batch)
 
 
@@ -72,6 +74,10 @@ def batch(args: argparse.Namespace) -> int:
 
     if not (math.isfinite(args.timeout) and args.timeout > 0):
         raise UserError(f"--timeout {args.timeout}: expected a finite number of seconds > 0")
+    if args.force:
+        aside = outdir.move_aside(args.out)
+        if aside is not None:
+            progress.say(f"moved the previous {args.out} to {aside}")
     check_out(args.out, "--out")
     replace = dict(_pairs(args.replace, "--replace", "UNIT=path/to/unit.fmu"))
     system = System.load(args.system)
@@ -80,10 +86,10 @@ def batch(args: argparse.Namespace) -> int:
     sets = read_sets(args.sets, system)
     stop = args.stop if args.stop is not None else (system.stop_time or 5.0)
 
-    def progress(done: int, total: int, r) -> None:  # noqa: ANN001
+    def report(done: int, total: int, r) -> None:  # noqa: ANN001
         verdict = r.summary.get("gait_verdict")
         tail = f"gait {verdict}" if r.ok else r.reason
-        print(f"[{done}/{total}] run {r.index + 1}: {r.status}" + (f" ({tail})" if tail else ""), flush=True)
+        progress.say(f"[{done}/{total}] run {r.index + 1}: {r.status}" + (f" ({tail})" if tail else ""))
 
     results = run_batch(
         args.system,
@@ -97,11 +103,10 @@ def batch(args: argparse.Namespace) -> int:
         out=args.out,
         dask_address=args.dask,
         figures=args.figures,
-        progress=None if args.quiet else progress,
+        progress=report,
     )
     bad = [r for r in results if not r.ok]
-    if not args.quiet:
-        print(f"{len(results) - len(bad)} of {len(results)} runs ran -> {args.out}/batch.csv")
+    progress.result(f"{len(results) - len(bad)} of {len(results)} runs ran -> {args.out}/batch.csv")
     if bad:
         print(f"error: {len(bad)} of {len(results)} runs did not run to the end (see {args.out}/batch.csv)",
               file=sys.stderr)  # fmt: skip
