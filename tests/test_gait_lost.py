@@ -32,8 +32,9 @@ HOLD = {
 def test_too_soft_a_foot_loses_the_gait_and_says_so():
     # the shipped amputee runs on its own; a 150 N m/rad linear foot with the residual unit holding the hip
     # and trunk keeps the hip up while the legs leave the gait (measured 22.6 deg, 14 double contacts);
-    # a linear foot of 1000 N m/rad keeps this gait without help (measured 3.6 deg)
-    soft, stiff = _run(150.0, HOLD), _run(1000.0)
+    # a linear foot of 800 N m/rad keeps this gait without help (measured 3.4 deg, intact vGRF 2.83 BW; at
+    # 1000 N m/rad the intact side carries 3.21 BW, just over its 3.2 BW gate)
+    soft, stiff = _run(150.0, HOLD), _run(800.0)
     assert soft["status"] == "completed" and soft["gait_lost"]  # the hip stays up: no fall, but no gait
     assert soft["tracking_rms_deg"]["overall"] > 15.0 and soft["gait_verdict"] == "failed"
     assert stiff["status"] == "completed" and not stiff["gait_lost"]
