@@ -175,10 +175,15 @@ def _powered_run(params: dict[str, float] | None = None, strides: int = 3):
     return t, th, om, load, np.array(rows)
 
 
+#: a push-off setting for the scripted stride (the FMU's defaults are the milder push-off the shipped gait
+#: runs with: docs/models.md)
+PUSH_OFF = {"kES": 300.0, "thetaES": -0.05, "thetaLSE": -0.2, "thetaLS": 0.1}
+
+
 def test_powered_ankle_phase_switching_and_push_off() -> None:
     """Scripted stride (load + angle): weights go early stance -> late stance -> swing, sum to 1, and the
     unit does positive net work on the foot every stride (push-off)."""
-    t, th, om, load, r = _powered_run()
+    t, th, om, load, r = _powered_run(PUSH_OFF)
     tau, wes, wls, wsw = r[:, 0], r[:, 3], r[:, 4], r[:, 5]
     np.testing.assert_allclose(wes + wls + wsw, 1.0, atol=1e-12)
     for n in range(3):

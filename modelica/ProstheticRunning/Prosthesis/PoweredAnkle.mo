@@ -12,17 +12,17 @@ model PoweredAnkle "Powered ankle, finite-state impedance control (Sup, Bohara &
   //   wES = sL (1 - z), wLS = sL z, wSW = 1 - sL.
   // Channel: tau0 = sum w_i tau_i, k = sum w_i k_i, b = sum w_i b_i (the weights do not depend on theta,
   // omega at an instant: exact derivatives).
-  parameter Real kES(unit = "N.m/rad", min = 0, max = 2000) = 300 "Early-stance stiffness";
-  parameter Real thetaES(unit = "rad", min = -0.4, max = 0.3) = -0.05 "Early-stance equilibrium angle";
+  parameter Real kES(unit = "N.m/rad", min = 0, max = 2000) = 400 "Early-stance stiffness";
+  parameter Real thetaES(unit = "rad", min = -0.4, max = 0.3) = -0.087 "Early-stance equilibrium angle";
   parameter Real bES(unit = "N.m.s/rad", min = 0, max = 50) = 3 "Early-stance damping";
   parameter Real kLS(unit = "N.m/rad", min = 0, max = 2000) = 450 "Late-stance (push-off) stiffness";
-  parameter Real thetaLSE(unit = "rad", min = -0.6, max = 0.2) = -0.2 "Late-stance equilibrium angle (push-off target, plantarflexed)";
+  parameter Real thetaLSE(unit = "rad", min = -0.6, max = 0.2) = -0.15 "Late-stance equilibrium angle (push-off target, plantarflexed)";
   parameter Real bLS(unit = "N.m.s/rad", min = 0, max = 50) = 2 "Late-stance damping";
   parameter Real kSW(unit = "N.m/rad", min = 0, max = 500) = 40 "Swing stiffness";
   parameter Real thetaSW(unit = "rad", min = -0.4, max = 0.3) = 0 "Swing equilibrium angle (foot clearance)";
   parameter Real bSW(unit = "N.m.s/rad", min = 0, max = 20) = 1 "Swing damping";
   parameter Real loadFull(unit = "N", min = 1, max = 2000) = 100 "Foot load at which the stance weight reaches 1";
-  parameter Real thetaLS(unit = "rad", min = -0.2, max = 0.5) = 0.1 "Dorsiflexion that switches early to late stance";
+  parameter Real thetaLS(unit = "rad", min = -0.2, max = 0.5) = 0.15 "Dorsiflexion that switches early to late stance";
   parameter Real wTheta(unit = "rad", min = 1e-3, max = 0.2) = 0.02 "Width of the angle switch";
   parameter Real rLatch(unit = "1/s", min = 1, max = 1000) = 100 "Rate of the late-stance latch";
   Real x(unit = "1") "Normalised load, clipped to [0, 1]";
