@@ -352,6 +352,11 @@ def reproduce(
     # 7. the paper's mode: the normal runner's feed-forward, references and gains on the healthy joints
     _log("paper's mode: the normal runner's torques and gains on the amputee's healthy joints")
     stages["paper_mode"] = paper_mode(normal, amputee, settings.final_stop, out / "runs" / "paper_mode")
+    strikes = s_normal.get("right_foot_strikes_s") or []
+    mass_n = float(s_normal.get("body_weight_N") or 0.0) / 9.81 or 1.0
+    stages["paper_mode"]["normal_extra_torque"] = modes.extra_torque(
+        r_normal, normal, mass_n, strikes[1] if len(strikes) > 1 else 0.0
+    )  # the normal runner's own feedback, for scale
     rows.append(comparison.row("SACH, paper's mode", "paper", SACH.key, stages["paper_mode"]["summary"],
                                "runs/paper_mode"))  # fmt: skip
     run_dirs["SACH, paper's mode"] = out / "runs" / "paper_mode"

@@ -68,7 +68,7 @@ def report_targets(targets: dict) -> int:
     """Print one line per study target; 0 when every one is met, else EXIT_TARGET_NOT_MET."""
     for key, t in targets.items():
         v = t["value"]
-        shown = f"{v:.3g}" if isinstance(v, float) else v
+        shown = f"{v:.4g}" if isinstance(v, float) else v
         progress.result(f"  {t.get('label', key)}: {'met' if t['met'] else 'NOT met'} ({shown})")
     missed = [key for key, t in targets.items() if not t["met"]]
     if missed:

@@ -26,6 +26,12 @@ def _n(v: Any, spec: str = ".3g") -> Any:
     return None if v is None else (format(v, spec) if isinstance(v, float) else v)
 
 
+def _get(d: Any, *path: str) -> Any:
+    for p in path:
+        d = d.get(p) if isinstance(d, Mapping) else None
+    return d
+
+
 def _gait(r: Mapping) -> str:
     if not r.get("failed"):
         return "passed"
@@ -72,7 +78,7 @@ def _targets(t: Mapping) -> list[dict[str, Any]]:
     return [
         {
             "target": v["label"],
-            "measured": _n(v["value"]) if not isinstance(v["value"], str) else v["value"],
+            "measured": _n(v["value"], ".4g") if not isinstance(v["value"], str) else v["value"],
             "met": "met" if v["met"] else "NOT met",
         }  # fmt: skip
         for v in t.values()
@@ -190,10 +196,18 @@ def write(out: Path, study: Mapping) -> Path:
             tables=[
                 Table(
                     "extra torque, paper's mode",
-                    _per_joint(
-                        pm["extra_torque"],
-                        {"rms_Nm": "RMS (N·m)", "peak_Nm": "peak (N·m)", "rms_Nm_per_kg": "RMS (N·m/kg)"},
-                    ),
+                    [
+                        {
+                            **row,
+                            "normal runner's own feedback, RMS (N·m)": _n(
+                                _get(pm, "normal_extra_torque", row["joint"], "rms_Nm")
+                            ),
+                        }
+                        for row in _per_joint(
+                            pm["extra_torque"],
+                            {"rms_Nm": "RMS (N·m)", "peak_Nm": "peak (N·m)", "rms_Nm_per_kg": "RMS (N·m/kg)"},
+                        )
+                    ],  # fmt: skip
                 ),
                 Table(
                     "synthesised amputee feed-forward minus the normal runner's",
