@@ -211,6 +211,9 @@ def test_interrupt_while_figures_are_drawn_publishes_nothing(
             raise ImportError("partially initialized module 'matplotlib'") from None
 
     monkeypatch.setattr(figures, "run_figures", hook)
+    # a fresh CLI process starts with Python's own Ctrl-C handler: give this one that too, whatever an
+    # earlier test in this process left (main() installs its handler only over the default one)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     out = tmp_path / "res"
     rc = main(["run", str(NORMAL), "--stop", "0.01", "--out", str(out)])
     assert rc == 130 and "interrupted" in capsys.readouterr().err
