@@ -26,6 +26,11 @@ def _n(v: Any, spec: str = ".3g") -> Any:
     return None if v is None else (format(v, spec) if isinstance(v, float) else v)
 
 
+def _join(*values: Any) -> str:
+    """Values of one cell, 'a / b / c', a missing one as a dash."""
+    return " / ".join("—" if v is None else str(_n(v)) for v in values)
+
+
 def _get(d: Any, *path: str) -> Any:
     for p in path:
         d = d.get(p) if isinstance(d, Mapping) else None
@@ -50,24 +55,21 @@ def comparison_rows(rows: list[Mapping]) -> list[dict[str, Any]]:
                 "strides": r["strides"],
                 "gait": _gait(r),
                 "prosthetic ankle RMS, Eq. 7 (deg)": _n(r["ankle_rms_deg"]),
-                "tracking RMS clock / strike (deg)": f"{_n(r['tracking_rms_deg'])} / {_n(r['tracking_rms_strike_deg'])}",
+                "tracking RMS of the tracked segments, clock / strike (deg)": _join(
+                    r["tracking_rms_deg"], r["tracking_rms_strike_deg"]
+                ),
                 "intact vGRF peak (BW)": _n(r["intact_grf_peak_bw"]),
                 "ankle stance range (deg)": _n(r["ankle_stance_range_deg"]),
-                "residual peak Fx / Fy (N) / Mz (N·m)": " / ".join(
-                    str(_n(res[c]["peak"])) for c in ("fx", "fy", "mz")
+                "residual peak Fx / Fy (N) / Mz (N·m)": _join(*(res[c]["peak"] for c in ("fx", "fy", "mz"))),
+                "residual mean Fx / Fy (N) / Mz (N·m)": _join(*(res[c]["mean"] for c in ("fx", "fy", "mz"))),
+                "residual work Fx / Fy / Mz (J/stride)": _join(
+                    *(res[c]["work_J_per_stride"] for c in ("fx", "fy", "mz"))
                 ),
-                "residual mean Fx / Fy (N) / Mz (N·m)": " / ".join(
-                    str(_n(res[c]["mean"])) for c in ("fx", "fy", "mz")
+                "ankle work stored / returned / net (J/stride)": _join(
+                    *(aw[k] for k in ("stored_J_per_stride", "returned_J_per_stride", "net_J_per_stride"))
                 ),
-                "residual work Fx / Fy / Mz (J/stride)": " / ".join(
-                    str(_n(res[c]["work_J_per_stride"])) for c in ("fx", "fy", "mz")
-                ),
-                "ankle work stored / returned / net (J/stride)": " / ".join(
-                    str(_n(aw[k]))
-                    for k in ("stored_J_per_stride", "returned_J_per_stride", "net_J_per_stride")
-                ),
-                "torque peak hip / knee / ankle, intact (N·m/kg)": " / ".join(
-                    str(_n(tq.get(j))) for j in ("hipL", "kneeL", "ankleL")
+                "torque peak hip / knee / ankle, intact (N·m/kg)": _join(
+                    *(tq.get(j) for j in ("hipL", "kneeL", "ankleL"))
                 ),
             }
         )
