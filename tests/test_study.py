@@ -46,9 +46,9 @@ def test_reproduce_quick_runs_every_stage(quick_study):
     feet = ("sach", "esr", "powered")
     assert set(study["stages"]) == {
         "normal_gains", "normal_gate", *feet, *(f"{f}_gate" for f in feet), "sensitivity", "paper_mode",
-        "ocp_feedforward_vs_normal", "open_loop", "open_loop_own",
+        "ocp_feedforward_vs_normal", "open_loop", "open_loop_own", "gait_esr_own", "esr_own", "esr_own_gate",
     }  # fmt: skip
-    for gate in ("normal_gate", *(f"{f}_gate" for f in feet)):
+    for gate in ("normal_gate", *(f"{f}_gate" for f in feet), "esr_own_gate"):
         g = study["stages"][gate]
         h, half = g["internal_steps_s"]  # the system's own Body step (ROS3 at 0.5 ms) and half of it
         assert half == h / 2 and h == 5e-4
@@ -68,8 +68,11 @@ def test_reproduce_quick_runs_every_stage(quick_study):
     assert work["stored_J_per_stride"] > 0
     assert work["net_J_per_stride"] < 0.01 * work["stored_J_per_stride"]
     rows = study["comparison"]["rows"]
-    assert [r["label"] for r in rows][:4] == ["normal runner", "SACH (foam heel)", "ESR foot (carbon keel)",
-                                              "powered ankle"]  # fmt: skip
+    assert [r["label"] for r in rows][:5] == ["normal runner", "SACH (foam heel)", "ESR foot (carbon keel)",
+                                              "powered ankle", "ESR foot, its own gait"]  # fmt: skip
+    # the ESR foot in the optimal control's dynamics: its own system written
+    own = study["stages"]["gait_esr_own"]
+    assert (out / own["system"]).is_file() and "ESRFoot.fmu" in (out / own["system"]).read_text()
     for r in rows:  # every residual channel with peak, mean and work; the failed ones say so
         assert set(r["residual"]) == {"fx", "fy", "mz"}
         assert r["failed"] == (r["gait_verdict"] != "passed")

@@ -153,3 +153,26 @@ def test_a_failed_gait_reads_failed_in_the_comparison_table():
     md = comparison.markdown(rows)
     assert "| normal runner | 21 | passed |" in md
     assert "FAILED: no fall: 3.55" in md and "fell at 3.55 s" in md
+
+
+def test_the_optimal_control_carries_the_esr_foot_as_its_fmu_computes_it():
+    """`gait --foot ESRFoot` puts the ESR law (+ lock) into the stride's dynamics: the same torque as the
+    ESRFoot and LockUnit FMUs at the same angle and rate; an unknown or load-driven foot is refused."""
+    from test_units_prosthesis import _eval, _unit
+
+    from pyorchestrate.errors import UserError
+    from pyorchestrate.gait.system import foot_prosthesis
+    from pyorchestrate.ocp.model import passive_ankle_law
+
+    prosthesis = {**foot_prosthesis("ESRFoot"), "sach.kHeel": 180.0}
+    law = passive_ankle_law(prosthesis, foot="ESRFoot")
+    esr, s_esr = _unit("ESRFoot", {"kHeel": 180.0})
+    lock, s_lock = _unit("LockUnit", {k.split(".")[1]: v for k, v in prosthesis.items() if k.startswith("lock.")})
+    for th in (-0.55, -0.2, -0.05, 0.0, 0.1, 0.3, 0.52):
+        for om in (-3.0, 0.0, 2.0):
+            want = _eval(esr, s_esr, th, om)[0] + _eval(lock, s_lock, th, om)[0]
+            assert float(law(th, om)) == pytest.approx(want, rel=1e-9, abs=1e-9)
+    esr.cleanup()
+    lock.cleanup()
+    with pytest.raises(UserError, match="expected one of SACHSpring, ESRFoot"):
+        passive_ankle_law({}, foot="PoweredAnkle")

@@ -34,6 +34,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--amputation", choices=("right",), default=None, help="right below-knee amputee (SACH + lock)"
     )
+    p.add_argument(
+        "--foot",
+        choices=("SACHSpring", "ESRFoot"),
+        default="SACHSpring",
+        help="the amputee's passive foot unit, in the optimal control and in the system (default SACHSpring, "
+        "with the shipped SACH; ESRFoot with its FMU defaults)",
+    )
     p.add_argument("--name", default=None, help="system name (default: normal / amputee_right)")
     p.add_argument("--nodes", type=int, default=100, help="collocation nodes per stride (default 100)")
     p.add_argument("--check-time", type=float, default=16.0, help="closed-loop check run [s] (default 16)")
@@ -46,6 +53,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def cmd_gait(args: argparse.Namespace) -> int:
     from pyorchestrate.gait.synthesis import GaitSpec, print_gates, synthesize
+    from pyorchestrate.gait.system import foot_prosthesis
 
     for name in ("speed", "mass", "height", "check_time"):
         v = getattr(args, name)
@@ -54,7 +62,10 @@ def cmd_gait(args: argparse.Namespace) -> int:
     spec = GaitSpec(
         speed=args.speed, mass=args.mass, height=args.height, sex=args.sex, subject_file=args.subject,
         data=args.data, amputation=args.amputation, name=args.name, nodes=args.nodes, check_time=args.check_time,
+        foot=args.foot, **({"prosthesis": foot_prosthesis(args.foot)} if args.foot != "SACHSpring" else {}),
     )  # fmt: skip
+    if args.foot != "SACHSpring" and not args.amputation:
+        raise UserError(f"--foot {args.foot}: a foot needs --amputation right")
     res = synthesize(spec, args.out, force=args.force, figures=not args.no_figures)
     t = res.report["timing_s"]
     if not progress.quiet():

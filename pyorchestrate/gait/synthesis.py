@@ -74,6 +74,9 @@ class GaitSpec:
     check_time: float = 16.0
     step: float = 1e-3
     prosthesis: dict[str, float] = field(default_factory=lambda: dict(DEFAULT_PROSTHESIS))
+    #: the amputee's foot unit, in the optimal control's dynamics and in the system (ocp.PASSIVE_FEET);
+    #: `prosthesis` holds its sach.* parameters (and the lock's)
+    foot: str = "SACHSpring"
 
     def system_name(self) -> str:
         return self.name or ("amputee_right" if self.amputation else "normal")
@@ -479,7 +482,7 @@ def synthesize(
         sol = ocp.solve_stride(
             body, cycle, speed=speed, n=spec.nodes, amputation=spec.amputation,
             prosthesis=dict(spec.prosthesis) if spec.amputation else None, initial=normal_sol,
-            raise_on_failure=False,
+            foot=spec.foot, raise_on_failure=False,
         )  # fmt: skip
         val = ocp.validate(sol)
         log(val.summary().splitlines()[0])
@@ -501,7 +504,9 @@ def synthesize(
             )
         params = system_parameters(spec, retimed(sol, t_strike), export.parameters, subj)
         name = spec.system_name()
-        ssd = write_runner_system(stage, name, params, fmus, spec.amputation, stop_time=spec.check_time)
+        ssd = write_runner_system(
+            stage, name, params, fmus, spec.amputation, stop_time=spec.check_time, foot=spec.foot
+        )
         data, notes = data_targets(cycle, speed, subj.height)
 
         side = "left" if spec.amputation == "right" else "right"
@@ -521,7 +526,9 @@ def synthesize(
             chosen, tried = choose_controller(sim, params, spec, gates_of, log)
             chosen = align_strikes(sim, {**params, **chosen}, chosen, spec, gates_of, tried, log)
         params.update(chosen)
-        ssd = write_runner_system(stage, name, params, fmus, spec.amputation, stop_time=spec.check_time)
+        ssd = write_runner_system(
+            stage, name, params, fmus, spec.amputation, stop_time=spec.check_time, foot=spec.foot
+        )
         with Simulation(ssd) as sim:
             res = sim.run(spec.check_time, spec.step)
         check_wall = time.perf_counter() - t_check

@@ -33,6 +33,15 @@ DEFAULT_PROSTHESIS = {
     "lock.thetaDorsi": 0.486,
     "lock.thetaPlantar": -0.478,
 }
+
+
+def foot_prosthesis(foot: str) -> dict[str, float]:
+    """The prosthesis parameters of an amputee with the passive foot unit `foot`: the shipped SACH's values
+    for SACHSpring, the FMU's own defaults for another foot; the shipped lock either way."""
+    lock = {k: v for k, v in DEFAULT_PROSTHESIS.items() if k.startswith("lock.")}
+    return dict(DEFAULT_PROSTHESIS) if foot == "SACHSpring" else lock
+
+
 #: the shipped systems: a 70 kg, 1.75 m male at 3.0 m/s (systems/make_systems.py)
 SYSTEMS_DIR = resources.shipped("systems")
 UNIT_FMUS = {
@@ -96,9 +105,10 @@ def runner_system(
     amputation: str | None = None,
     description: str | None = None,
     stop_time: float = 16.0,
+    foot: str = "SACHSpring",
 ) -> Ssd:
     """The SSP system of a runner with `parameters` ("unit.var" → value), FMUs from `fmu_dir` (relative to
-    the .ssd, e.g. "../fmus")."""
+    the .ssd, e.g. "../fmus"); an amputee's ankle unit `sach` is the FMU `foot` (SACHSpring by default)."""
     if amputation not in (None, "right"):
         raise UserError(f"amputation {amputation!r}: expected none or 'right'")
     conns: list[SsdConnection] = []
@@ -135,7 +145,7 @@ def runner_system(
         components.append(
             SsdComponent(
                 name=unit,
-                source=f"{fmu_dir.rstrip('/')}/{UNIT_FMUS[unit]}.fmu",
+                source=f"{fmu_dir.rstrip('/')}/{foot if unit == 'sach' else UNIT_FMUS[unit]}.fmu",
                 connectors=[
                     SsdConnector(n, k) for k0 in ("input", "output") for n, k in kinds.items() if k == k0
                 ],
@@ -144,7 +154,7 @@ def runner_system(
         )
     if description is None:
         description = (
-            "Right below-knee amputee: prosthetic right shank and foot, SACH spring + range lock on the right "
+            f"Right below-knee amputee: prosthetic right shank and foot, {foot} + range lock on the right "
             "ankle channel, controller on the five healthy joints, residual unit measuring only"
             if amputation
             else "Runner: 7-segment body, joint controller with stance-hip trunk control and a phase-locked "
@@ -160,11 +170,12 @@ def write_runner_system(
     fmu_dir: str | os.PathLike,
     amputation: str | None = None,
     stop_time: float = 16.0,
+    foot: str = "SACHSpring",
 ) -> Path:
     """Write out_dir/<name>.ssd and its .ssv parameter sets; FMUs referenced relative to the .ssd."""
     out = Path(out_dir)
     rel = os.path.relpath(Path(fmu_dir).resolve(), out.resolve())
-    ssd = runner_system(name, parameters, Path(rel).as_posix(), amputation, stop_time=stop_time)
+    ssd = runner_system(name, parameters, Path(rel).as_posix(), amputation, stop_time=stop_time, foot=foot)
     path = out / f"{name}.ssd"
     write_ssd(ssd, path)
     return path

@@ -152,7 +152,7 @@ def _reintegrate(sol: StrideSolution) -> np.ndarray:
     f = model.xdot_function(sol.body)
     x, tau, res = ca.SX.sym("x", 2 * NQ), ca.SX.sym("tau", 6), ca.SX.sym("res", 3)
     if sol.amputation == "right":
-        law = passive_ankle_law(sol.prosthesis)
+        law = passive_ankle_law(sol.prosthesis, foot=sol.foot)
         ankle = law(x[5] - x[4], x[NQ + 5] - x[NQ + 4])
         tau_eff = ca.vertcat(tau[:2], ankle, tau[3:])
     else:

@@ -212,20 +212,31 @@ def check_implicit(
     return worst
 
 
-@functools.lru_cache(maxsize=4)
-def _ankle_units(root: Path) -> tuple[causalize.Ode, causalize.Ode]:
-    return _load(SACH_MODEL, root), _load(LOCK_MODEL, root)
+#: passive ankle units the optimal control can carry in its dynamics (the unit `sach` of the amputee system):
+#: FMU (manifest) name -> Modelica model. A unit whose torque depends on the foot load is not passive.
+PASSIVE_FEET = {"SACHSpring": SACH_MODEL, "ESRFoot": "ProstheticRunning.Prosthesis.ESRFoot"}
 
 
-def passive_ankle_law(prosthesis: Mapping[str, float], root: Path = MODELICA_ROOT) -> ca.Function:
-    """tau(theta, omega) [N.m] of the SACH spring plus the range-stop lock, from their Modelica models.
+@functools.lru_cache(maxsize=8)
+def _ankle_units(root: Path, foot: str = "SACHSpring") -> tuple[causalize.Ode, causalize.Ode]:
+    if foot not in PASSIVE_FEET:
+        raise UserError(f"foot {foot!r}: expected one of {', '.join(PASSIVE_FEET)} (a passive ankle unit)")
+    return _load(PASSIVE_FEET[foot], root), _load(LOCK_MODEL, root)
 
-    `prosthesis` holds unit parameters keyed `sach.<name>` / `lock.<name>` (as in `gait.system.DEFAULT_PROSTHESIS`);
-    missing ones keep the .mo defaults. theta is the model-convention ankle angle (dorsiflexion +), rad.
+
+def passive_ankle_law(
+    prosthesis: Mapping[str, float], root: Path = MODELICA_ROOT, foot: str = "SACHSpring"
+) -> ca.Function:
+    """tau(theta, omega) [N.m] of the foot unit (`foot`: a PASSIVE_FEET name, the SACH spring by default)
+    plus the range-stop lock, from their Modelica models.
+
+    `prosthesis` holds unit parameters keyed `sach.<name>` (the foot unit's slot in the system) / `lock.<name>`
+    (as in `gait.system.DEFAULT_PROSTHESIS`); missing ones keep the .mo defaults. theta is the model-convention
+    ankle angle (dorsiflexion +), rad.
     """
     theta, omega = ca.SX.sym("theta"), ca.SX.sym("omega")
     total = ca.SX(0)
-    units = dict(zip(("sach", "lock"), _ankle_units(root), strict=True))
+    units = dict(zip(("sach", "lock"), _ankle_units(root, foot), strict=True))
     known = {f"{u}.{v.name}" for u, ode in units.items() for v in ode.parameters}
     unknown = sorted(set(prosthesis) - known)
     if unknown:

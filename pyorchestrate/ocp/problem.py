@@ -202,6 +202,7 @@ def solve_stride(
     n: int = 100,
     amputation: str | None = None,
     prosthesis: Mapping[str, float] | None = None,
+    foot: str = "SACHSpring",
     ankle_law: Callable | None = None,
     settings: OcpSettings | None = None,
     initial: StrideSolution | None = None,
@@ -214,7 +215,8 @@ def solve_stride(
     keep the Body.mo defaults. reference: a GaitCycle (`data.reference.interpolate_cycle(speed)` or a user CSV
     from `data.gaitdata.load_cycle`) or a Reference. speed defaults to the cycle's; stride_time to the cycle's
     (or the spatiotemporal table's at a different speed). amputation="right": the right ankle torque is
-    `ankle_law(theta, omega)` (a CasADi-callable; default: SACH spring + lock with `prosthesis` parameters).
+    `ankle_law(theta, omega)` (a CasADi-callable; default: the `foot` unit, SACHSpring or ESRFoot, + lock with
+    `prosthesis` parameters).
     initial: warm start from a previous solution (any N; e.g. the normal stride for the amputee) instead of
     the data + inverse-dynamics guess.
     Raises OcpSolveError when IPOPT fails (unless raise_on_failure=False: then success is False). With
@@ -236,7 +238,7 @@ def solve_stride(
     bw = mass * full["g"]
     law = None
     if amputation == "right":
-        law = ankle_law if ankle_law is not None else passive_ankle_law(prosthesis or {})
+        law = ankle_law if ankle_law is not None else passive_ankle_law(prosthesis or {}, foot=foot)
         if not isinstance(law, ca.Function):
             th_s, om_s = ca.SX.sym("theta"), ca.SX.sym("omega")
             law = ca.Function("ankle_law", [th_s, om_s], [law(th_s, om_s)])
@@ -427,6 +429,7 @@ def solve_stride(
         body=full,
         amputation=amputation,
         prosthesis=dict(prosthesis or {}),
+        foot=foot,
         success=bool(success),
         status=stages[-1]["status"],
         diagnostics=diagnostics,
@@ -452,6 +455,7 @@ def solve_stride(
             n=n,
             amputation=amputation,
             prosthesis=prosthesis,
+            foot=foot,
             ankle_law=ankle_law,
             settings=retry,
             raise_on_failure=False,
@@ -464,7 +468,8 @@ def solve_stride(
         # the strike timing is a wish, not physics: without it the stride may still be found (said in the notes)
         free = replace(s, strike_at_data=False)
         again = solve_stride(body, cycle, speed=speed, stride_time=stride_time, n=n, amputation=amputation,
-                             prosthesis=prosthesis, ankle_law=ankle_law, settings=free, raise_on_failure=False)  # fmt: skip
+                             prosthesis=prosthesis, foot=foot, ankle_law=ankle_law, settings=free,
+                             raise_on_failure=False)  # fmt: skip
         again.diagnostics["attempts"] = [*sol.diagnostics["attempts"], *again.diagnostics.get("attempts", [])]
         again.diagnostics.setdefault("notes", []).append(
             "no stride with the feet landing at the data's strikes: solved with free strike timing"

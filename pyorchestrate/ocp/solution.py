@@ -16,7 +16,17 @@ import numpy as np
 from pyorchestrate.ocp.model import MASS_PARAMETERS, joint_angles
 
 _ARRAYS = ("t", "q", "qd", "qdd", "tau", "res", "grfR", "grfL", "contact")
-_META = ("stride_time", "speed", "body", "amputation", "prosthesis", "success", "status", "diagnostics")
+_META = (
+    "stride_time",
+    "speed",
+    "body",
+    "amputation",
+    "prosthesis",
+    "foot",
+    "success",
+    "status",
+    "diagnostics",
+)
 
 
 @dataclass
@@ -37,6 +47,7 @@ class StrideSolution:
     body: dict[str, float]  # every Body parameter used
     amputation: str | None = None
     prosthesis: dict[str, float] = field(default_factory=dict)  # sach.* / lock.* of the passive right ankle
+    foot: str = "SACHSpring"  # the foot unit in the dynamics (ocp.model.PASSIVE_FEET)
     success: bool = False
     status: str = ""
     diagnostics: dict = field(default_factory=dict)  # IPOPT stages, objective terms, settings, notes

@@ -65,9 +65,12 @@ def _log(msg: str) -> None:
     progress.say(progress.stamped(msg))
 
 
-def system_path(name: str) -> Path:
+def system_path(name: str | Path) -> Path:
+    """A shipped system by name ("normal"), or a system file the study wrote (a path to an .ssd)."""
     from pyorchestrate.resources import shipped
 
+    if isinstance(name, Path) or str(name).endswith(".ssd"):
+        return Path(name)
     return shipped("systems") / f"{name}.ssd"
 
 
@@ -259,7 +262,7 @@ def reproduce(
     from pyorchestrate.report.comparison import feet_figure
     from pyorchestrate.report.figures import sensitivity_figure
     from pyorchestrate.study import comparison, modes
-    from pyorchestrate.study.feet import FEET, SACH
+    from pyorchestrate.study.feet import FEET, OWN_GAIT_FEET, SACH
 
     settings = QUICK if quick else FULL
     if workers is not None:
@@ -275,10 +278,12 @@ def reproduce(
     study: dict[str, Any] = {"quick": quick, "seed": seed, "settings": settings.__dict__, "stages": {}}
     stages = study["stages"]
 
-    def ga_stage(stage: str, gate: str, scenario: str, system: str, base: dict[str, float], replace=None):
+    def ga_stage(stage: str, gate: str, scenario: str, system, base: dict[str, float], replace=None):
         """GA over the scenario's variables from `base`, then its validity gate; the best parameters."""
         t0 = time.perf_counter()
         sc = _scenario(_shipped_scenario(scenario), base, settings, seed, settings.opt_stop)
+        if isinstance(system, Path):  # a system the study synthesised, instead of the scenario's own
+            sc = sc.replace(system=system)
         res = optimise(stage, sc, out / stage)
         stages[stage] = {
             "variables": {k: res.parameters[k] for k in sc.names},
@@ -308,6 +313,13 @@ def reproduce(
             replace=foot.replace(),
         )  # fmt: skip
     amputee = feet[SACH.key]
+    # 4b. feet on their own gait: synthesised with the foot in the optimal control's dynamics
+    own_systems: dict[str, Path] = {}
+    for foot in OWN_GAIT_FEET:
+        own_systems[foot.key], stages[f"gait_{foot.key}"] = own_gait(foot, out / f"gait_{foot.key}", settings)
+        feet[foot.key] = ga_stage(
+            foot.key, f"{foot.key}_gate", foot.scenario, own_systems[foot.key], {}, replace=foot.replace()
+        )
 
     # 5. sensitivity (Fig. 9) with the whole-body effects
     from pyorchestrate.optimize.scenario import load_scenario
@@ -339,12 +351,14 @@ def reproduce(
     rows = [comparison.row("normal runner", "normal", "", s_normal, "runs/normal")]
     run_dirs = {"normal runner": out / "runs" / "normal"}
     r_amp = None
-    for foot in FEET:
+    for foot in (*FEET, *OWN_GAIT_FEET):
         _log(f"final run: {foot.label}")
-        r = simulate("amputee_right", feet[foot.key], settings.final_stop, replace=foot.replace())
+        system = own_systems.get(foot.key, "amputee_right")
+        r = simulate(system, feet[foot.key], settings.final_stop, replace=foot.replace())
         d = out / "runs" / foot.key
         finals[foot.key] = save_run(r, d, gif=settings.gif and foot is SACH)
-        rows.append(comparison.row(foot.label, "ocp", foot.key, finals[foot.key], f"runs/{foot.key}"))
+        mode = "own gait" if foot.own_gait else "ocp"
+        rows.append(comparison.row(foot.label, mode, foot.key, finals[foot.key], f"runs/{foot.key}"))
         run_dirs[foot.label] = d
         if foot is SACH:
             r_amp = r
@@ -389,10 +403,9 @@ def reproduce(
         },
     }
     study["results"]["amputee"] = study["results"][SACH.key]  # the paper's amputee: the SACH
-    study["optimised_parameters"] = {
-        k: v for st in ("normal_gains", *(f.key for f in FEET)) for k, v in stages[st]["variables"].items()
-    }
-    study["at_bound"] = {st: stages[st]["at_bound"] for st in ("normal_gains", *(f.key for f in FEET))}
+    ga = ("normal_gains", *(f.key for f in FEET))  # the own-gait feet share the parameter names of a foot
+    study["optimised_parameters"] = {k: v for st in ga for k, v in stages[st]["variables"].items()}
+    study["at_bound"] = {st: stages[st]["at_bound"] for st in (*ga, *(f.key for f in OWN_GAIT_FEET))}
     study["wall_time_s"] = time.perf_counter() - t_start
     study["targets"] = targets(study)
     from pyorchestrate.report.html import provenance
@@ -403,6 +416,25 @@ def reproduce(
     _log(f"study done in {study['wall_time_s']:.0f} s -> {out}/report.html")
     del r_amp
     return study
+
+
+def own_gait(foot, out: Path, settings: Settings) -> tuple[Path, dict]:
+    """The amputee's gait synthesised with `foot` in the optimal control (pyorchestrate.gait.synthesize, the
+    study's subject and speed); returns its system and what the stage reports (gates, timing)."""
+    from pyorchestrate.gait import GaitSpec, synthesize
+    from pyorchestrate.gait.system import foot_prosthesis
+
+    _log(f"gait synthesised with the {foot.label.split(',')[0]} in the dynamics")
+    spec = GaitSpec(speed=3.0, amputation="right", foot=foot.fmu, prosthesis=foot_prosthesis(foot.fmu),
+                    check_time=settings.final_stop)  # fmt: skip
+    res = synthesize(spec, out, figures=False, log=lambda m: None)
+    failed = [g.as_dict() for g in res.gates if not g.ok]
+    return res.system, {
+        "system": str(res.system.relative_to(out.parent)),
+        "gates_passed": res.passed,
+        "failed_gates": failed,
+        "timing_s": res.report.get("timing_s"),
+    }
 
 
 def paper_mode(normal: dict[str, float], amputee: dict[str, float], stop: float, out: Path) -> dict:

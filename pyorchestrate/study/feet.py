@@ -15,6 +15,7 @@ class Foot:
     label: str
     fmu: str | None  # manifest name of its FMU; None: the system's own unit (SACHSpring)
     scenario: str  # shipped scenario of its GA
+    own_gait: bool = False  # True: a gait synthesised with this foot in the dynamics (`gait --foot`)
 
     def replace(self) -> dict[str, str] | None:
         """The `replace=` map for a Simulation (None for the system's own foot)."""
@@ -34,4 +35,8 @@ class Foot:
 SACH = Foot("sach", "SACH (foam heel)", None, "sach.toml")
 ESR = Foot("esr", "ESR foot (carbon keel)", "ESRFoot", "esr.toml")
 POWERED = Foot("powered", "powered ankle", "PoweredAnkle", "powered.toml")
+#: the ESR foot on the gait synthesised with it (the best gait this foot allows); the powered ankle (a state and
+#: the foot load) cannot be put into the optimal control, so it has no such row
+ESR_OWN = Foot("esr_own", "ESR foot, its own gait", "ESRFoot", "esr.toml", own_gait=True)
 FEET = (SACH, ESR, POWERED)
+OWN_GAIT_FEET = (ESR_OWN,)

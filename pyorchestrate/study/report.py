@@ -15,7 +15,7 @@ QUICK_BANNER = (
 
 #: the GA stages as the report names them
 STAGES = {"normal_gains": "normal runner's PD gains", "sach": "SACH foot", "esr": "ESR foot",
-          "powered": "powered ankle"}  # fmt: skip
+          "powered": "powered ankle", "esr_own": "ESR foot, its own gait"}  # fmt: skip
 
 
 def _stage(key: str) -> str:
@@ -175,8 +175,9 @@ def write(out: Path, study: Mapping) -> Path:
         Section(
             "Prosthetic feet compared",
             "The normal runner, the three feet each after its own GA (healthy joints under the gait "
-            "synthesised with the prosthesis in the dynamics and the optimised gains), the paper's mode "
-            "and the open loop.",
+            "synthesised with the SACH in the dynamics and the optimised gains), the ESR foot on the gait "
+            "synthesised with it in the dynamics (its own controller) after its GA, the paper's mode and the "
+            "open loops.",
             figures=[
                 Figure(
                     out / comp["figure"],
