@@ -48,7 +48,7 @@ def feet_figure(runs: Mapping[str, str | Path], rows: Sequence[Mapping], out_png
         if folded.shape[0]:
             m = folded.mean(0)
             rms = _rms(m, np.interp(pct, ref.pct, mean))
-            a_ank.plot(pct, m, style, color=colour, lw=1.6, label=f"{tag}: RMS {rms:.2f}° vs reference mean")
+            a_ank.plot(pct, m, style, color=colour, lw=1.6, label=f"{tag}: RMS {rms:.2f}° vs the data mean")
         intact = 1 - side if run.prosthetic_side is not None else 1
         suf = "RL"[intact]
         fy = run.col(f"body.grf{suf}[2]")

@@ -181,8 +181,9 @@ def write(out: Path, study: Mapping) -> Path:
             figures=[
                 Figure(
                     out / comp["figure"],
-                    "The feet compared: (a) prosthetic ankle against the normal "
-                    "reference, (b) intact-side vertical GRF against the measured band, (c) prosthetic "
+                    "The feet compared: (a) prosthetic ankle against the measured normal "
+                    "ankle (Hamner & Delp 2013; the table's Eq. 7 compares with the same body's normal ankle instead), "
+                    "(b) intact-side vertical GRF against the measured band, (c) prosthetic "
                     "ankle work per stride, (d) joint-torque peaks per body mass. Dashed: gait failed.",
                     "feet",
                 )
