@@ -42,8 +42,13 @@ workers = 0
 
 
 @pytest.fixture(autouse=True)
-def _fresh_signals(monkeypatch: pytest.MonkeyPatch) -> None:
+def _fresh_signals(monkeypatch: pytest.MonkeyPatch):
+    """No signal seen yet, and Python's own Ctrl-C handler, as a fresh CLI process has (main() installs its
+    handler only over the default one; an earlier test in this process may have left another)."""
     monkeypatch.setattr(outdir, "_signal", [])
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, before)
 
 
 def scenario(tmp_path: Path) -> Path:
@@ -211,9 +216,6 @@ def test_interrupt_while_figures_are_drawn_publishes_nothing(
             raise ImportError("partially initialized module 'matplotlib'") from None
 
     monkeypatch.setattr(figures, "run_figures", hook)
-    # a fresh CLI process starts with Python's own Ctrl-C handler: give this one that too, whatever an
-    # earlier test in this process left (main() installs its handler only over the default one)
-    signal.signal(signal.SIGINT, signal.default_int_handler)
     out = tmp_path / "res"
     rc = main(["run", str(NORMAL), "--stop", "0.01", "--out", str(out)])
     assert rc == 130 and "interrupted" in capsys.readouterr().err

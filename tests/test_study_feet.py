@@ -167,7 +167,9 @@ def test_the_optimal_control_carries_the_esr_foot_as_its_fmu_computes_it():
     prosthesis = {**foot_prosthesis("ESRFoot"), "sach.kHeel": 180.0}
     law = passive_ankle_law(prosthesis, foot="ESRFoot")
     esr, s_esr = _unit("ESRFoot", {"kHeel": 180.0})
-    lock, s_lock = _unit("LockUnit", {k.split(".")[1]: v for k, v in prosthesis.items() if k.startswith("lock.")})
+    lock, s_lock = _unit(
+        "LockUnit", {k.split(".")[1]: v for k, v in prosthesis.items() if k.startswith("lock.")}
+    )
     for th in (-0.55, -0.2, -0.05, 0.0, 0.1, 0.3, 0.52):
         for om in (-3.0, 0.0, 2.0):
             want = _eval(esr, s_esr, th, om)[0] + _eval(lock, s_lock, th, om)[0]

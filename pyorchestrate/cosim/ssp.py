@@ -15,6 +15,7 @@ import shutil
 import tempfile
 import weakref
 import zipfile
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -36,6 +37,17 @@ CONNECTOR_KINDS = ("input", "output", "parameter", "calculatedParameter", "inout
 class SsdConnector:
     name: str
     kind: str
+
+
+def connector_kinds(connections: Iterable, unit: str) -> dict[str, str]:
+    """{connector: "input" | "output"} of `unit`, from the connections that end or start at it (in order)."""
+    kinds: dict[str, str] = {}
+    for c in connections:
+        if c.end_element == unit:
+            kinds.setdefault(c.end_connector, "input")
+        if c.start_element == unit:
+            kinds.setdefault(c.start_connector, "output")
+    return kinds
 
 
 @dataclass

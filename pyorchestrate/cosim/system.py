@@ -35,6 +35,7 @@ from pyorchestrate.cosim.ssp import (
     SsdComponent,
     SsdConnection,
     SsdConnector,
+    connector_kinds,
     parse_value,
     read_ssd,
     write_ssd,
@@ -175,13 +176,7 @@ class System:
         return Ssd(self.name, comps, conns, self.start_time, self.stop_time, self.description)
 
     def _connectors_for(self, unit: str) -> list[SsdConnector]:
-        seen: dict[str, str] = {}
-        for c in self.connections:
-            if c.end_element == unit:
-                seen.setdefault(c.end_connector, "input")
-            if c.start_element == unit:
-                seen.setdefault(c.start_connector, "output")
-        return [SsdConnector(n, k) for n, k in seen.items()]
+        return [SsdConnector(n, k) for n, k in connector_kinds(self.connections, unit).items()]
 
     def save(self, path: str | os.PathLike, ssv_prefix: str | None = None) -> None:
         """Write the .ssd and its .ssv files; FMU sources are rewritten relative to the new location."""
@@ -322,12 +317,7 @@ class System:
             old = self.interface(unit)
         problems: list[str] = []
         undeclared: list[str] = []
-        used: dict[str, str] = {}
-        for c in self.connections:
-            if c.start_element == unit:
-                used.setdefault(c.start_connector, "output")
-            if c.end_element == unit:
-                used.setdefault(c.end_connector, "input")
+        used = connector_kinds(self.connections, unit)
         optional_missing: list[str] = []
         for var, want in used.items():
             nv = new.variables.get(var)

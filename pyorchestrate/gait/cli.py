@@ -55,6 +55,8 @@ def cmd_gait(args: argparse.Namespace) -> int:
     from pyorchestrate.gait.synthesis import GaitSpec, print_gates, synthesize
     from pyorchestrate.gait.system import foot_prosthesis
 
+    if args.foot != "SACHSpring" and not args.amputation:
+        raise UserError(f"--foot {args.foot}: a foot needs --amputation right")
     for name in ("speed", "mass", "height", "check_time"):
         v = getattr(args, name)
         if v is not None and not (v > 0 and v < float("inf")):
@@ -62,10 +64,8 @@ def cmd_gait(args: argparse.Namespace) -> int:
     spec = GaitSpec(
         speed=args.speed, mass=args.mass, height=args.height, sex=args.sex, subject_file=args.subject,
         data=args.data, amputation=args.amputation, name=args.name, nodes=args.nodes, check_time=args.check_time,
-        foot=args.foot, **({"prosthesis": foot_prosthesis(args.foot)} if args.foot != "SACHSpring" else {}),
+        foot=args.foot, prosthesis=foot_prosthesis(args.foot),
     )  # fmt: skip
-    if args.foot != "SACHSpring" and not args.amputation:
-        raise UserError(f"--foot {args.foot}: a foot needs --amputation right")
     res = synthesize(spec, args.out, force=args.force, figures=not args.no_figures)
     t = res.report["timing_s"]
     if not progress.quiet():

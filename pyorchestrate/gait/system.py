@@ -13,7 +13,15 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from pyorchestrate import resources
-from pyorchestrate.cosim.ssp import Ssd, SsdBinding, SsdComponent, SsdConnection, SsdConnector, write_ssd
+from pyorchestrate.cosim.ssp import (
+    Ssd,
+    SsdBinding,
+    SsdComponent,
+    SsdConnection,
+    SsdConnector,
+    connector_kinds,
+    write_ssd,
+)
 from pyorchestrate.errors import UserError
 
 #: how the Body integrates: ROS3 (L-stable Rosenbrock, order 3; wrapper parameter `integrator` = 2) at
@@ -134,12 +142,7 @@ def runner_system(
         per.setdefault("controller", {})["enable[3]"] = 0.0
     components = []
     for unit in units:
-        kinds: dict[str, str] = {}
-        for c in conns:
-            if c.end_element == unit:
-                kinds.setdefault(c.end_connector, "input")
-            if c.start_element == unit:
-                kinds.setdefault(c.start_connector, "output")
+        kinds = connector_kinds(conns, unit)
         values = per.get(unit, {})
         bindings = [SsdBinding(source=f"{name}_{unit}.ssv", values=values)] if values else []
         components.append(

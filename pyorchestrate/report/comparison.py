@@ -25,7 +25,8 @@ JOINT_ORDER = ("hipR", "kneeR", "ankleR", "hipL", "kneeL", "ankleL")
 
 
 def feet_figure(runs: Mapping[str, str | Path], rows: Sequence[Mapping], out_png: str | Path) -> Path:
-    """Four panels for the runs {label: result_dir} and their comparison rows (same labels, same order)."""
+    """Four panels for the runs {label: result_dir} and their comparison rows (`study.comparison.row`, matched by
+    label; the bar panels show the rows in their order)."""
     if not runs:
         raise UserError("feet_figure: no runs given (expected {label: result_dir})")
     loaded = {label: load_run(d) for label, d in runs.items()}
@@ -37,9 +38,10 @@ def feet_figure(runs: Mapping[str, str | Path], rows: Sequence[Mapping], out_png
     mean, sd, _ = _ref_joint(ref, "ankle")
     _ref_band(a_ank, ref.pct, mean, sd, "normal reference")
     _ref_band(a_grf, ref.stance_pct, ref.stance_mean["vgrf"], ref.stance_sd["vgrf"], "measured")
+    failed_of = {r["label"]: bool(r.get("failed")) for r in rows}
     for i, (label, run) in enumerate(loaded.items()):
         colour = cmap(i % 10)
-        failed = bool(rows[i].get("failed")) if i < len(rows) else False
+        failed = failed_of.get(label, False)
         style = "--" if failed else "-"
         tag = f"{label}{' (gait FAILED)' if failed else ''}"
         side = run.prosthetic_side if run.prosthetic_side is not None else 0

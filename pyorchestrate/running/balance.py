@@ -74,20 +74,13 @@ def joint_torques(
     an optimiser from buying tracking with a stiff servo."""
     from pyorchestrate.data.conventions import JOINTS
 
+    none = {"joint_torque_peak_Nm_per_kg": None, "joint_torque_rms_Nm_per_kg": None, "torque_effort": None}
     if window is None or not mass_kg:
-        return {
-            "joint_torque_peak_Nm_per_kg": None,
-            "joint_torque_rms_Nm_per_kg": None,
-            "torque_effort": None,
-        }
+        return none
     a, b, _ = window
     sel = (t >= a) & (t <= b)
     if np.count_nonzero(sel) < 2:
-        return {
-            "joint_torque_peak_Nm_per_kg": None,
-            "joint_torque_rms_Nm_per_kg": None,
-            "torque_effort": None,
-        }
+        return none
     tt, x = t[sel], np.asarray(tau, dtype=float)[sel] / mass_kg
     ms = trapezoid(x * x, tt, axis=0) / float(tt[-1] - tt[0])
     healthy = [j - 1 for j in range(1, len(JOINTS) + 1) if j not in prosthetic_joints]

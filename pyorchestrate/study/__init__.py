@@ -259,6 +259,14 @@ def reproduce(
     """Every stage of the study into `out` (see the module docstring); returns study.json's content."""
     import warnings
 
+    with warnings.catch_warnings():  # each foot run drops the system's SACH values: known, said once in docs
+        warnings.filterwarnings(
+            "ignore", message=r"sach: the system's values for .* belong to the replaced FMU"
+        )
+        return _reproduce(out, quick, seed, workers)
+
+
+def _reproduce(out: str | Path, quick: bool, seed: int, workers: int | None) -> dict[str, Any]:
     from pyorchestrate.report.comparison import feet_figure
     from pyorchestrate.report.figures import sensitivity_figure
     from pyorchestrate.study import comparison, modes
@@ -273,7 +281,6 @@ def reproduce(
             f"--out {out}: exists and is not empty; choose a new directory (nothing is overwritten)"
         )
     out.mkdir(parents=True, exist_ok=True)
-    warnings.filterwarnings("ignore", message=r"sach: the system's values for .* belong to the replaced FMU")
     t_start = time.perf_counter()
     study: dict[str, Any] = {"quick": quick, "seed": seed, "settings": settings.__dict__, "stages": {}}
     stages = study["stages"]
@@ -350,7 +357,6 @@ def reproduce(
     finals = {"normal": s_normal}
     rows = [comparison.row("normal runner", "normal", "", s_normal, "runs/normal")]
     run_dirs = {"normal runner": out / "runs" / "normal"}
-    r_amp = None
     for foot in (*FEET, *OWN_GAIT_FEET):
         _log(f"final run: {foot.label}")
         system = own_systems.get(foot.key, "amputee_right")
@@ -360,22 +366,18 @@ def reproduce(
         mode = "own gait" if foot.own_gait else "ocp"
         rows.append(comparison.row(foot.label, mode, foot.key, finals[foot.key], f"runs/{foot.key}"))
         run_dirs[foot.label] = d
-        if foot is SACH:
-            r_amp = r
 
     # 7. the paper's mode: the normal runner's feed-forward, references and gains on the healthy joints
     _log("paper's mode: the normal runner's torques and gains on the amputee's healthy joints")
     stages["paper_mode"] = paper_mode(normal, amputee, settings.final_stop, out / "runs" / "paper_mode")
-    strikes = s_normal.get("right_foot_strikes_s") or []
-    mass_n = float(s_normal.get("body_weight_N") or 0.0) / 9.81 or 1.0
-    stages["paper_mode"]["normal_extra_torque"] = modes.extra_torque(
-        r_normal, normal, mass_n, strikes[1] if len(strikes) > 1 else 0.0
-    )  # the normal runner's own feedback, for scale
+    # the normal runner's own feedback, for scale
+    stages["paper_mode"]["normal_extra_torque"] = modes.feedback_torque(r_normal, s_normal, normal)
     rows.append(comparison.row("SACH, paper's mode", "paper", SACH.key, stages["paper_mode"]["summary"],
                                "runs/paper_mode"))  # fmt: skip
     run_dirs["SACH, paper's mode"] = out / "runs" / "paper_mode"
-    mass = float(s_normal.get("body_weight_N") or 0.0) / 9.81
-    stages["ocp_feedforward_vs_normal"] = modes.feedforward_difference(normal, amputee, mass or 1.0)
+    stages["ocp_feedforward_vs_normal"] = modes.feedforward_difference(
+        normal, amputee, modes.mass_of(s_normal)
+    )
 
     # 8. open loop: the paper's wording, recorded healthy torques replayed on the amputee
     _log("open loop: recorded normal torques on the amputee's healthy joints")
@@ -414,7 +416,6 @@ def reproduce(
     (out / "study.json").write_text(json.dumps(plain(study), indent=2) + "\n")
     write_study_report(out, study)
     _log(f"study done in {study['wall_time_s']:.0f} s -> {out}/report.html")
-    del r_amp
     return study
 
 
@@ -445,11 +446,7 @@ def paper_mode(normal: dict[str, float], amputee: dict[str, float], stop: float,
     params = modes.paper_parameters(normal, amputee)
     r = simulate("amputee_right", params, stop)
     s = save_run(r, out)
-    mass = float(s.get("body_weight_N") or 0.0) / 9.81 or 1.0
-    strikes = s.get("right_foot_strikes_s") or []
-    t0 = strikes[1] if len(strikes) > 1 else float(r.time[0])
-    end = strikes[-1] if s.get("fell") and len(strikes) > 2 else None
-    extra = modes.extra_torque(r, params, mass, t0, end)
+    extra = modes.feedback_torque(r, s, params)
     verdict = (
         f"fell at t={s['fall_time']:.2f} s after {s.get('strides')} strides" if s.get("fell")
         else f"ran {s.get('strides')} strides"
@@ -545,7 +542,7 @@ def targets(study: dict) -> dict[str, Any]:
 
     res = study["results"]
     n = res["normal"]
-    rows = {r["foot"]: r for r in study["comparison"]["rows"] if r["mode"] == "ocp" and "factor" not in r}
+    rows = {r["foot"]: r for r in study["comparison"]["rows"] if r["mode"] == "ocp"}
 
     def chk(key: str, value, ok) -> tuple[str, dict]:
         return key, {

@@ -7,15 +7,9 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from pyorchestrate.running.schema import lookup
+
 CHANNELS = ("fx", "fy", "mz")
-
-
-def _get(d: Any, *path: str) -> Any:
-    for p in path:
-        if not isinstance(d, Mapping):
-            return None
-        d = d.get(p)
-    return d
 
 
 def row(label: str, mode: str, foot: str, summary: Mapping, run_dir: str | None = None, **extra: Any) -> dict:
@@ -34,24 +28,24 @@ def row(label: str, mode: str, foot: str, summary: Mapping, run_dir: str | None 
         "fell": bool(summary.get("fell")),
         "fall_time_s": summary.get("fall_time"),
         "ankle_rms_deg": summary.get("ankle_rms_deg"),
-        "tracking_rms_deg": _get(summary, "tracking_rms_deg", "tracked"),
-        "tracking_rms_strike_deg": _get(summary, "tracking_rms_strike_deg", "tracked"),
+        "tracking_rms_deg": lookup(summary, "tracking_rms_deg.tracked"),
+        "tracking_rms_strike_deg": lookup(summary, "tracking_rms_strike_deg.tracked"),
         "intact_grf_peak_bw": summary.get("intact_grf_peak_bw"),
-        "prosthetic_grf_peak_bw": _get(summary, "stance_right", "stance_peak_bw")
+        "prosthetic_grf_peak_bw": lookup(summary, "stance_right.stance_peak_bw")
         if summary.get("prosthetic_joint")
         else None,
         "ankle_stance_range_deg": summary.get("ankle_stance_range_deg"),
         "residual": {
             c: {
-                "peak": _get(res, c, "peak"),
-                "mean": _get(res, c, "mean"),
-                "work_J_per_stride": _get(res, c, "work_J_per_stride"),
-                "unit": _get(res, c, "unit"),
+                "peak": lookup(res, f"{c}.peak"),
+                "mean": lookup(res, f"{c}.mean"),
+                "work_J_per_stride": lookup(res, f"{c}.work_J_per_stride"),
+                "unit": lookup(res, f"{c}.unit"),
             }
             for c in CHANNELS
         },
         "ankle_work": {
-            k: _get(summary, "ankle_work", k)
+            k: lookup(summary, f"ankle_work.{k}")
             for k in ("stored_J_per_stride", "returned_J_per_stride", "net_J_per_stride")
         },
         "joint_torque_peak_Nm_per_kg": summary.get("joint_torque_peak_Nm_per_kg"),

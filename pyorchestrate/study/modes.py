@@ -18,6 +18,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from pyorchestrate.data.conventions import JOINTS
+from pyorchestrate.running.summary import G
 
 HARMONICS = 6
 #: the controller's parameters that make a runner's gait (references, feed-forward, gains, trunk law, clock)
@@ -99,3 +100,17 @@ def extra_torque(
             "peak_Nm_per_kg": peak / mass_kg,
         }
     return out
+
+
+def mass_of(summary: Mapping) -> float:
+    """Body mass (kg) from a run summary's body weight (1 when the summary has none: per-kg values then read
+    as N·m)."""
+    return float(summary.get("body_weight_N") or 0.0) / G or 1.0
+
+
+def feedback_torque(result, summary: Mapping, params: Mapping[str, float]) -> dict[str, dict]:
+    """`extra_torque` of a run over its strides after the first, up to the last strike before a fall."""
+    strikes = summary.get("right_foot_strikes_s") or []
+    t0 = strikes[1] if len(strikes) > 1 else float(result.time[0])
+    end = strikes[-1] if summary.get("fell") and len(strikes) > 2 else None
+    return extra_torque(result, params, mass_of(summary), t0, end)

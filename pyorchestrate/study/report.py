@@ -7,6 +7,8 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from pyorchestrate.running.schema import lookup
+
 QUICK_BANNER = (
     "Quick run (--quick): small populations, two generations and 2-3 s horizons. These numbers check that "
     "the pipeline works; they are not the study's results."
@@ -29,12 +31,6 @@ def _n(v: Any, spec: str = ".3g") -> Any:
 def _join(*values: Any) -> str:
     """Values of one cell, 'a / b / c', a missing one as a dash."""
     return " / ".join("—" if v is None else str(_n(v)) for v in values)
-
-
-def _get(d: Any, *path: str) -> Any:
-    for p in path:
-        d = d.get(p) if isinstance(d, Mapping) else None
-    return d
 
 
 def _gait(r: Mapping) -> str:
@@ -204,7 +200,7 @@ def write(out: Path, study: Mapping) -> Path:
                         {
                             **row,
                             "normal runner's own feedback, RMS (N·m)": _n(
-                                _get(pm, "normal_extra_torque", row["joint"], "rms_Nm")
+                                lookup(pm, f"normal_extra_torque.{row['joint']}.rms_Nm")
                             ),
                         }
                         for row in _per_joint(
