@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from pyorchestrate.cli import main
-from pyorchestrate.optimize.run import run_verdict
+from pyorchestrate.running.gates import run_verdict
 
 ROOT = Path(__file__).resolve().parents[1]
 SYSTEMS = ROOT / "systems"

@@ -13,8 +13,8 @@ from pyorchestrate.cosim.fmi import FMIError, MockSlave
 from pyorchestrate.cosim.manipulators import TimeSeriesInput
 from pyorchestrate.errors import UserError
 from pyorchestrate.running import RunInfo, summarize
+from pyorchestrate.running.body import body_weight
 from pyorchestrate.running.observers import FallDetector, TrajectoryObserver
-from pyorchestrate.running.trajectory import body_weight
 
 CHAIN = [("src", "y", "g1", "u"), ("g1", "y", "g2", "u"), ("g2", "y", "d", "u"), ("d", "y", "g3", "u")]
 NAMES = ["src.y", "g1.y", "g2.y", "d.y", "g3.y"]
@@ -204,8 +204,9 @@ def test_bad_step_is_a_user_error(step):
 
 
 def synthetic_body() -> MockSlave:
-    """Outputs with known integrals: segment angles 0, hip reference 0.1 rad, residual A sin(2πt), a foot
-    contact of 0.1 s every 0.5 s, vertical GRF peak 1500 N; mass parameters give the body weight."""
+    """Outputs with known integrals: segment angles 0, hip reference 0.1 rad, residual A sin(2πt), a right
+    foot stance of 0.1 s every 0.5 s with a vertical GRF peak of 1500 N; mass parameters give the body
+    weight."""
     outs = [f"q[{i}]" for i in range(1, 10)] + [f"theta[{j}]" for j in range(1, 7)]
     outs += ["resApplied[1]", "resApplied[2]", "resApplied[3]", "grfR[1]", "grfR[2]", "grfL[1]", "grfL[2]"]
     outs += ["contactR"]
@@ -218,8 +219,9 @@ def synthetic_body() -> MockSlave:
         v["theta[3]"] = 0.2
         v["resApplied[1]"] = 30.0 * math.sin(2 * math.pi * t)
         v["resApplied[2]"] = 40.0 * math.sin(2 * math.pi * t)
-        v["grfR[2]"] = 1500.0 * max(0.0, math.sin(2 * math.pi * t))
-        v["contactR"] = 1.0 if (t % 0.5) < 0.1 - 1e-9 else 0.0
+        on = (t % 0.5) < 0.1 - 1e-9
+        v["grfR[2]"] = 1500.0 if on else 0.0
+        v["contactR"] = 1.0 if on else 0.0
         return v
 
     return MockSlave("body", {}, outs, masses, output_fn=f)

@@ -5,12 +5,11 @@ from __future__ import annotations
 import numpy as np
 from conftest import ROOT, project_fmu
 
-from pyorchestrate.report.results import foot_strikes
-from pyorchestrate.running.contacts import strides
+from pyorchestrate.running.contacts import foot_strikes, strides
 
 
-def _count(t, contact):
-    st = strides(t, contact.astype(float))
+def _count(t, vgrf):
+    st = strides(t, vgrf)
     return {"strides": st.count, "right_foot_strikes_s": st.right}
 
 
@@ -22,6 +21,7 @@ def test_scuffs_and_bounces_do_not_count():
         c[(t >= a) & (t < a + 0.25)] = True
         c[(t >= a + 0.28) & (t < a + 0.30)] = True  # a bounce 30 ms after toe-off
         c[(t >= a + 0.45) & (t < a + 0.457)] = True  # a 7 ms toe scuff in swing
+    c = 800.0 * c  # N
     s = _count(t, c)
     assert s["strides"] == 4
     assert np.allclose(s["right_foot_strikes_s"], 0.1 + 0.6 * np.arange(5), atol=1e-9)
@@ -35,6 +35,6 @@ def test_master_stride_count_matches_the_figures_detector():
     sim = Simulation(ROOT / "systems" / "amputee_right.ssd")
     res = sim.run(4.0, 1e-3)
     sim.close()
-    strikes = foot_strikes(res.time, res["body.contactR"])
+    strikes = foot_strikes(res.time, res["body.grfR[2]"])
     assert res.summary["strides"] == len(strikes) - 1
     assert np.allclose(res.summary["right_foot_strikes_s"], strikes)

@@ -93,7 +93,7 @@ def test_tables_show_registry_labels_units_and_percent_body_weight(tmp_path):
     data = {
         "residual_peak_bw": 0.1608,
         "fell": True,
-        "end_time_s": 2.0,
+        "end_time": 2.0,
         "residual": {"fx": {"unit": "N", "peak": 50.0, "peak_bw": 0.07}},
         "torque_peak_Nm_per_kg": {"hip": 2.1},
         "some_new_key_s": 1.5,

@@ -5,17 +5,23 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pyorchestrate.report.results import fold_intervals, fold_strides, stance_intervals
-from pyorchestrate.running.contacts import contact_intervals, foot_strikes
+from pyorchestrate.report.results import fold_intervals, fold_strides
+from pyorchestrate.running.contacts import (
+    STANCE_THRESHOLD_N,
+    complete_stances,
+    contact_intervals,
+    foot_strikes,
+)
 
 T = 0.7  # stride period (s)
 DT = 1e-3
 
 
 def _contact(t: np.ndarray, duty: float = 0.38, offset: float = 0.1) -> np.ndarray:
-    """Contact flag: in stance for the first `duty` of each stride, strides starting at offset + k T."""
+    """Vertical force (N): 800 N in stance for the first `duty` of each stride, strides starting at
+    offset + k T, else 0."""
     phase = ((t - offset) / T) % 1.0
-    return ((phase < duty) & (t >= offset)).astype(float)
+    return 800.0 * ((phase < duty) & (t >= offset)).astype(float)
 
 
 def test_strikes_and_strides_of_a_periodic_contact():
@@ -37,11 +43,11 @@ def test_scuffs_and_bounces_are_not_strides():
     """A 7 ms toe tap in swing and a 50 ms bounce after foot strike (both seen in the amputee FMU) add no stride."""
     t = np.arange(0.0, 3.0, DT)
     c = _contact(t)
-    c[(t > 0.55) & (t < 0.557)] = 1.0  # scuff in swing
+    c[(t > 0.55) & (t < 0.557)] = 800.0  # scuff in swing
     c[(t > 0.83) & (t < 0.88)] = 0.0  # bounce 30 ms into the second stance (stance 0.8-1.066 s)
     s = foot_strikes(t, c)
     assert s == pytest.approx([0.1, 0.8, 1.5, 2.2, 2.9], abs=1.5 * DT)
-    iv = contact_intervals(t, c > 0.5)
+    iv = contact_intervals(t, c > STANCE_THRESHOLD_N)
     assert len(iv) == 5  # 0.1, 0.8 (bounce merged), 1.5, 2.2, 2.9 (open at the end)
 
 
@@ -63,8 +69,8 @@ def test_fold_of_a_vector_signal_and_too_short_records():
 def test_stance_intervals_leave_out_cut_stances():
     """Force above 20 N; a stance cut by the record start is left out; each stance folds onto 0-100 %."""
     t = np.arange(0.0, 2.0, DT)
-    f = 1500.0 * _contact(t, offset=-0.1) * np.sin(np.pi * ((((t + 0.1) / T) % 1.0) / 0.38)) ** 2
-    iv = stance_intervals(t, f)
+    f = 1500.0 / 800.0 * _contact(t, offset=-0.1) * np.sin(np.pi * ((((t + 0.1) / T) % 1.0) / 0.38)) ** 2
+    iv = complete_stances(t, f)
     assert len(iv) == 2  # stances at 0.6 and 1.3 s; the one at -0.1 s is cut by t = 0
     assert [a for a, _ in iv] == pytest.approx([0.6, 1.3], abs=0.02)
     rows = fold_intervals(t, f, iv)

@@ -46,13 +46,13 @@ def test_double_contact_on_a_recorded_run_is_flagged():
     project_fmu("Body")
     with Simulation(ROOT / "systems" / "normal.ssd") as sim:
         res = sim.run(4.0, 1e-3)
-    t, r, l = res.time, res["body.contactR"].copy(), res["body.contactL"]
+    t, r, l = res.time, res["body.grfR[2]"].copy(), res["body.grfL[2]"]
     period = 2 * np.pi / res.summary["parameters"]["controller.omegaGait"]
     clean = strides(t, r, l, clock_period=period, window_start=period)
     assert clean.double_contacts == 0 and clean.count == res.summary["strides"]
     s2 = clean.right[2]  # a strike after the first stride: make the foot come down 160 ms later again
     stance_end = next(b for a, b in clean.stances_right if a == s2)
-    r[(t > stance_end + 0.12) & (t < stance_end + 0.16)] = 1.0
+    r[(t > stance_end + 0.12) & (t < stance_end + 0.16)] = 500.0
     broken = strides(t, r, l, clock_period=period, window_start=period)
     assert broken.double_contacts >= 1
 

@@ -31,14 +31,15 @@ from pyorchestrate.data.fourier import (
 )
 from pyorchestrate.data.gaitdata import CURVES, GaitCycle, hamner_cycle, load_cycle, spatiotemporal_table
 from pyorchestrate.errors import UserError
+from pyorchestrate.running.body import G
+from pyorchestrate.running.contacts import stance_threshold_bw
 
-G = 9.81
 SPEED_RANGE = (2.0, 5.0)
 MEASURED_SPEEDS = (3.0, 4.0)
 #: the Hamner & Delp (2013) subjects' mean stature and mass (SOURCES.md): the default reference subject
 DEFAULT_SUBJECT = {"mass": 70.9, "height": 1.77, "sex": "male"}
-#: vertical GRF (BW) above which the right foot counts as in stance for the hip-height estimate
-STANCE_THRESHOLD_BW = 0.05
+#: the stance threshold (running.contacts.STANCE_THRESHOLD_N) in BW of the data's mean subject
+STANCE_THRESHOLD_BW = stance_threshold_bw(DEFAULT_SUBJECT["mass"] * G)
 #: harmonics used to integrate the vertical GRF before the hip height is truncated to the fit order
 GRF_INTEGRATION_ORDER = 40
 MODEL_CURVES = ("phi_HAT", "phi_thigh", "phi_shank", "phi_foot", "theta_hip", "theta_knee", "theta_ankle")

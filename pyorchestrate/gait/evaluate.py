@@ -20,11 +20,12 @@ from pyorchestrate import resources
 from pyorchestrate.cosim.fmi import FMIError, FmuSlave
 from pyorchestrate.errors import UserError
 from pyorchestrate.running import RunInfo, Trajectory, summarize
+from pyorchestrate.running.body import BODY_MASSES, G
+from pyorchestrate.running.body import body_mass as _sum_masses
 from pyorchestrate.running.falls import FallRule
+from pyorchestrate.running.gates import count_failure_as_fall
 from pyorchestrate.running.simulation import strike_phase
-from pyorchestrate.running.trajectory import BODY_MASSES
 
-G = 9.81
 #: communication step of the evaluator (the FMU's internal RK4 step is the parameter `internalStepSize`)
 COMM_STEP = 1e-3
 #: default internal RK4 step (s) per model (None = normal, "right" = amputee). The prosthetic foot
@@ -153,8 +154,8 @@ def body_mass(params: dict[str, float], amputation: str | None) -> float:
     """Total body mass (kg) from the Body parameters in params, else the FMU defaults of that model."""
     slave = _slave(fmu_path(amputation))
     names = [f"body.{m}" for m in BODY_MASSES]
-    defaults = slave.get(names)
-    return float(sum(float(params.get(k, d)) for k, d in zip(names, defaults, strict=True)))
+    defaults = dict(zip(names, slave.get(names), strict=True))
+    return _sum_masses(lambda k: float(params.get(k, defaults[k])))  # type: ignore[return-value]
 
 
 def run_info(params: dict[str, float], amputation: str | None) -> RunInfo:
@@ -183,10 +184,8 @@ def metrics(tr: MonolithicRun, stop_time: float, amputation: str | None = None) 
     before `stop_time` without a fall (the FMU failed) counts as a fall."""
     s = summarize(trajectory(tr), run_info(tr.params, amputation))
     s["stop_time"] = stop_time
-    if not s["fell"] and (not tr.completed or tr.t[-1] < stop_time - 1e-9):
-        s.update(fell=True, fall_time=float(tr.t[-1]), fall_reason="the FMU failed")
-        s["gait_verdict"] = "failed"
-        s["gait_failures"] = [*s.get("gait_failures", []), "the FMU failed"]
+    if not tr.completed or tr.t[-1] < stop_time - 1e-9:
+        s.update(count_failure_as_fall(s, float(tr.t[-1])))
     return s
 
 

@@ -28,8 +28,10 @@ from typing import Any
 import numpy as np
 
 from pyorchestrate import outdir, progress, resources
+from pyorchestrate.data.reference import STANCE_THRESHOLD_BW
 from pyorchestrate.errors import UserError
 from pyorchestrate.gait.system import DEFAULT_PROSTHESIS
+from pyorchestrate.running.body import G
 from pyorchestrate.running.gates import Gate, all_gates
 
 #: PD gains of the controller for a 70 kg, 1.75 m runner (hip, knee, ankle; both legs), scaled by
@@ -54,8 +56,8 @@ REF_MASS_HEIGHT = 70.0 * 1.75
 OCP_RESIDUAL_BW = 0.01
 OCP_RESIDUAL_NM = 2.0
 OCP_DEFECT = 1e-6
-#: vertical force (BW) below which the data's foot is off the ground (the 20 N of the data processing)
-STANCE_BW = 20.0 / 686.7
+#: vertical force (BW) below which the data's foot is off the ground (the one stance threshold)
+STANCE_BW = STANCE_THRESHOLD_BW
 
 
 @dataclass
@@ -215,7 +217,7 @@ def controller_parameters(sol, export: Mapping[str, float], mass: float, height:
     p["controller.kTrunk"] = K_TRUNK_REF * s
     p["controller.dTrunk"] = D_TRUNK_REF * s
     p["controller.kPhase"] = K_PHASE
-    p["controller.loadFull"] = LOAD_FULL_BW * mass * 9.81
+    p["controller.loadFull"] = LOAD_FULL_BW * mass * G
     p["controller.psiStanceR"] = stance_centre_phase(sol, 0, p["controller.loadFull"])
     p["controller.psiStanceL"] = stance_centre_phase(sol, 1, p["controller.loadFull"])
     return p

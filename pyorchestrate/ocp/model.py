@@ -31,6 +31,8 @@ import numpy as np
 from pyorchestrate import resources
 from pyorchestrate.build import causalize, frontend
 from pyorchestrate.errors import UserError
+from pyorchestrate.running.body import BODY_MASSES
+from pyorchestrate.running.body import body_mass as sum_masses
 
 BODY_MODEL = "ProstheticRunning.Body.Body"
 SACH_MODEL = "ProstheticRunning.Prosthesis.SACHSpring"
@@ -52,7 +54,7 @@ JOINT_INCIDENCE = np.array(
 )
 #: contact parameters of systems/normal_body.ssv (kContact there is softer than the .mo default 2e6)
 DEFAULT_CONTACT: dict[str, float] = {"kContact": 3e5, "dContact": 1.0}
-MASS_PARAMETERS = ("mHAT", "mThigh[1]", "mThigh[2]", "mShank[1]", "mShank[2]", "mFoot[1]", "mFoot[2]")
+MASS_PARAMETERS = BODY_MASSES
 
 
 def joint_angles(q: np.ndarray) -> np.ndarray:
@@ -183,7 +185,7 @@ def load_body(root: Path = MODELICA_ROOT) -> BodyModel:
 def body_mass(params: Mapping[str, float], model: BodyModel | None = None) -> float:
     """Σ segment masses (kg) of a Body parameter set (missing names at the .mo defaults)."""
     full = (model or load_body()).full_parameters(params)
-    return float(sum(full[n] for n in MASS_PARAMETERS))
+    return float(sum_masses(full.get, body=""))
 
 
 def check_implicit(

@@ -13,7 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from pyorchestrate.ocp.model import MASS_PARAMETERS, joint_angles
+from pyorchestrate.ocp.model import joint_angles
+from pyorchestrate.running.body import body_mass as sum_masses
 
 _ARRAYS = ("t", "q", "qd", "qdd", "tau", "res", "grfR", "grfL", "contact")
 _META = (
@@ -61,7 +62,7 @@ class StrideSolution:
     @property
     def mass(self) -> float:
         """Body mass (kg): sum of the segment masses."""
-        return float(sum(self.body[k] for k in MASS_PARAMETERS))
+        return float(sum_masses(self.body.get, body=""))
 
     @property
     def body_weight(self) -> float:

@@ -16,13 +16,14 @@ import numpy as np
 from pyorchestrate.data.gaitdata import JOINT_SET, SEGMENT_SET, GaitCycle
 from pyorchestrate.data.reference import SPEED_RANGE, ExtrapolationWarning, interpolate_cycle
 from pyorchestrate.errors import UserError
+from pyorchestrate.running.contacts import STANCE_THRESHOLD_N
 
 #: SD floors of the tracking weights 1/SD^2
 ANGLE_SD_FLOOR_DEG = 2.0
 VGRF_SD_FLOOR_BW = 0.1
 APGRF_SD_FLOOR_BW = 0.03
-#: vertical force (N) above which a foot counts as in contact (the data's toe-off threshold)
-CONTACT_THRESHOLD_N = 20.0
+#: vertical force (N) above which a foot counts as in contact: the one stance threshold
+CONTACT_THRESHOLD_N = STANCE_THRESHOLD_N
 #: data SD keys of the model segment angles (phi_HAT from the trunk lean)
 _SD_KEYS = {
     "phi_HAT": "trunk_lean",

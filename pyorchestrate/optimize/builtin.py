@@ -21,6 +21,7 @@ import numpy as np
 from pyorchestrate.errors import UserError
 from pyorchestrate.optimize.objectives import ScenarioTask, register_objective
 from pyorchestrate.optimize.scenario import Scenario
+from pyorchestrate.running.body import G
 
 FAULTS = ("segfault", "exit", "hang", "raise", "nan")
 
@@ -152,7 +153,7 @@ class PendulumTask(ScenarioTask):
         p = {**self.PARAMS, **overrides}
         kp, kd, m, ln = p["controller.K"], p["controller.C"], p["pendulum.m"], p["pendulum.l"]
         amp, w = p["reference.amplitude"], p["reference.omega"]
-        g, inertia = 9.81, m * ln * ln
+        g, inertia = G, m * ln * ln
         h = self.scenario.step_size
         n = int(round(self.scenario.stop_time / h))
         th, om = 0.0, 0.0

@@ -47,6 +47,7 @@ from pyorchestrate.optimize.runners import EvalResult, Runner, jsonable, make_ru
 from pyorchestrate.optimize.scenario import Scenario, SweepSettings, Variable, load_scenario
 from pyorchestrate.optimize.simulation import SimulationTask
 from pyorchestrate.provenance import versions
+from pyorchestrate.running.gates import run_verdict
 
 LOG_FIELDS = [
     "stage",
@@ -860,19 +861,6 @@ def _sweep(
 def run_folder_name(label: str) -> str:
     """A sweep point's run folder: its label without spaces ('x0.8', 'sach.acoef_x0.8')."""
     return label.replace(" ", "_").replace("/", "_")
-
-
-def run_verdict(status: str, info: dict[str, Any]) -> tuple[str, str]:
-    """("ok" | "failed", why) of one sweep point: failed when the evaluation failed, the runner fell or
-    the summary's gait_verdict is not "passed" (a summary without a gait verdict is judged by its status)."""
-    if status != "ok":
-        return "failed", f"{status}: {info.get('error', 'objective not finite')}"
-    if info.get("fell"):
-        return "failed", f"fell: {info.get('fall_reason') or 'fall'} at t={info.get('end_time')} s"
-    verdict = info.get("gait_verdict")
-    if verdict is not None and verdict != "passed":
-        return "failed", "gait " + str(verdict) + ": " + "; ".join(info.get("gait_failures") or [])
-    return "ok", ""
 
 
 def _sweep_figure(out: Path, records: list[dict[str, Any]]) -> Path | None:

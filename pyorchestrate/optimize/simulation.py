@@ -27,6 +27,8 @@ from typing import Any
 from pyorchestrate.errors import UserError
 from pyorchestrate.optimize.objectives import ScenarioTask, file_sha256, register_objective
 from pyorchestrate.optimize.scenario import Scenario
+from pyorchestrate.running.gates import time_lost_s
+from pyorchestrate.running.schema import lookup
 
 _DROP = ("parameters", "fmus", "fmi_warnings")  # large or redundant with x / the fingerprint
 
@@ -35,16 +37,7 @@ class SimulationFailed(RuntimeError):
     """The co-simulation stopped with an error (status 'failed'); the evaluation gets the penalty."""
 
 
-def lookup(summary: dict[str, Any], key: str) -> Any:
-    """summary['a']['b'] for key 'a.b' (a top-level key containing dots wins)."""
-    if key in summary:
-        return summary[key]
-    value: Any = summary
-    for part in key.split("."):
-        if not isinstance(value, dict) or part not in value:
-            raise KeyError(key)
-        value = value[part]
-    return value
+_ABSENT = object()
 
 
 class SimulationTask(ScenarioTask):
@@ -133,9 +126,7 @@ class SimulationTask(ScenarioTask):
         if summary.get("status") == "failed":
             raise SimulationFailed(summary.get("error") or "simulation failed")
         info = {k: v for k, v in summary.items() if k not in _DROP}
-        info["time_lost_s"] = (
-            max(0.0, stop - float(summary.get("end_time") or 0.0)) if summary.get("fell") else 0.0
-        )
+        info["time_lost_s"] = time_lost_s(summary, stop)
         return float(self.score(info)), info
 
     def score(self, summary: dict[str, Any]) -> float:
@@ -185,12 +176,9 @@ class SummaryObjective(SimulationTask):
         total = 0.0
         for term, weight in self.scenario.weights.items():
             key, limit = split_term(term)
-            try:
-                value = lookup(summary, key)
-            except KeyError:
-                raise KeyError(
-                    f"the run summary has no {key!r} (available: {', '.join(sorted(summary))})"
-                ) from None
+            value = lookup(summary, key, _ABSENT)
+            if value is _ABSENT:
+                raise KeyError(f"the run summary has no {key!r} (available: {', '.join(sorted(summary))})")
             if value is None and (summary.get("fell") or (summary.get("strides") or 0) < 2):
                 continue  # no whole stride to measure it on (a fall's time_lost_s carries the penalty)
             if isinstance(value, bool):

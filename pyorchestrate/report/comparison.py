@@ -19,7 +19,8 @@ from pyorchestrate.report.figures import (
     _save,
     plt,
 )
-from pyorchestrate.report.results import fold_intervals, load_run, reference_curves, stance_intervals
+from pyorchestrate.report.results import fold_intervals, load_run, reference_curves
+from pyorchestrate.running.contacts import complete_stances
 
 JOINT_ORDER = ("hipR", "kneeR", "ankleR", "hipL", "kneeL", "ankleL")
 
@@ -54,7 +55,7 @@ def feet_figure(runs: Mapping[str, str | Path], rows: Sequence[Mapping], out_png
         intact = 1 - side if run.prosthetic_side is not None else 1
         suf = "RL"[intact]
         fy = run.col(f"body.grf{suf}[2]")
-        iv = stance_intervals(run.time, fy)[1:]
+        iv = complete_stances(run.time, fy)[1:]
         if iv:
             curve = fold_intervals(run.time, fy / run.body_weight, iv).mean(0)
             a_grf.plot(pct, curve, style, color=colour, lw=1.6, label=f"{tag}: peak {curve.max():.2f} BW")

@@ -35,9 +35,9 @@ from pyorchestrate.report.results import (  # noqa: E402
     fold_strides,
     load_run,
     reference_curves,
-    stance_intervals,
 )
-from pyorchestrate.running.balance import joint_work  # noqa: E402
+from pyorchestrate.running.balance import ankle_work  # noqa: E402
+from pyorchestrate.running.contacts import complete_stances  # noqa: E402
 
 DEG = 180.0 / math.pi
 DPI = 110
@@ -598,22 +598,19 @@ def fig_prosthetic_ankle(run: RunData, ref: ReferenceCurves, out: Path) -> Path:
 
 
 def _ankle_work(run: RunData, folder: Folder, side: int) -> float | None:
-    """Mean net work (J) the ankle torque does on the foot per stride, ∫ τ dθ over the strides after the
-    first (running.balance.joint_work: exact for a spring, unlike ∫ τ θ̇ dt at the recording rate)."""
+    """Net work (J) per stride of the prosthetic ankle: the run summary's `ankle_work` when it has one,
+    else `running.balance.ankle_work` over this side's strides after the first."""
+    given = (run.summary.get("ankle_work") or {}).get("net_J_per_stride")
+    if given is not None:
+        return float(given)
     j = 3 * side + 3
     tau_name = f"body.tauApplied[{j}]"
     theta_name = next((n for n in (f"body.theta[{j}]", f"body.jointAngle[{j}]") if run.has(n)), None)
-    if theta_name is None or not run.has(tau_name):  # ankle: anatomical angle = model angle
-        return None
-    tau, theta = run.col(tau_name), run.col(theta_name)
     s = folder.strikes[side]
-    if len(s) < 2:
+    if theta_name is None or not run.has(tau_name) or len(s) < 2:  # ankle: anatomical angle = model angle
         return None
-    works = []
-    for a, b in zip(s[:-1], s[1:], strict=True):
-        m = (run.time >= a) & (run.time <= b)
-        works.append(joint_work(tau[m], theta[m])[0])
-    return float(np.mean(works[1:] if len(works) > 1 else works))
+    window = (s[1], s[-1], len(s) - 2) if len(s) > 2 else (s[0], s[-1], 1)
+    return ankle_work(run.time, run.col(tau_name), run.col(theta_name), window)["net_J_per_stride"]
 
 
 # ----------------------------------------------------------------------------------------------- forces
@@ -630,7 +627,7 @@ def fig_grf(run: RunData, ref: ReferenceCurves, out: Path) -> Path:
     stance_txt = []
     for side, suf in ((0, "R"), (1, "L")):
         fy = run.col(f"body.grf{suf}[2]")
-        iv = stance_intervals(run.time, fy)
+        iv = complete_stances(run.time, fy)
         if len(iv) > 1:
             iv = iv[1:]  # the first stance is part of the start-up
         if not iv:

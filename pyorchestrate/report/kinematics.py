@@ -20,6 +20,7 @@ from numpy.typing import ArrayLike
 
 from pyorchestrate import resources
 from pyorchestrate.errors import UserError
+from pyorchestrate.running.body import BODY_MASSES
 
 #: the project's built Body FMU (pyorchestrate.resources.fmu_dir(), read when this module is imported) (defaults come from its modelDescription when a run lacks parameters)
 DEFAULT_BODY_FMU = resources.fmu("Body")
@@ -28,10 +29,7 @@ GEOMETRY_PARAMETERS: tuple[str, ...] = (
     "cHAT",
     *(f"{n}[{i}]" for n in ("lThigh", "lShank", "heelX", "heelY", "toeX", "toeY") for i in (1, 2)),
 )
-MASS_PARAMETERS: tuple[str, ...] = (
-    "mHAT",
-    *(f"{n}[{i}]" for n in ("mThigh", "mShank", "mFoot") for i in (1, 2)),
-)
+MASS_PARAMETERS: tuple[str, ...] = BODY_MASSES
 #: the positions `joint_positions` returns, in drawing order
 POINTS: tuple[str, ...] = (
     "hip",

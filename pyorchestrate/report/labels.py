@@ -172,7 +172,7 @@ def run_status(summary: Mapping) -> Status | None:
         return None
     reasons: list[str] = []
     if fell:
-        t = summary.get("fall_time_s", summary.get("fall_time"))
+        t = summary.get("fall_time")
         why = summary.get("fall_reason")
         at = f" at {float(t):.2f} s" if isinstance(t, int | float) and math.isfinite(t) else ""
         reasons.append(f"fell{at}" + (f" ({why})" if why else ""))

@@ -26,14 +26,11 @@ from pyorchestrate.report.kinematics import (
     BodyGeometry,
     fmu_parameter_defaults,
 )
-from pyorchestrate.running.contacts import contact_intervals, foot_strikes
+from pyorchestrate.running.body import G, body_mass
+from pyorchestrate.running.contacts import foot_strikes
 from pyorchestrate.running.grf import N_POINTS, fold
 
 DEFAULT_SPEED = 3.0
-#: vertical force (N) defining stance for the stance-GRF figure, as the Hamner & Delp data processing
-STANCE_THRESHOLD_N = 20.0
-#: shortest stance (s) kept; shorter loaded intervals are touches, not steps
-MIN_STANCE_S = 0.05
 
 
 @dataclass
@@ -92,8 +89,8 @@ class RunData:
         return {"right": 0, "left": 1}.get(self.amputation or "")
 
     def strikes(self, side: int) -> np.ndarray:
-        """Foot-strike times (s) of side 0 (right, body.contactR) or 1 (left, body.contactL)."""
-        name = "body.contactR" if side == 0 else "body.contactL"
+        """Foot-strike times (s) of side 0 (right, body.grfR[2]) or 1 (left, body.grfL[2])."""
+        name = "body.grfR[2]" if side == 0 else "body.grfL[2]"
         if name not in self.columns:
             return np.empty(0)
         return foot_strikes(self.time, self.columns[name])
@@ -173,7 +170,7 @@ def _body_parameters(summary: Mapping, notes: list[str]) -> dict[str, float]:
     else:
         from pyorchestrate.data.anthropometry import subject_parameters
 
-        defaults = {**subject_parameters(mass=70.0, height=1.75, sex="male").parameters, "g": 9.81}
+        defaults = {**subject_parameters(mass=70.0, height=1.75, sex="male").parameters, "g": G}
         where = "de Leva 70 kg / 1.75 m male (no Body FMU found)"
     filled = [n for n in absent if n in defaults]
     if [n for n in absent if n not in defaults]:
@@ -218,8 +215,8 @@ def load_run(result_dir: str | Path) -> RunData:
     summary = _read_summary(path / "summary.json", notes)
     params = _body_parameters(summary, notes)
     geom = BodyGeometry.from_parameters(params)
-    g = float(params.get("g", 9.81))
-    mass = sum(params[n] for n in MASS_PARAMETERS)
+    g = float(params.get("g", G))
+    mass = body_mass(params.get, body="")
     bw = summary.get("body_weight_N")
     if _is_number(bw) and abs(float(bw) / g - mass) > 0.01 * mass:
         notes.append(
@@ -279,19 +276,6 @@ def fold_strides(
         out = out[1:]
     shape = (0, n_points) if y.ndim == 1 else (0, n_points, y.shape[1])
     return np.asarray(out) if out else np.empty(shape)
-
-
-def stance_intervals(
-    time: np.ndarray,
-    vgrf: np.ndarray,
-    threshold: float = STANCE_THRESHOLD_N,
-    min_duration: float = MIN_STANCE_S,
-) -> list[tuple[float, float]]:
-    """Complete stances (vertical force above `threshold` N, bounces merged, at least `min_duration` s),
-    leaving out any cut by the start or end of the record."""
-    time = np.asarray(time, dtype=float)
-    iv = contact_intervals(time, np.asarray(vgrf) > threshold)
-    return [(a, b) for a, b in iv if b - a >= min_duration and a > time[0] and b < time[-1]]
 
 
 def fold_intervals(

@@ -24,6 +24,8 @@ from pyorchestrate.report.kinematics import (
     fmu_parameter_defaults,
     joint_positions,
 )
+from pyorchestrate.running.body import G, body_mass
+from pyorchestrate.running.contacts import foot_strikes, in_stance
 
 
 def _default_body() -> dict[str, float]:
@@ -32,7 +34,7 @@ def _default_body() -> dict[str, float]:
     else:
         from pyorchestrate.data.anthropometry import subject_parameters
 
-        d = {**subject_parameters(mass=70.0, height=1.75, sex="male").parameters, "g": 9.81}
+        d = {**subject_parameters(mass=70.0, height=1.75, sex="male").parameters, "g": G}
     return {k: d[k] for k in (*GEOMETRY_PARAMETERS, *MASS_PARAMETERS, "g")}
 
 
@@ -85,7 +87,7 @@ def synthetic_result(
     params = _default_body()
     geom = BodyGeometry.from_parameters(params)
     pos = joint_positions(q, geom)
-    mass = sum(params[n] for n in MASS_PARAMETERS)
+    mass = body_mass(params.get, body="")
     bw = mass * params["g"]
     cyc = ref.cycle
     cols: dict[str, np.ndarray] = {}
@@ -105,7 +107,7 @@ def synthetic_result(
         pct = 100.0 * ((t / T - shift) % 1.0)
         vg = np.interp(pct, cyc.pct, cyc.mean["vgrf"]) * bw
         ap = np.interp(pct, cyc.pct, cyc.mean["apgrf"]) * bw
-        loaded = vg > 0.02 * bw
+        loaded = in_stance(vg)
         vg, ap = np.where(loaded, vg, 0.0), np.where(loaded, ap, 0.0)
         heel, toe = pos[f"heel{suf}"][:, 0], pos[f"toe{suf}"][:, 0]
         frac = np.clip(pct / 40.0, 0, 1)  # centre of pressure rolls from heel to toe over stance
@@ -136,8 +138,7 @@ def synthetic_result(
     np.savetxt(
         out / "result.csv", data, delimiter=",", header=",".join(["time", *names]), comments="", fmt="%.9g"
     )
-    c = cols.get("body.contactR", np.zeros_like(t)) > 0.5
-    strikes = t[1:][c[1:] & ~c[:-1]]
+    strikes = foot_strikes(t, cols.get("body.grfR[2]", np.zeros_like(t)))
     summary = {
         "system": f"systems/{'amputee_' + amputation if amputation else 'normal'}.ssd (synthetic)",
         "synthetic": True,

@@ -5,8 +5,9 @@ and the summary that combines them (`summary`, keys in `schema`). `Simulation` r
 the co-simulation core with these observers."""
 
 from pyorchestrate import resources  # noqa: F401  shipped system names and the FMU folder, for the core
+from pyorchestrate.running.gates import GAIT_LOST_DEG
 from pyorchestrate.running.simulation import RunResult, Simulation, prosthetic_joints
-from pyorchestrate.running.summary import GAIT_LOST_DEG, summarize
+from pyorchestrate.running.summary import summarize
 from pyorchestrate.running.trajectory import RunInfo, Trajectory
 
 __all__ = [

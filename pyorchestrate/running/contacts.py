@@ -1,8 +1,10 @@
 """Foot contacts, strikes and strides: the one definition every consumer calls.
 
-A stance is an interval of the foot's contact flag (> 0.5), after dropping touches shorter than
-`MIN_TOUCH_S` (swing-phase toe scuffs) and merging a stance with a bounce that follows it within
-`MERGE_GAP_S`. A foot strike is the start of a stance (not the first sample). A stride of one foot runs
+A foot is in stance while its vertical ground force exceeds `STANCE_THRESHOLD_N` (`in_stance`; the 20 N
+of the data processing, in BW of a body `stance_threshold_bw`). A stance is an interval of that
+predicate, after dropping touches shorter than `MIN_TOUCH_S` (swing-phase toe scuffs) and merging a
+stance with a bounce that follows it within `MERGE_GAP_S`. A foot strike is the start of a stance (not
+the first sample: a record that starts in stance has no strike there). A stride of one foot runs
 from one of its strikes to the next. A runner has exactly one contact per foot per stride, alternating
 right/left; a foot that lands twice in one gait cycle (a stutter) or two strikes of one foot without one
 of the other in between are *double contacts*, and they fail the gait.
@@ -14,12 +16,24 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+#: vertical ground force (N) above which a foot is in stance (the data's toe-off threshold)
+STANCE_THRESHOLD_N = 20.0
 #: contact shorter than this (s) is a scuff, not a stance (measured: 7 ms toe taps in swing, amputee FMU)
 MIN_TOUCH_S = 0.02
 #: contact intervals closer than this (s) are one stance (measured: a 50 ms bounce after foot strike)
 MERGE_GAP_S = 0.08
 #: a stride shorter than this fraction of the gait clock's period is a second contact within one cycle
 SHORT_STRIDE_FRACTION = 0.75
+
+
+def in_stance(vgrf_N: np.ndarray, threshold_N: float = STANCE_THRESHOLD_N) -> np.ndarray:
+    """The stance predicate: vertical ground force (N) above `threshold_N`, elementwise."""
+    return np.asarray(vgrf_N, dtype=float) > threshold_N
+
+
+def stance_threshold_bw(body_weight_N: float) -> float:
+    """STANCE_THRESHOLD_N in body weights of a body of `body_weight_N` (for forces given in BW)."""
+    return STANCE_THRESHOLD_N / body_weight_N
 
 
 def contact_intervals(
@@ -49,12 +63,26 @@ def contact_intervals(
     return merged
 
 
-def foot_strikes(time: np.ndarray, contact: np.ndarray) -> np.ndarray:
-    """Foot-strike times (s): the starts of the foot's stances (see contact_intervals); a run that starts
-    in contact has no strike at its first sample."""
+def stances(time: np.ndarray, vgrf_N: np.ndarray) -> list[tuple[float, float]]:
+    """(start, end) of a foot's stances from its vertical ground force (N)."""
+    return contact_intervals(time, in_stance(vgrf_N))
+
+
+def complete_stances(time: np.ndarray, vgrf_N: np.ndarray) -> list[tuple[float, float]]:
+    """The stances not cut by the start or the end of the record."""
     time = np.asarray(time, dtype=float)
-    iv = contact_intervals(time, np.asarray(contact, dtype=float) > 0.5)
-    return np.asarray([a for a, _ in iv if a > time[0]])
+    return [(a, b) for a, b in stances(time, vgrf_N) if a > time[0] and b < time[-1]]
+
+
+def _strikes(time: np.ndarray, intervals: list[tuple[float, float]]) -> np.ndarray:
+    return np.asarray([a for a, _ in intervals if a > time[0]])
+
+
+def foot_strikes(time: np.ndarray, vgrf_N: np.ndarray) -> np.ndarray:
+    """Foot-strike times (s) from a foot's vertical ground force (N): the starts of its stances; a run
+    that starts in contact has no strike at its start."""
+    time = np.asarray(time, dtype=float)
+    return _strikes(time, stances(time, vgrf_N))
 
 
 @dataclass
@@ -93,22 +121,21 @@ class Strides:
 
 def strides(
     time: np.ndarray,
-    contact_right: np.ndarray,
-    contact_left: np.ndarray | None = None,
+    vgrf_right: np.ndarray,
+    vgrf_left: np.ndarray | None = None,
     clock_period: float | None = None,
     window_start: float | None = None,
 ) -> Strides:
-    """Strikes of both feet, stride counts and double contacts.
+    """Strikes of both feet (from their vertical ground forces, N), stride counts and double contacts.
 
     `clock_period` (s, the controller's gait cycle) sets what a too-short stride is; `window_start` (s)
     leaves the start-up transient out of the double-contact checks and contact rates."""
     time = np.asarray(time, dtype=float)
-    cr = np.asarray(contact_right, dtype=float) > 0.5
-    sr_iv = contact_intervals(time, cr)
-    right = np.asarray([a for a, _ in sr_iv if a > time[0]])
-    if contact_left is not None:
-        sl_iv = contact_intervals(time, np.asarray(contact_left, dtype=float) > 0.5)
-        left = np.asarray([a for a, _ in sl_iv if a > time[0]])
+    sr_iv = stances(time, vgrf_right)
+    right = _strikes(time, sr_iv)
+    if vgrf_left is not None:
+        sl_iv = stances(time, vgrf_left)
+        left = _strikes(time, sl_iv)
     else:
         sl_iv, left = [], np.zeros(0)
     t0 = float(time[0]) if window_start is None else float(window_start)
@@ -122,9 +149,9 @@ def strides(
         if cycles >= 1:
             out.contacts_per_stride = {
                 "right": len(wr) / cycles,
-                "left": len(wl) / cycles if contact_left is not None else None,
+                "left": len(wl) / cycles if vgrf_left is not None else None,
             }
-    if contact_left is not None and wr.size and wl.size:
+    if vgrf_left is not None and wr.size and wl.size:
         seq = sorted([(t, 0) for t in wr] + [(t, 1) for t in wl])
         out.non_alternating = sum(1 for a, b in zip(seq, seq[1:], strict=False) if a[1] == b[1])
     return out

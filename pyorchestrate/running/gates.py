@@ -8,9 +8,12 @@ against a data set (tracking, ground-force band, timing), used where a reference
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
+
+from pyorchestrate.running.schema import lookup
 
 #: external-help limits (the pelvis residual channels, strides after the first)
 HAT_MOMENT_PEAK_NM = 10.0
@@ -23,6 +26,8 @@ INTACT_GRF_PEAK_BW = 3.2
 #: what a gait needs besides
 MIN_STRIDES = 20
 TRACKING_RMS_DEG = 3.0
+#: tracking RMS (Eq. 4, all segments) above which the legs have left the gait
+GAIT_LOST_DEG = 10.0
 
 
 @dataclass(frozen=True)
@@ -51,11 +56,47 @@ class Gate:
 
 
 def _get(s: Mapping, *path: str) -> Any:
-    for p in path:
-        if not isinstance(s, Mapping):
-            return None
-        s = s.get(p)  # type: ignore[assignment]
-    return s
+    return lookup(s, ".".join(path))
+
+
+def gait_lost(s: Mapping) -> bool:
+    """The legs have left the gait: the clock-aligned tracking RMS over all segments is above
+    GAIT_LOST_DEG (a runner held up by the residuals only, whom the fall rule does not stop)."""
+    overall = _get(s, "tracking_rms_deg", "overall")
+    return bool(overall is not None and math.isfinite(overall) and overall > GAIT_LOST_DEG)
+
+
+def count_failure_as_fall(s: Mapping, end_time: float) -> dict[str, Any]:
+    """The summary updates for a run whose simulation failed (an FMU error) at `end_time` without a
+    fall: it counts as a fall, and the gait fails."""
+    if s.get("fell"):
+        return {}
+    return {
+        "fell": True,
+        "fall_time": float(end_time),
+        "fall_reason": "the FMU failed",
+        "gait_verdict": "failed",
+        "gait_failures": [*(s.get("gait_failures") or []), "the FMU failed"],
+    }
+
+
+def time_lost_s(s: Mapping, stop_time: float) -> float:
+    """Simulated time a fall cut off the run (s; 0 for a run without a fall)."""
+    return max(0.0, stop_time - float(s.get("end_time") or 0.0)) if s.get("fell") else 0.0
+
+
+def run_verdict(status: str, info: Mapping[str, Any]) -> tuple[str, str]:
+    """("ok" | "failed", why) of one evaluated run: failed when the evaluation failed (`status` not "ok"),
+    the runner fell or the summary's gait_verdict is not "passed" (a summary without a gait verdict is
+    judged by its status)."""
+    if status != "ok":
+        return "failed", f"{status}: {info.get('error', 'objective not finite')}"
+    if info.get("fell"):
+        return "failed", f"fell: {info.get('fall_reason') or 'fall'} at t={info.get('end_time')} s"
+    verdict = info.get("gait_verdict")
+    if verdict is not None and verdict != "passed":
+        return "failed", "gait " + str(verdict) + ": " + "; ".join(info.get("gait_failures") or [])
+    return "ok", ""
 
 
 def _tracked(s: Mapping, key: str) -> Any:
@@ -96,9 +137,9 @@ def basic_gates(s: Mapping) -> list[Gate]:
         gates.append(Gate("double contacts", float(dc), 0, dc == 0, "contacts"))
     gates.append(
         Gate(
-            "legs on the gait (tracking <= 10 deg)",
+            f"legs on the gait (tracking <= {GAIT_LOST_DEG:g} deg)",
             _get(s, "tracking_rms_deg", "overall"),
-            10.0,
+            GAIT_LOST_DEG,
             not s.get("gait_lost"),
             "tracking",
         )

@@ -46,7 +46,7 @@ class TrajectoryObserver(Observer):
     )
 
     def start(self, ctx: ObserverContext) -> None:
-        from pyorchestrate.running.trajectory import BODY_MASSES
+        from pyorchestrate.running.body import BODY_MASSES
 
         wanted = [*self.PARAMETERS, *(f"{self.body}.{m}" for m in BODY_MASSES), f"{self.body}.g"]
         wanted = [w.replace("controller.", f"{self.controller}.", 1) for w in wanted]

@@ -1,5 +1,6 @@
 """The summary schema: every key a run's summary holds, with its label, unit and meaning. The CLI and the
-report print from here, so a number has one name everywhere."""
+report print from here, so a number has one name everywhere; the study's tables hold run-summary keys
+under these names and add only the keys in `STUDY` (its settings, checks and targets)."""
 
 from __future__ import annotations
 
@@ -13,6 +14,31 @@ class Key:
     label: str
     unit: str  # display unit; "%BW" values are stored in BW and shown ×100
     description: str
+    table: bool = True  # False: registered, not in a run's summary table (a list, a detail, a note)
+
+
+SEGMENTS = ("HAT", "thighR", "shankR", "footR", "thighL", "shankL", "footL")
+JOINTS = ("hipR", "kneeR", "ankleR", "hipL", "kneeL", "ankleL")
+_STANCE = {
+    "stances": ("complete stances", "", "complete stances of the foot in the metrics window"),
+    "stance_time_s": ("stance time", "s", "mean duration of complete stances"),
+    "toe_off_pct": ("toe-off", "% stride", "stance time over stride time"),
+    "stride_time_s": ("stride time", "s", "mean time from one strike of the foot to its next"),
+    "stance_peak_bw": ("stance vGRF peak", "BW", "mean per-stance vertical force peak"),
+    "humps": ("vGRF humps per stance", "", "maxima of the stance's vertical force (a runner: 1)"),
+    "stance_curve_bw": ("stance vGRF curve", "BW", "mean vertical force over 0-100 % of stance"),
+}
+
+
+def _stance_keys(side: str, shown: tuple[str, ...]) -> dict[str, Key]:
+    return {
+        f"stance_{side}.{k}": Key(f"{lab}, {side}", unit, f"{side} foot: {what}", k in shown)
+        for k, (lab, unit, what) in _STANCE.items()
+    }
+
+
+def _per(prefix: str, names: tuple[str, ...], label: str, unit: str, what: str) -> dict[str, Key]:
+    return {f"{prefix}.{n}": Key(f"{label}, {n}", unit, f"{what}: {n}", False) for n in names}
 
 
 SUMMARY: dict[str, Key] = {
@@ -22,6 +48,12 @@ SUMMARY: dict[str, Key] = {
     "gait_verdict": Key(
         "gait", "", "passed, or failed when it fell, stuttered, left the gait or needed external help"
     ),
+    "end_time": Key("end time", "s", "simulated time when the run stopped", False),
+    "fell": Key("fell", "", "stopped by the fall rule (hip height or trunk angle)", False),
+    "fall_time": Key("fall time", "s", "time the fall rule stopped the run", False),
+    "fall_reason": Key("fall reason", "", "which fall rule stopped the run", False),
+    "gait_failures": Key("gait failures", "", "the gait checks the run failed", False),
+    "gait_lost": Key("legs left the gait", "", "clock-aligned tracking RMS above the gait-lost limit", False),
     "strides": Key("strides", "", "completed right strides (right strikes − 1)"),
     "strides_left": Key("strides, left", "", "completed left strides"),
     "double_contacts": Key(
@@ -36,6 +68,42 @@ SUMMARY: dict[str, Key] = {
         "tracking RMS, strike-aligned",
         "deg",
         "each stride normalised strike to strike against the reference at the same % of the cycle",
+    ),
+    "tracking_rms_deg.tracked": Key(
+        "tracking RMS of the tracked segments, clock-aligned",
+        "deg",
+        "as the clock-aligned RMS, over the segments the controller tracks (all but a prosthetic foot)",
+        False,
+    ),
+    "tracking_rms_strike_deg.tracked": Key(
+        "tracking RMS of the tracked segments, strike-aligned",
+        "deg",
+        "as the strike-aligned RMS, over the segments the controller tracks (all but a prosthetic foot)",
+        False,
+    ),
+    **_per("tracking_rms_deg", SEGMENTS, "tracking RMS, clock-aligned", "deg", "one segment angle (Eq. 4)"),
+    **_per("tracking_rms_strike_deg", SEGMENTS, "tracking RMS, strike-aligned", "deg", "one segment angle"),
+    "eq4_integral_rad2s": Key(
+        "Eq. 4 integral", "rad²·s", "∫ Σ (segment angle − reference)² dt over the metrics window", False
+    ),
+    "eq7_integral_rad2s": Key(
+        "Eq. 7 integral", "rad²·s", "∫ (prosthetic ankle − normal ankle reference)² dt, metrics window", False
+    ),
+    "metrics_from_s": Key(
+        "metrics from", "s", "start of the metrics window (strides after the first)", False
+    ),
+    "tracking_note": Key("tracking note", "", "what the tracking metrics left out", False),
+    "prosthetic_joint": Key("prosthetic joint", "", "the joint of the prosthetic ankle", False),
+    "right_foot_strikes_s": Key("right foot strikes", "s", "times of the right foot's strikes", False),
+    "foot_strikes_s_left": Key("left foot strikes", "s", "times of the left foot's strikes", False),
+    "contacts_per_stride.right": Key(
+        "contacts per stride, right", "", "right strikes per gait-clock cycle (a runner: 1)", False
+    ),
+    "contacts_per_stride.left": Key(
+        "contacts per stride, left", "", "left strikes per gait-clock cycle (a runner: 1)", False
+    ),
+    "time_lost_s": Key(
+        "time lost to a fall", "s", "simulated time a fall cut off the run (the optimiser's penalty)", False
     ),
     "ankle_rms_deg": Key(
         "prosthetic ankle RMS", "deg", "prosthetic ankle against the normal ankle reference (Eq. 7)"
@@ -64,14 +132,21 @@ SUMMARY: dict[str, Key] = {
         "residual force peak (whole run)", "%BW", "resultant |(Fx, Fy)| peak including start-up"
     ),
     "grf_peak_bw": Key("vGRF peak", "BW", "largest vertical ground force of either foot"),
-    "stance_right.stance_time_s": Key("stance time, right", "s", "mean duration of complete right stances"),
-    "stance_right.toe_off_pct": Key("toe-off, right", "% stride", "right stance time over stride time"),
-    "stance_right.humps": Key(
-        "vGRF humps per stance, right", "", "maxima of the stance's vertical force (a runner: 1)"
+    "grf_peak_N": Key("vGRF peak", "N", "largest vertical ground force of either foot", False),
+    "grf_peak_bw_right": Key(
+        "vGRF peak, right", "BW", "largest vertical ground force of the right foot", False
     ),
-    "stance_left.toe_off_pct": Key("toe-off, left", "% stride", "left stance time over stride time"),
+    "grf_peak_bw_left": Key("vGRF peak, left", "BW", "largest vertical ground force of the left foot", False),
+    **_stance_keys("right", ("stance_time_s", "toe_off_pct", "humps")),
+    **_stance_keys("left", ("toe_off_pct",)),
     "impulse_error_bw": Key(
         "impulse error", "BW·T", "(vertical impulse − momentum change) / (BW × time) over whole strides"
+    ),
+    "mean_vertical_force_bw": Key(
+        "mean vertical force",
+        "BW",
+        "mean vertical external force over whole strides (1 for a periodic gait)",
+        False,
     ),
     "mean_speed_ms": Key("mean speed", "m/s", "mean forward hip velocity over whole strides"),
     "realtime_factor": Key("speed", "× real time", "simulated time over wall time"),
@@ -81,7 +156,7 @@ SUMMARY: dict[str, Key] = {
     "ankle_stance_range_deg": Key(
         "prosthetic ankle stance range",
         "deg",
-        "max − min of the prosthetic ankle while its foot carries > 50 N",
+        "max − min of the prosthetic ankle while its foot is in stance (vertical force > 20 N)",
     ),
     "torque_effort": Key(
         "joint-torque effort",
@@ -92,8 +167,9 @@ SUMMARY: dict[str, Key] = {
         f"joint_torque_peak_Nm_per_kg.{j}": Key(
             f"{j} torque peak", "N.m/kg", f"peak |{j} torque| / body mass"
         )
-        for j in ("hipR", "kneeR", "ankleR", "hipL", "kneeL", "ankleL")
+        for j in JOINTS
     },
+    **_per("joint_torque_rms_Nm_per_kg", JOINTS, "torque RMS", "N.m/kg", "RMS torque / body mass"),
     "residual.fx.peak": Key("forward residual peak", "N", "pelvis residual force x, peak |F|"),
     "residual.fx.mean": Key("forward residual mean", "N", "pelvis residual force x, time mean"),
     "residual.fx.rms": Key("forward residual RMS", "N", "pelvis residual force x, RMS"),
@@ -101,6 +177,23 @@ SUMMARY: dict[str, Key] = {
     "residual.fy.mean": Key("vertical residual mean", "N", "pelvis residual force y, time mean"),
     "residual.fy.rms": Key("vertical residual RMS", "N", "pelvis residual force y, RMS"),
     "residual.mz.rms": Key("HAT residual moment RMS", "N.m", "residual moment on the HAT, RMS"),
+    **{
+        f"residual.{c}.unit": Key(f"{name} unit", "", f"unit of the {name} channel", False)
+        for c, name in (
+            ("fx", "forward residual"),
+            ("fy", "vertical residual"),
+            ("mz", "HAT residual moment"),
+        )
+    },
+    "body_weight_N": Key("body weight", "N", "the body's segment masses × g", False),
+    "residual_torque_peak_Nm": Key("residual moment peak (whole run)", "N.m", "HAT residual |M| peak", False),
+    "residual_torque_rms_Nm": Key("residual moment RMS (whole run)", "N.m", "HAT residual moment RMS", False),
+    "residual_peak_steady_N": Key(
+        "residual force peak (strides after the first)",
+        "N",
+        "resultant |(Fx, Fy)| peak after start-up",
+        False,
+    ),
     "residual_peak_N": Key("residual force peak (whole run)", "N", "resultant |(Fx, Fy)| peak"),
     "residual_rms_N": Key("residual force RMS (whole run)", "N", "resultant |(Fx, Fy)| RMS"),
     "residual_peak_steady_bw": Key(
@@ -121,22 +214,28 @@ SUMMARY: dict[str, Key] = {
     "wall_time_s": Key("wall time", "s", "seconds the run took"),
 }
 
+#: the study's targets (pyorchestrate reproduce): key -> (label, unit of the measured value)
+TARGETS: dict[str, tuple[str, str]] = {
+    "normal_strides_ge_20": ("normal runner: at least 20 strides, no fall", ""),
+    "normal_tracking_rms_le_3deg": (
+        "normal runner: tracking RMS ≤ 3° (clock-aligned, tracked segments)",
+        "deg",
+    ),
+    "normal_residual_peak_le_10pct_bw": ("normal runner: residual force peak ≤ 10 % BW", "%BW"),
+    "every_foot_gait_passed": (
+        "every foot: gait passed (no fall, no double contact, no external help, intact vGRF ≤ 3.2 BW)",
+        "",
+    ),
+    "every_foot_intact_grf_le_3p2bw": ("every foot: intact-side vGRF peak ≤ 3.2 BW", "BW"),
+    "sach_ankle_rms_le_5deg": ("SACH: prosthetic ankle RMS ≤ 5° (Eq. 7)", "deg"),
+    "sach_stance_range_le_20deg": ("SACH: prosthetic ankle stance range ≤ 20°", "deg"),
+    "powered_ankle_rms_le_3deg": ("powered ankle: prosthetic ankle RMS ≤ 3° (Eq. 7)", "deg"),
+    "powered_net_work_positive": ("powered ankle: positive net ankle work per stride", "J/stride"),
+    "reproduce_le_10min": ("the whole study within 10 minutes", "s"),
+}
+
 #: keys of the study's tables (pyorchestrate reproduce) that a run summary does not hold
 STUDY: dict[str, Key] = {
-    "end_time_s": Key("end time", "s", "simulated time when the run stopped"),
-    "fell": Key("fell", "", "stopped by the fall rule (hip height or trunk angle)"),
-    "fall_time_s": Key("fall time", "s", "time the fall rule stopped the run"),
-    "fall_reason": Key("fall reason", "", "which fall rule stopped the run"),
-    "gait_failures": Key("gait failures", "", "the gait checks the run failed"),
-    "tracking_rms_deg": Key(
-        "tracking RMS, clock-aligned", "deg", SUMMARY["tracking_rms_deg.overall"].description
-    ),
-    "tracking_rms_strike_deg": Key(
-        "tracking RMS, strike-aligned", "deg", SUMMARY["tracking_rms_strike_deg.overall"].description
-    ),
-    "intact_grf_peak_bw": Key(
-        "vGRF peak, intact foot", "BW", "largest vertical ground force of the intact foot"
-    ),
     "prosthetic_grf_peak_bw": Key(
         "vGRF peak, prosthetic foot", "BW", "largest vertical ground force of the prosthetic foot"
     ),
@@ -169,9 +268,6 @@ STUDY: dict[str, Key] = {
     "segment_rms_difference_deg": Key(
         "segment RMS difference", "deg", "segment-angle RMS difference between the two steps"
     ),
-    "mean_vertical_force_bw": Key(
-        "mean vertical force", "BW", "mean vertical external force over whole strides"
-    ),
     "joints_open_loop": Key("joints driven open loop", "", "joints that replay the recorded torques"),
     "verdict": Key("outcome", "", "what the run did"),
     "note": Key("setup", "", "how the run was driven"),
@@ -190,17 +286,7 @@ STUDY: dict[str, Key] = {
     "gate_stop": Key("check horizon", "s", "simulated time of the step-size check"),
     "final_stop": Key("final runs' horizon", "s", "simulated time of the final runs"),
     "workers": Key("workers", "", "parallel simulation processes"),
-    "normal_strides_ge_20": Key("normal runner: at least 20 strides without a fall", "", "the study's goal"),
-    "normal_tracking_rms_le_3deg": Key(
-        "normal runner: tracking RMS at most 3 deg", "deg", "the study's goal"
-    ),
-    "normal_residual_peak_le_10pct_bw": Key(
-        "normal runner: residual force peak at most 10 % BW", "%BW", "the study's goal"
-    ),
-    "amputee_strides_ge_10": Key("amputee: at least 10 strides without a fall", "", "the study's goal"),
-    "amputee_ankle_rms_le_5deg": Key(
-        "amputee: prosthetic ankle RMS at most 5 deg", "deg", "the study's goal"
-    ),
+    **{k: Key(label, unit, "the study's target") for k, (label, unit) in TARGETS.items()},
     "stored_J_per_stride": Key(
         "ankle energy stored", "J/stride", "work the foot does on the ankle per stride"
     ),
@@ -218,13 +304,16 @@ def key_info(key: str) -> Key | None:
     return SUMMARY.get(key) or STUDY.get(key)
 
 
-def lookup(summary: Mapping, key: str) -> Any:
-    """A summary value by dotted key ("residual.mz.peak"), or None."""
+def lookup(summary: Mapping, key: str, default: Any = None) -> Any:
+    """A summary value by dotted key ("residual.mz.peak"; a top-level key containing dots wins), or
+    `default` when a part of the path is absent."""
+    if key in summary:
+        return summary[key]
     v: Any = summary
     for part in key.split("."):
-        if not isinstance(v, Mapping):
-            return None
-        v = v.get(part)
+        if not isinstance(v, Mapping) or part not in v:
+            return default
+        v = v[part]
     return v
 
 
@@ -246,7 +335,7 @@ def format_value(key: str, value: Any) -> str:
 def rows(summary: Mapping, keys: list[str] | None = None) -> list[tuple[str, str]]:
     """(label, formatted value) for the keys present in summary (all schema keys by default)."""
     out = []
-    for k in keys if keys is not None else list(SUMMARY):
+    for k in keys if keys is not None else [k for k, info in SUMMARY.items() if info.table]:
         v = lookup(summary, k)
         if v is not None or k in (keys or ()):
             out.append((SUMMARY[k].label, format_value(k, v)))

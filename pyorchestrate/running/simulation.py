@@ -10,10 +10,11 @@ from pyorchestrate.cosim.observer import Observer
 from pyorchestrate.cosim.simulation import RunResult
 from pyorchestrate.cosim.simulation import Simulation as CoSimulation
 from pyorchestrate.errors import UserError
+from pyorchestrate.running.body import body_weight
 from pyorchestrate.running.falls import FallRule
 from pyorchestrate.running.observers import FallDetector, TrajectoryObserver
 from pyorchestrate.running.summary import summarize
-from pyorchestrate.running.trajectory import RunInfo, body_weight
+from pyorchestrate.running.trajectory import RunInfo
 
 FALL_OPTIONS = ("min_hip_height", "hip_fraction", "max_hat_deg")
 WINDOW_OPTIONS = ("skip_first_stride", "start")

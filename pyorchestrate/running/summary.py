@@ -12,12 +12,9 @@ import numpy as np
 
 from pyorchestrate.compat import trapezoid
 from pyorchestrate.running import balance, contacts, grf, residuals, tracking
-from pyorchestrate.running.gates import verdict
+from pyorchestrate.running.body import mass_from_weight
+from pyorchestrate.running.gates import gait_lost, verdict
 from pyorchestrate.running.trajectory import RunInfo, Trajectory
-
-#: tracking RMS (Eq. 4, all segments) above which the legs have left the gait
-GAIT_LOST_DEG = 10.0
-G = 9.81  # m/s², body weight -> mass for the torques per kg
 
 
 def fall(tr: Trajectory, info: RunInfo) -> dict:
@@ -46,14 +43,11 @@ def _strike_phase(tr: Trajectory, strikes: np.ndarray, info: RunInfo, offset: fl
     return 100.0 * float(np.mean((ph - offset + 0.5) % 1.0 - 0.5))
 
 
-STANCE_LOAD_N = 50.0  # a foot carrying more than this is in stance for the ankle's stance range
-
-
-def stance_range(t: np.ndarray, theta: np.ndarray, load: np.ndarray, window) -> float | None:
-    """Range (deg, max − min) of an ankle angle while its foot carries > STANCE_LOAD_N, whole strides:
-    a SACH foot's is about 15-20°."""
+def stance_range(t: np.ndarray, theta: np.ndarray, vgrf_N: np.ndarray, window) -> float | None:
+    """Range (deg, max − min) of an ankle angle while its foot is in stance (`contacts.in_stance`), whole
+    strides: a SACH foot's is about 15-20°."""
     a, b, _ = window
-    sel = (t >= a) & (t <= b) & (load > STANCE_LOAD_N)
+    sel = (t >= a) & (t <= b) & contacts.in_stance(vgrf_N)
     if not np.any(sel):
         return None
     return float(np.degrees(np.max(theta[sel]) - np.min(theta[sel])))
@@ -95,12 +89,13 @@ def summarize(tr: Trajectory, info: RunInfo) -> dict:
     out["tracking_note"] = note
     # contacts and strides
     st = None
-    if tr.contact_r is not None:
-        st = contacts.strides(t, tr.contact_r, tr.contact_l, info.clock_period_s, t_start)
+    vgrf_l = tr.grf_l[:, 1] if tr.grf_l is not None else None
+    if tr.grf_r is not None:
+        st = contacts.strides(t, tr.grf_r[:, 1], vgrf_l, info.clock_period_s, t_start)
         out["strides"] = st.count
         out["right_foot_strikes_s"] = st.right.tolist()
         out["foot_strike_phase_pct"] = _strike_phase(tr, st.right, info, info.strike_phase[0])
-        if tr.contact_l is not None:
+        if vgrf_l is not None:
             out["strides_left"] = st.count_left
             out["foot_strikes_s_left"] = st.left.tolist()
             out["foot_strike_phase_pct_left"] = _strike_phase(tr, st.left, info, info.strike_phase[1])
@@ -112,7 +107,7 @@ def summarize(tr: Trajectory, info: RunInfo) -> dict:
     # tracking, strike-aligned
     phase = info.clock_phase(t, tr.phase_shift)
     out["tracking_rms_strike_deg"] = None
-    if ref is not None and st is not None and phase is not None and tr.contact_l is not None:
+    if ref is not None and st is not None and phase is not None and vgrf_l is not None:
         out["tracking_rms_strike_deg"] = tracking.strike_aligned(
             t, seg, ref, phase, st.right, st.left, t_start, use_hat, info.strike_phase
         )
@@ -144,7 +139,7 @@ def summarize(tr: Trajectory, info: RunInfo) -> dict:
             out["stance_right"] = grf.stance_timing(
                 t, tr.grf_r[:, 1], st.stances_right, st.right, bw, t_start
             )
-            if tr.contact_l is not None:
+            if vgrf_l is not None:
                 out["stance_left"] = grf.stance_timing(
                     t, tr.grf_l[:, 1], st.stances_left, st.left, bw, t_start
                 )
@@ -154,7 +149,7 @@ def summarize(tr: Trajectory, info: RunInfo) -> dict:
         out.update(grf_peak_N=None, grf_peak_bw=None)
     out["intact_grf_peak_bw"] = intact_grf_peak(out, info.prosthetic_joints)
     if tr.tau is not None:
-        out.update(balance.joint_torques(t, tr.tau, bw / G if bw else None, window, info.prosthetic_joints))
+        out.update(balance.joint_torques(t, tr.tau, mass_from_weight(bw), window, info.prosthetic_joints))
     if tr.qd is not None and window is not None:
         a, b, _ = window
         sel = (t >= a) & (t <= b)
@@ -166,7 +161,6 @@ def summarize(tr: Trajectory, info: RunInfo) -> dict:
         if isinstance(per, dict):
             vals = [v for k, v in per.items() if k not in skip and k != "overall"]
             per["tracked"] = float(math.sqrt(np.mean(np.square(vals)))) if vals else None
-    overall = (out.get("tracking_rms_deg") or {}).get("overall")
-    out["gait_lost"] = bool(overall is not None and math.isfinite(overall) and overall > GAIT_LOST_DEG)
+    out["gait_lost"] = gait_lost(out)
     out.update(verdict(out))
     return out

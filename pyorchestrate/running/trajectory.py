@@ -11,9 +11,6 @@ import numpy as np
 
 from pyorchestrate.running.falls import FallRule
 
-#: Body masses summed into the body weight
-BODY_MASSES = ("mHAT", "mThigh[1]", "mThigh[2]", "mShank[1]", "mShank[2]", "mFoot[1]", "mFoot[2]")
-
 
 def _vec(name: str, n: int) -> list[str]:
     return [f"{name}[{i}]" for i in range(1, n + 1)]
@@ -118,12 +115,3 @@ class RunInfo:
             return None
         c = t / self.clock_period_s + self.clock_phase_rad / (2 * math.pi)
         return c if shift is None else c + np.asarray(shift) / (2 * math.pi)
-
-
-def body_weight(get: Callable[[str], float | None], body: str = "body", g: float = 9.81) -> float | None:
-    """Total body weight (N) from the Body's masses ("body.mHAT", ...), or None if one is missing."""
-    masses = [get(f"{body}.{m}" if body else m) for m in BODY_MASSES]
-    if any(m is None for m in masses):
-        return None
-    gv = get(f"{body}.g" if body else "g")
-    return float(sum(masses)) * abs(gv if gv is not None else g)  # type: ignore[arg-type]

@@ -34,8 +34,9 @@ from pyorchestrate.data.conventions import SEGMENTS
 from pyorchestrate.errors import UserError
 from pyorchestrate.plain import plain
 from pyorchestrate.running.balance import IMPULSE_LIMIT
+from pyorchestrate.running.gates import gait_lost
+from pyorchestrate.running.schema import TARGETS, lookup
 
-ROOT = Path(__file__).resolve().parents[2]  # the checkout; shipped files come from pyorchestrate.resources
 GATE_LIMIT_DEG = 1.0  # a gait that changes more than this at half the step is flagged
 
 
@@ -169,38 +170,18 @@ def validity_gate(
     }
 
 
+#: the run-summary keys the study keeps of each run (running.schema.SUMMARY names them)
+BRIEF_KEYS = (
+    "status", "end_time", "strides", "fell", "fall_time", "fall_reason", "gait_lost", "tracking_rms_deg",
+    "tracking_rms_strike_deg", "ankle_rms_deg", "residual_peak_N", "residual_peak_bw",
+    "residual_peak_steady_bw", "residual_rms_N", "grf_peak_bw", "foot_strike_phase_pct",
+    "foot_strike_phase_pct_left", "residual", "double_contacts", "gait_verdict", "gait_failures", "wall_time_s",
+)  # fmt: skip
+
+
 def _brief(s: dict) -> dict:
-    """The numbers of a run summary that the study tables show."""
-    track = s.get("tracking_rms_deg") or {}
-    return {
-        "status": s.get("status"),
-        "end_time_s": s.get("end_time"),
-        "strides": s.get("strides"),
-        "fell": s.get("fell"),
-        "fall_time_s": s.get("fall_time"),
-        "fall_reason": s.get("fall_reason"),
-        "tracking_rms_deg": track.get("overall") if isinstance(track, dict) else None,
-        "ankle_rms_deg": s.get("ankle_rms_deg"),
-        "residual_peak_N": s.get("residual_peak_N"),
-        "residual_peak_bw": s.get("residual_peak_bw"),
-        "residual_peak_steady_bw": s.get("residual_peak_steady_bw"),
-        "residual_rms_N": s.get("residual_rms_N"),
-        "grf_peak_bw": s.get("grf_peak_bw"),
-        "foot_strike_phase_pct": s.get("foot_strike_phase_pct"),
-        "foot_strike_phase_pct_left": s.get("foot_strike_phase_pct_left"),
-        "tracking_rms_strike_deg": (s.get("tracking_rms_strike_deg") or {}).get("overall"),
-        "residual": s.get("residual"),
-        "double_contacts": s.get("double_contacts"),
-        "gait_verdict": s.get("gait_verdict"),
-        "gait_failures": s.get("gait_failures"),
-        "wall_time_s": s.get("wall_time_s"),
-    }
-
-
-def ankle_work(result) -> dict[str, float | None]:
-    """Energy the prosthetic ankle absorbs and returns per stride (J), as the run's summary has it."""
-    none = {"net_J_per_stride": None, "stored_J_per_stride": None, "returned_J_per_stride": None}
-    return dict(result.summary.get("ankle_work") or none)
+    """The values of a run summary that the study tables show, under the summary's own keys."""
+    return {k: s.get(k) for k in BRIEF_KEYS}
 
 
 # ------------------------------------------------------------------------------------------ GA stages
@@ -485,12 +466,12 @@ def open_loop(normal_run, amputee_params: dict[str, float], stop: float, out: Pa
     s = save_run(r, out, figures=False)
     b = _brief(s)
     if b["fell"]:
-        verdict = f"fell at t={b['fall_time_s']:.2f} s after {b['strides']} strides ({b['fall_reason']})"
+        verdict = f"fell at t={b['fall_time']:.2f} s after {b['strides']} strides ({b['fall_reason']})"
     elif b["status"] == "failed":
-        verdict = f"the simulation failed at t={b['end_time_s']:.2f} s ({s.get('error')})"
-    elif (b["tracking_rms_deg"] or 0) > 20 or (b["grf_peak_bw"] or 0) > 10:
+        verdict = f"the simulation failed at t={b['end_time']:.2f} s ({s.get('error')})"
+    elif gait_lost(b):
         verdict = (
-            f"the legs leave the gait (tracking RMS {b['tracking_rms_deg']:.0f} deg, vGRF peak "
+            f"the legs leave the gait (tracking RMS {lookup(b, 'tracking_rms_deg.overall'):.0f} deg, vGRF peak "
             f"{b['grf_peak_bw']:.0f} BW); only the pelvis residuals (peak {b['residual_peak_bw']:.1f} BW) keep "
             "the trunk up, so the fall detector (hip height, trunk angle) does not trigger"
         )
@@ -520,22 +501,6 @@ def open_loop_own(amputee: dict[str, float], stop: float, out: Path) -> dict:
     return {"summary": s, "verdict": verdict, "note": note}
 
 
-#: what the study must show, each (label, limit text)
-TARGET_LABELS = {
-    "normal_strides_ge_20": "normal runner: at least 20 strides, no fall",
-    "normal_tracking_rms_le_3deg": "normal runner: tracking RMS ≤ 3° (clock-aligned, tracked segments)",
-    "normal_residual_peak_le_10pct_bw": "normal runner: residual force peak ≤ 10 % BW",
-    "every_foot_gait_passed": "every foot: gait passed (no fall, no double contact, no external help, "
-    "intact vGRF ≤ 3.2 BW)",
-    "every_foot_intact_grf_le_3p2bw": "every foot: intact-side vGRF peak ≤ 3.2 BW",
-    "sach_ankle_rms_le_5deg": "SACH: prosthetic ankle RMS ≤ 5° (Eq. 7)",
-    "sach_stance_range_le_20deg": "SACH: prosthetic ankle stance range ≤ 20°",
-    "powered_ankle_rms_le_3deg": "powered ankle: prosthetic ankle RMS ≤ 3° (Eq. 7)",
-    "powered_net_work_positive": "powered ankle: positive net ankle work per stride",
-    "reproduce_le_10min": "the whole study within 10 minutes",
-}
-
-
 def targets(study: dict) -> dict[str, Any]:
     """The study's targets against what it measured: {key: {label, value, met}}."""
     from pyorchestrate.study.feet import FEET
@@ -546,7 +511,7 @@ def targets(study: dict) -> dict[str, Any]:
 
     def chk(key: str, value, ok) -> tuple[str, dict]:
         return key, {
-            "label": TARGET_LABELS[key],
+            "label": TARGETS[key][0],
             "value": value,
             "met": bool(ok) if value is not None else False,
         }
@@ -554,10 +519,11 @@ def targets(study: dict) -> dict[str, Any]:
     feet = [rows[f.key] for f in FEET if f.key in rows]
     intact = [r["intact_grf_peak_bw"] for r in feet]
     sach, powered = rows.get("sach", {}), rows.get("powered", {})
-    net = (powered.get("ankle_work") or {}).get("net_J_per_stride")
+    net = lookup(powered, "ankle_work.net_J_per_stride")
+    n_track = lookup(n, "tracking_rms_deg.tracked")
     t = [
         chk("normal_strides_ge_20", n["strides"], n["strides"] is not None and n["strides"] >= 20 and not n["fell"]),
-        chk("normal_tracking_rms_le_3deg", n["tracking_rms_deg"], n["tracking_rms_deg"] is not None and n["tracking_rms_deg"] <= 3.0),
+        chk("normal_tracking_rms_le_3deg", n_track, n_track is not None and n_track <= 3.0),
         chk("normal_residual_peak_le_10pct_bw", n["residual_peak_bw"], n["residual_peak_bw"] is not None and n["residual_peak_bw"] <= 0.10),
         chk("every_foot_gait_passed", ", ".join(f"{r['foot']}: {r['gait_verdict']}" for r in feet), all(not r["failed"] for r in feet)),
         chk("every_foot_intact_grf_le_3p2bw", max((v for v in intact if v is not None), default=None), all(v is not None and v <= 3.2 for v in intact)),
@@ -604,8 +570,9 @@ def _summary_line(name: str, s: dict) -> str:
         else "gait FAILED: " + "; ".join(b.get("gait_failures") or [])
     )
     text = (
-        f"{name:8s} run {b['status']}, {verdict}: {b['strides']} strides in {f(b['end_time_s'], '.1f')} s, "
-        f"tracking RMS {f(b['tracking_rms_deg'])} deg clock-aligned / {f(b.get('tracking_rms_strike_deg'))} deg "
+        f"{name:8s} run {b['status']}, {verdict}: {b['strides']} strides in {f(b['end_time'], '.1f')} s, "
+        f"tracking RMS {f(lookup(b, 'tracking_rms_deg.overall'))} deg clock-aligned / "
+        f"{f(lookup(b, 'tracking_rms_strike_deg.overall'))} deg "
         f"strike-aligned, residual x / y / HAT moment peak {f((res.get('fx') or {}).get('peak'), '.0f')} N / "
         f"{f((res.get('fy') or {}).get('peak'), '.0f')} N / {f((res.get('mz') or {}).get('peak'), '.1f')} N.m, "
         f"vGRF peak {f(b['grf_peak_bw'])} BW"

@@ -26,10 +26,10 @@ def row(label: str, mode: str, foot: str, summary: Mapping, run_dir: str | None 
         "failed": failed,
         "strides": summary.get("strides"),
         "fell": bool(summary.get("fell")),
-        "fall_time_s": summary.get("fall_time"),
+        "fall_time": summary.get("fall_time"),
         "ankle_rms_deg": summary.get("ankle_rms_deg"),
-        "tracking_rms_deg": lookup(summary, "tracking_rms_deg.tracked"),
-        "tracking_rms_strike_deg": lookup(summary, "tracking_rms_strike_deg.tracked"),
+        "tracking_rms_deg": {"tracked": lookup(summary, "tracking_rms_deg.tracked")},
+        "tracking_rms_strike_deg": {"tracked": lookup(summary, "tracking_rms_strike_deg.tracked")},
         "intact_grf_peak_bw": summary.get("intact_grf_peak_bw"),
         "prosthetic_grf_peak_bw": lookup(summary, "stance_right.stance_peak_bw")
         if summary.get("prosthetic_joint")
@@ -73,7 +73,7 @@ def markdown(rows: Sequence[Mapping]) -> str:
         aw = r["ankle_work"]
         tq = r.get("joint_torque_peak_Nm_per_kg") or {}
         gait = "passed" if not r["failed"] else "FAILED: " + "; ".join(r["gait_failures"])
-        strides = f"{_f(r['strides'], 'd')}" + (f", fell at {r['fall_time_s']:.2f} s" if r["fell"] else "")
+        strides = f"{_f(r['strides'], 'd')}" + (f", fell at {r['fall_time']:.2f} s" if r["fell"] else "")
         lines.append(
             f"| {r['label']} | {strides} | {gait} | {_f(r['ankle_rms_deg'])}° | "
             f"{_f(r['intact_grf_peak_bw'])} BW | {_f(r['ankle_stance_range_deg'], '.1f')}° | "

@@ -18,7 +18,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from pyorchestrate.data.conventions import JOINTS
-from pyorchestrate.running.summary import G
+from pyorchestrate.running.body import mass_from_weight
 
 HARMONICS = 6
 #: the controller's parameters that make a runner's gait (references, feed-forward, gains, trunk law, clock)
@@ -105,7 +105,7 @@ def extra_torque(
 def mass_of(summary: Mapping) -> float:
     """Body mass (kg) from a run summary's body weight (1 when the summary has none: per-kg values then read
     as N·m)."""
-    return float(summary.get("body_weight_N") or 0.0) / G or 1.0
+    return mass_from_weight(summary.get("body_weight_N")) or 1.0
 
 
 def feedback_torque(result, summary: Mapping, params: Mapping[str, float]) -> dict[str, dict]:

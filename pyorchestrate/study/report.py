@@ -52,7 +52,7 @@ def comparison_rows(rows: list[Mapping]) -> list[dict[str, Any]]:
                 "gait": _gait(r),
                 "prosthetic ankle RMS, Eq. 7 (deg)": _n(r["ankle_rms_deg"]),
                 "tracking RMS of the tracked segments, clock / strike (deg)": _join(
-                    r["tracking_rms_deg"], r["tracking_rms_strike_deg"]
+                    lookup(r, "tracking_rms_deg.tracked"), lookup(r, "tracking_rms_strike_deg.tracked")
                 ),
                 "intact vGRF peak (BW)": _n(r["intact_grf_peak_bw"]),
                 "ankle stance range (deg)": _n(r["ankle_stance_range_deg"]),
