@@ -15,8 +15,9 @@ PERIOD = 0.716
 
 
 def _alternating(t: np.ndarray, period: float = PERIOD, stance: float = 0.25):
-    right = ((t % period) < stance).astype(float)
-    left = (((t - period / 2) % period) < stance).astype(float)
+    """Vertical forces (N) of the two feet: 800 N in stance, else 0."""
+    right = 800.0 * ((t % period) < stance)
+    left = 800.0 * (((t - period / 2) % period) < stance)
     return right, left
 
 
@@ -34,7 +35,7 @@ def test_a_second_touch_within_a_step_is_a_double_contact():
     # the right foot lands, lifts for 100 ms (longer than a bounce) and lands again, in every stride
     for k in range(11):
         a = k * PERIOD + 0.35
-        r[(t >= a) & (t < a + 0.06)] = 1.0
+        r[(t >= a) & (t < a + 0.06)] = 800.0
     st = strides(t, r, l, clock_period=PERIOD, window_start=PERIOD)
     assert st.double_contacts >= 10
     assert st.contacts_per_stride["right"] == pytest.approx(2.0, abs=0.15)
