@@ -2,7 +2,7 @@
 PY      := .venv/bin/python
 VENV_OK := .venv/.installed
 
-.PHONY: setup fmus test lint format demo reproduce bench clean install-test lowest-test
+.PHONY: setup fmus test test-quick lint format demo reproduce bench clean install-test lowest-test
 
 setup: $(VENV_OK)
 
@@ -17,6 +17,10 @@ fmus: setup
 
 test: fmus
 	$(PY) -m pytest -q
+
+# the inner loop: everything but the tests marked slow (and the install test)
+test-quick: fmus
+	$(PY) -m pytest -q -m 'not slow and not install'
 
 lint: setup
 	.venv/bin/ruff check pyorchestrate tests bench
@@ -45,7 +49,7 @@ install-test: setup
 	$(PY) -m pytest -q -m install tests/test_install.py
 
 # the lowest dependency versions pyproject.toml admits (constraints-lowest.txt), in .venv-lowest
-LOWEST_TESTS := tests/test_ssp_system.py tests/test_resources.py tests/test_run_cli.py tests/test_master_fmu.py \
+LOWEST_TESTS := tests/test_ssp_system.py tests/test_resources.py tests/test_run_cli.py tests/test_cosim_fmus.py \
 	tests/test_optimize_simulation.py tests/test_optimize_driver.py tests/test_report_figures.py \
 	tests/test_report_strides.py tests/test_gait_runner.py tests/test_build_fmus.py tests/test_data_fourier.py \
 	tests/test_units_control.py tests/test_running_layer.py

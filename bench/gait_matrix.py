@@ -1,4 +1,4 @@
-"""The gait matrix: `pyorchestrate gait` for every speed × subject of the issue's matrix, plus the docs'
+"""The gait matrix: `pyorchestrate gait` for every speed × subject of SPEEDS × SUBJECTS, plus the docs'
 example user CSV; every gate per case and the wall time per case (a table, not a timed test).
 
     .venv/bin/python bench/gait_matrix.py [--quick] [--json results/gait_matrix.json]

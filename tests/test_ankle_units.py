@@ -1,4 +1,4 @@
-"""The swappable prosthetic feet in the amputee system (issue 11): the foot-load wiring, `replace` with a unit
+"""The swappable prosthetic feet in the amputee system: the foot-load wiring, `replace` with a unit
 that lacks the load input, the GA's Ka > 0 constraint, and 16 s runs with the ESR foot and the powered ankle
 (slow: `pytest -m slow tests/test_ankle_units.py`)."""
 

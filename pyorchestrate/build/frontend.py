@@ -19,7 +19,6 @@ from pyorchestrate.build import patches
 from pyorchestrate.errors import BuildError
 
 CLASS_KEYWORDS = {"model", "block", "function", "package", "record", "connector", "class", "type"}
-BUILTIN_TYPES = {"Real", "Integer", "Boolean", "String"}
 # builtins pymoca 0.12 cannot translate (see docs/build.md for the supported subset)
 UNSUPPORTED_CALLS = {
     "pre": "pre() needs events (when/pre/reinit are not supported)",

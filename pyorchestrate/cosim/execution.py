@@ -22,7 +22,7 @@ Input interpolation (`input_derivatives=True`, Gauss-Seidel only): for every con
 declares maxOutputDerivativeOrder >= 1 and whose destination declares canInterpolateInputs, the source's
 first output derivative is read in the same dependency order (fmi2GetRealOutputDerivatives) and handed to
 the destination (fmi2SetRealInputDerivatives), which then interpolates the input linearly inside the step
-(FMI 2.0 CS). Measured on the shipped systems (tests/test_master_fmu.py): the worst segment-angle RMS error
+(FMI 2.0 CS). Measured on the shipped systems (tests/test_cosim_fmus.py): the worst segment-angle RMS error
 against the monolithic FMU drops from 0.17° to 0.001° at 1 ms macro steps.
 
 Input extrapolation (`extrapolate_inputs=True`, with input interpolation): where the destination

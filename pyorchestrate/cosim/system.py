@@ -4,7 +4,7 @@
     system.replace("sach", "fmus/LinearSpring.fmu")    # interface checked, every mismatch listed
     system.set("sach.k", 250.0)                         # unit.variable, checked against the FMU
     system.check()                                      # every connection and parameter, before any run
-    slaves = system.instantiate()                       # {name: FmuSlave}, for pyorchestrate.master
+    slaves = system.instantiate()                       # {name: FmuSlave}, for cosim.Execution
 
 Parameters are applied in SSP order: the component's ParameterBindings (.ssv files, later ones win),
 then values given with `set`. FMU paths in the .ssd are relative to the .ssd file; a `../fmus/X.fmu` that

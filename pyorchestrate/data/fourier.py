@@ -10,7 +10,6 @@ produce their parameter names with model-convention values in radians and metres
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -98,24 +97,6 @@ class FourierSeries:
             "omega": float(self.omega),
             "phase": float(self.phase),
         }
-
-
-def combine(terms: Iterable[tuple[float, FourierSeries]]) -> FourierSeries:
-    """Σ k_i y_i(t) for series of one ω and phase (the angle conventions are such linear maps)."""
-    terms = list(terms)
-    if not terms:
-        raise ValueError("combine() needs at least one series")
-    order = max(s.order for _, s in terms)
-    ref = terms[0][1]
-    a0, a, b = 0.0, np.zeros(order), np.zeros(order)
-    for k, s in terms:
-        if not (math.isclose(s.omega, ref.omega, rel_tol=1e-12) and math.isclose(s.phase, ref.phase)):
-            raise ValueError("series with different omega/phase cannot be combined coefficient-wise")
-        p = s.padded(order)
-        a0 += k * p.a0
-        a += k * p.a
-        b += k * p.b
-    return FourierSeries(a0, a, b, ref.omega, ref.phase)
 
 
 @dataclass(frozen=True)

@@ -42,7 +42,6 @@ DEFAULT_SUBJECT = {"mass": 70.9, "height": 1.77, "sex": "male"}
 STANCE_THRESHOLD_BW = stance_threshold_bw(DEFAULT_SUBJECT["mass"] * G)
 #: harmonics used to integrate the vertical GRF before the hip height is truncated to the fit order
 GRF_INTEGRATION_ORDER = 40
-MODEL_CURVES = ("phi_HAT", "phi_thigh", "phi_shank", "phi_foot", "theta_hip", "theta_knee", "theta_ankle")
 
 
 class ExtrapolationWarning(UserWarning):
@@ -125,15 +124,6 @@ def interpolate_cycle(speed: float) -> GaitCycle:
         source=f"Hamner & Delp (2013) mean cycles at {lo:g}/{hi:g} m/s, blended (weight {w:.3f} on {hi:g} m/s)",
         notes=notes,
     )
-
-
-def _coeffs(s: FourierSeries) -> np.ndarray:
-    return np.r_[s.a0, s.a, s.b]
-
-
-def _series(v: np.ndarray, like: FourierSeries) -> FourierSeries:
-    n = like.order
-    return FourierSeries(float(v[0]), v[1 : n + 1], v[n + 1 :], like.omega, like.phase)
 
 
 def _uniform_periodic(cycle: GaitCycle, y: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:

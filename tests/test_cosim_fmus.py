@@ -1,4 +1,4 @@
-"""FmuSlave and the master on real FMUs: small ones built here with the project builder, and the shipped
+"""FmuSlave and the co-simulation (cosim.Execution) on real FMUs: small ones built here with the project builder, and the shipped
 systems against their monolithic oracles."""
 
 from __future__ import annotations
@@ -107,7 +107,7 @@ def test_fmu_errors_name_unit_function_time_and_message(test_fmus):
         FmuSlave(test_fmus["Osc"].with_name("missing.fmu"), "x")
 
 
-def test_master_on_fmus_gauss_seidel_is_consistent_and_jacobi_lags(test_fmus):
+def test_cosim_on_fmus_gauss_seidel_is_consistent_and_jacobi_lags(test_fmus):
     def run(alg):
         slaves = {"g": FmuSlave(test_fmus["Gain"], "g"), "c": FmuSlave(test_fmus["Clock"], "c")}
         rec = Recorder(["c.y", "g.y"])

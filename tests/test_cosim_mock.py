@@ -1,4 +1,4 @@
-"""The master with pure-Python slaves: ordering, timing, stopping, recording and errors, against closed forms."""
+"""The co-simulation (cosim.Execution) with pure-Python slaves: ordering, timing, stopping, recording and errors, against closed forms."""
 
 from __future__ import annotations
 
@@ -62,7 +62,7 @@ def test_jacobi_delays_each_feedthrough_unit_by_one_step():
     assert np.abs(gs.data[5:, 2] - rec.data[5:, 2]).min() > 0.5  # the two algorithms really differ
 
 
-def test_master_time_is_an_integer_step_count():
+def test_cosim_time_is_an_integer_step_count():
     h, n = 0.1, 1000
     rec = Recorder(["src.y"])
     rep = Execution({"src": source()}, []).run(n * h, h, observers=[rec])

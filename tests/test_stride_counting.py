@@ -28,7 +28,7 @@ def test_scuffs_and_bounces_do_not_count():
     assert np.allclose(s["right_foot_strikes_s"], foot_strikes(t, c))
 
 
-def test_master_stride_count_matches_the_figures_detector():
+def test_cosim_stride_count_matches_the_figures_detector():
     project_fmu("Body")
     from pyorchestrate.running import Simulation
 
