@@ -1,4 +1,4 @@
-"""GA evaluations per second with 1 and 2 worker processes (issue 6 target: 2 workers >= 1.8x), on the
+"""GA evaluations per second with 1 and 2 worker processes (target: 2 workers >= 1.8x), on the
 normal-gain scenario with 3 s runs, and whether both give the same best (they must: bit-identical).
 
     .venv/bin/python bench/ga_workers.py
@@ -16,7 +16,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from pyorchestrate.optimize.run import optimize  # noqa: E402
-from pyorchestrate.study import Settings, _scenario, base_parameters  # noqa: E402
+from pyorchestrate.study import Settings, base_parameters, study_scenario  # noqa: E402
 
 
 def main() -> None:
@@ -25,7 +25,7 @@ def main() -> None:
         st = Settings(
             pop=16, gens=3, pattern_evals=0, opt_stop=3.0, gate_stop=3.0, final_stop=3.0, workers=workers
         )
-        sc = _scenario(ROOT / "scenarios" / "normal_gains.toml", base_parameters(None), st, 1, 3.0)
+        sc = study_scenario(ROOT / "scenarios" / "normal_gains.toml", base_parameters(None), st, 1, 3.0)
         sc = sc.with_algorithm(method="ga")
         out = Path(tempfile.mkdtemp(prefix=f"ga_w{workers}_"))
         t0 = time.perf_counter()

@@ -8,14 +8,10 @@ import re
 from html.parser import HTMLParser
 from pathlib import Path
 
-from pyorchestrate.report.figures import (
-    SENSITIVITY_CAPTION,
-    captioned_figures,
-    convergence_figure,
-    sensitivity_figure,
-)
+from pyorchestrate.report.figures import captioned_figures
 from pyorchestrate.report.html import QUICK_BANNER, Figure, Section, Table, figures_section, write_report
 from pyorchestrate.report.labels import LABELS
+from pyorchestrate.report.opt_plots import SENSITIVITY_CAPTION, convergence_figure, sensitivity_figure
 from pyorchestrate.report.parameters import parameter_rows
 from pyorchestrate.report.synthetic import synthetic_result
 from pyorchestrate.running.schema import STUDY, SUMMARY

@@ -141,6 +141,7 @@ def test_unwritable_out_is_refused_before_any_work(
         raise AssertionError("work started before the output was checked")
 
     monkeypatch.setattr(opt_run, "make_task", no_work)
+    monkeypatch.setattr("pyorchestrate.optimize.sweep.make_task", no_work)
     monkeypatch.setattr("pyorchestrate.cosim.simulation.Simulation.run", no_work)
     monkeypatch.setattr("pyorchestrate.data.reference.reference_for_speed", no_work)
     rc = main(argv)

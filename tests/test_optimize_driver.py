@@ -16,7 +16,9 @@ import pytest
 
 from pyorchestrate.errors import UserError
 from pyorchestrate.optimize import checkpoint, load_scenario
-from pyorchestrate.optimize.run import LOG_FIELDS, optimize, sweep
+from pyorchestrate.optimize.log import LOG_FIELDS
+from pyorchestrate.optimize.run import optimize
+from pyorchestrate.optimize.sweep import sweep
 
 OPTIMUM = {"p.a": 0.3, "p.b": -1.2, "p.c": 1.7, "p.d": 0.0}
 

@@ -11,7 +11,9 @@ import pytest
 from PIL import Image
 
 from pyorchestrate.errors import UserError
-from pyorchestrate.report.figures import FIGURES, Folder, read_index, run_figures, sensitivity_figure
+from pyorchestrate.report.figures import FIGURES, read_index, run_figures
+from pyorchestrate.report.opt_plots import sensitivity_figure
+from pyorchestrate.report.plotting import Folder
 from pyorchestrate.report.results import load_run, reference_curves
 from pyorchestrate.report.synthetic import synthetic_result
 

@@ -174,7 +174,7 @@ def test_run_figures_come_in_the_papers_order_with_captions(tmp_path):
 
 
 def test_convergence_figure_from_an_optimisation_folder(tmp_path):
-    from pyorchestrate.report.figures import convergence_figure
+    from pyorchestrate.report.opt_plots import convergence_figure
     from tests.report_page import fake_optimisation
 
     fig = convergence_figure(fake_optimisation(tmp_path / "opt"), tmp_path / "conv.png")

@@ -19,8 +19,8 @@ from pyorchestrate.optimize.scenario import Scenario, Variable, load_scenario, p
 
 _LAZY = {
     "optimize": "pyorchestrate.optimize.run",
-    "sweep": "pyorchestrate.optimize.run",
-    "evaluate_parameter_sets": "pyorchestrate.optimize.run",
+    "sweep": "pyorchestrate.optimize.sweep",
+    "evaluate_parameter_sets": "pyorchestrate.optimize.sweep",
     "OptimizeResult": "pyorchestrate.optimize.run",
     "OptimizationProblem": "pyorchestrate.optimize.problem",
     "SerialRunner": "pyorchestrate.optimize.runners",

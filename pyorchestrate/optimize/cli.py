@@ -1,4 +1,4 @@
-"""`pyorchestrate optimize` and `pyorchestrate sweep`: the command-line faces of optimize.run."""
+"""`pyorchestrate optimize` and `pyorchestrate sweep`: the command-line faces of optimize.run and optimize.sweep."""
 
 from __future__ import annotations
 
@@ -139,7 +139,8 @@ def _optimize(args: argparse.Namespace) -> int:
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    from pyorchestrate.optimize.run import sweep
+    from pyorchestrate.optimize.sweep import sweep
+    from pyorchestrate.study.sensitivity import sweep_figure
 
     params = expand_params(args.params) if args.params else None
     records = sweep(
@@ -153,6 +154,7 @@ def _sweep(args: argparse.Namespace) -> int:
         dask=args.dask,
         echo=progress.say,
         force=args.force,
+        figure=sweep_figure,
     )
     failed = [r for r in records if r["run"] == "failed"]
     if failed:

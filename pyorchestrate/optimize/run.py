@@ -11,13 +11,11 @@ With `resume=True` a killed run continues from its checkpoint and ends exactly (
 where an unbroken run ends. The GA is pickled; pymoo's pattern search is a generator and cannot be, so a
 resumed pattern stage replays its iterations from evaluation results stored in the checkpoint.
 
-`sweep(scenario, out_dir)` runs a scale-factor sweep of named parameters and collects each run's summary;
-`evaluate_parameter_sets()` is the generic "run these parameter sets" used by it (and by validity gates).
+The log (log.csv, evaluations.jsonl) is optimize.log's; sweeps and parameter sets are optimize.sweep's.
 """
 
 from __future__ import annotations
 
-import csv
 import json
 import math
 import shutil
@@ -31,7 +29,7 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from pyorchestrate import outdir, progress
+from pyorchestrate import outdir
 from pyorchestrate.errors import UserError
 from pyorchestrate.optimize import checkpoint
 from pyorchestrate.optimize.algorithms import (
@@ -41,31 +39,12 @@ from pyorchestrate.optimize.algorithms import (
     pattern_termination,
 )
 from pyorchestrate.optimize.cache import EvaluationCache, cache_key
+from pyorchestrate.optimize.log import Echo, RunLog, log_row
 from pyorchestrate.optimize.objectives import make_task
 from pyorchestrate.optimize.problem import OptimizationProblem
 from pyorchestrate.optimize.runners import EvalResult, Runner, jsonable, make_runner
-from pyorchestrate.optimize.scenario import Scenario, SweepSettings, Variable, load_scenario
-from pyorchestrate.optimize.simulation import SimulationTask
+from pyorchestrate.optimize.scenario import Scenario, load_scenario
 from pyorchestrate.provenance import versions
-from pyorchestrate.running.gates import run_verdict
-
-LOG_FIELDS = [
-    "stage",
-    "iteration",
-    "n_eval",
-    "n_fresh",
-    "n_cached",
-    "n_failed",
-    "batch",
-    "best",
-    "stage_best",
-    "mean",
-    "evals_per_s",
-    "wall_s",
-    "elapsed_s",
-]
-
-Echo = Callable[[str], None] | None
 
 
 @dataclass
@@ -105,114 +84,6 @@ def _identity(scenario: Scenario, fingerprint: str) -> dict[str, Any]:
         "lower": scenario.lower.tolist(),
         "upper": scenario.upper.tolist(),
         "start": None if start is None else start.tolist(),
-    }
-
-
-class _Logger:
-    """Writes log.csv / evaluations.jsonl and prints the per-generation line (through tqdm when a bar shows)."""
-
-    def __init__(self, out: Path, echo: Echo, history: list[dict[str, Any]]) -> None:
-        self.out = out
-        self.echo = echo
-        self.history = history
-        self.bar: tqdm | None = None
-        self.stage = ""
-        self.iteration = 0
-        path = out / "evaluations.jsonl"
-        # a resumed run drops what the interrupted generation wrote after the last checkpoint
-        offset = history[-1].get("_evals_offset") if history else None
-        if offset is not None and path.exists() and path.stat().st_size > offset:
-            with open(path, "r+b") as fh:
-                fh.truncate(offset)
-        self._evals = open(path, "a", encoding="utf-8")  # noqa: SIM115
-        self.muted = False
-        self.first_error: str | None = None
-
-    def on_evaluated(self, X: np.ndarray, results: list[EvalResult], values: list[float]) -> None:
-        if self.muted:
-            return
-        for x, r, v in zip(X, results, values, strict=True):
-            if not r.ok and self.first_error is None:
-                self.first_error = f"{r.status}: {r.info.get('error', 'objective not finite')}"
-            rec = {
-                "stage": self.stage,
-                "iteration": self.iteration,
-                "x": [float(t) for t in x],
-                "f": v,
-                "raw_f": None if math.isnan(r.f) else r.f,
-                "status": r.status,
-                "cached": r.cached,
-                "seconds": round(r.seconds, 6),
-                "info": r.info,
-            }
-            self._evals.write(json.dumps(rec, allow_nan=True) + "\n")
-            progress.detail(
-                f"  {self.stage} {self.iteration}: x [{', '.join(f'{t:.6g}' for t in x)}]  f {v:.6g}  "
-                f"{r.status}{' (cached)' if r.cached else ''}  {r.seconds:.2f} s"
-            )
-        self._evals.flush()
-
-    def offset(self) -> int:
-        """Bytes of evaluations.jsonl written so far (stored with each checkpointed row)."""
-        self._evals.flush()
-        return self._evals.tell()
-
-    def row(self, row: dict[str, Any], show: bool = True) -> None:
-        self.history.append(row)
-        self.write_csv()
-        if show and self.echo is not None:
-            line = (
-                f"{row['stage']:>7} {row['iteration']:4d}  best {row['best']:.6g}  mean {row['mean']:.6g}  "
-                f"failed {row['n_failed']}  evals {row['n_eval']} ({row['n_cached']} cached)  "
-                f"{row['evals_per_s']:.2f} evals/s"
-            )
-            if self.bar is not None and not self.bar.disable:
-                self.bar.write(line, file=sys.stderr)
-            else:
-                self.echo(line)
-
-    def write_csv(self) -> None:
-        tmp = outdir.unique_tmp(self.out / "log.csv")
-        with open(tmp, "w", newline="", encoding="utf-8") as fh:
-            w = csv.DictWriter(fh, fieldnames=LOG_FIELDS)
-            w.writeheader()
-            for r in self.history:
-                w.writerow({k: r.get(k) for k in LOG_FIELDS})
-        tmp.replace(self.out / "log.csv")
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
-        self._evals.close()
-
-
-def _row(
-    stage: str,
-    iteration: int,
-    problem: OptimizationProblem,
-    before: dict[str, int],
-    wall: float,
-    pop_F: np.ndarray,
-    stage_best: float,
-    t_start: float,
-) -> dict[str, Any]:
-    c = problem.counts
-    good = pop_F[np.isfinite(pop_F) & (pop_F < problem.penalty)]
-    fresh = c["fresh"] - before["fresh"]
-    return {
-        "stage": stage,
-        "iteration": iteration,
-        "n_eval": c["evaluations"],
-        "n_fresh": c["fresh"],
-        "n_cached": c["cached"],
-        "n_failed": c["failed"],
-        "batch": c["evaluations"] - before["evaluations"],
-        "best": float(problem.best["f"]) if problem.best else math.nan,
-        "stage_best": float(stage_best),
-        "mean": float(good.mean()) if good.size else math.nan,
-        "evals_per_s": fresh / wall if wall > 0 else 0.0,
-        "wall_s": round(wall, 6),
-        "elapsed_s": round(time.perf_counter() - t_start, 3),
     }
 
 
@@ -258,28 +129,11 @@ def optimize(
 CHECKPOINT = "checkpoint.pkl"
 
 
-def _optimize(
-    scenario: Scenario,
-    out: Path,
-    resume: bool,
-    force: bool,
-    dask: str | None,
-    runner: Runner | None,
-    progress: bool,
-    echo: Echo,
-    on_generation: Callable[[dict[str, Any]], None] | None,
-    settings: Any,
-) -> OptimizeResult:
-    out.mkdir(parents=True, exist_ok=True)
-    ckpt_path = out / CHECKPOINT
-    if resume and not ckpt_path.exists():
-        print(f"note: {out}: no checkpoint to resume; starting a new run", file=sys.stderr)
-
-    task = make_task(scenario)
-    fingerprint = task.fingerprint()
-    identity = _identity(scenario, fingerprint)
-    stages = _stages(settings.method)
-
+def _load_or_start(
+    scenario: Scenario, out: Path, ckpt_path: Path, resume: bool, identity: dict[str, Any], stages: list[str]
+) -> dict[str, Any]:
+    """The resumable state: the checkpoint's (it must match `identity`) when there is one, else a fresh state
+    (the scenario copied into out, an empty evaluations.jsonl)."""
     if ckpt_path.exists():
         if not resume:
             raise UserError(
@@ -303,27 +157,53 @@ def _optimize(
                     f"{ckpt_path}: written for a different scenario ({what}); "
                     f"use another --out or the original scenario"
                 )
-    else:
-        state = {
-            "identity": identity,
-            "stage": stages[0],
-            "algorithm": None,
-            "history": [],
-            "counts": {"evaluations": 0, "fresh": 0, "cached": 0, "failed": 0},
-            "best": None,
-            "ga_best": None,
-            "pattern_iterations": 0,
-            "pattern_results": {},
-        }
-        if scenario.path is not None and scenario.path.exists():
-            shutil.copyfile(scenario.path, out / "scenario.toml")
-        (out / "evaluations.jsonl").write_text("")
+        return state
+    state = {
+        "identity": identity,
+        "stage": stages[0],
+        "algorithm": None,
+        "history": [],
+        "counts": {"evaluations": 0, "fresh": 0, "cached": 0, "failed": 0},
+        "best": None,
+        "ga_best": None,
+        "pattern_iterations": 0,
+        "pattern_results": {},
+    }
+    if scenario.path is not None and scenario.path.exists():
+        shutil.copyfile(scenario.path, out / "scenario.toml")
+    (out / "evaluations.jsonl").write_text("")
+    return state
+
+
+def _optimize(
+    scenario: Scenario,
+    out: Path,
+    resume: bool,
+    force: bool,
+    dask: str | None,
+    runner: Runner | None,
+    progress: bool,
+    echo: Echo,
+    on_generation: Callable[[dict[str, Any]], None] | None,
+    settings: Any,
+) -> OptimizeResult:
+    out.mkdir(parents=True, exist_ok=True)
+    ckpt_path = out / CHECKPOINT
+    if resume and not ckpt_path.exists():
+        print(f"note: {out}: no checkpoint to resume; starting a new run", file=sys.stderr)
+
+    task = make_task(scenario)
+    fingerprint = task.fingerprint()
+    identity = _identity(scenario, fingerprint)
+    stages = _stages(settings.method)
+
+    state = _load_or_start(scenario, out, ckpt_path, resume, identity, stages)
 
     cache = EvaluationCache(out / "cache.sqlite") if settings.cache else None
     own_runner = runner is None
     if runner is None:
         runner = make_runner(task, settings.workers, settings.eval_timeout, settings.recycle_after, dask)
-    log = _Logger(out, echo if echo is not None else None, state["history"])
+    log = RunLog(out, echo if echo is not None else None, state["history"])
     t_start = time.perf_counter()
     if echo is not None and resume and state["history"]:
         last = state["history"][-1]
@@ -384,7 +264,7 @@ def _make_problem(
     runner: Runner,
     cache: EvaluationCache | None,
     fingerprint: str,
-    log: _Logger,
+    log: RunLog,
 ) -> OptimizationProblem:
     problem = OptimizationProblem(scenario, fingerprint=fingerprint)
     problem.counts = dict(state["counts"])
@@ -402,7 +282,7 @@ class _Run:
     runner: Runner
     cache: EvaluationCache | None
     fingerprint: str
-    log: _Logger
+    log: RunLog
     ckpt_path: Path
     progress: bool
     on_generation: Callable | None
@@ -440,7 +320,7 @@ def _generations(
         if skip(i):
             continue
         run.state["counts"], run.state["best"] = dict(problem.counts), problem.best
-        row = _row(
+        row = log_row(
             stage,
             i,
             problem,
@@ -603,274 +483,3 @@ def _write_result(out: Path, scenario: Scenario, result: OptimizeResult, state: 
     tmp = outdir.unique_tmp(out / "result.json")
     tmp.write_text(json.dumps(jsonable(doc), indent=2, allow_nan=True) + "\n", encoding="utf-8")
     tmp.replace(out / "result.json")
-
-
-# ==================================================================================================
-# parameter sets and sweeps
-# ==================================================================================================
-
-
-def evaluate_parameter_sets(
-    scenario: Scenario,
-    sets: list[dict[str, float]],
-    *,
-    workers: int | None = None,
-    dask: str | None = None,
-    cache_path: str | Path | None = None,
-    runner: Runner | None = None,
-    run_dirs: list[Path] | None = None,
-) -> list[EvalResult]:
-    """Evaluate each `{unit.parameter: value}` set (on top of the scenario's fixed [parameters]).
-
-    All sets must name the same parameters. Failed runs come back as EvalResults with their status;
-    the `f` of a failed run is the scenario's penalty. With `run_dirs` (one folder per set) a system's
-    run is also written there (report.rundir.write_run_dir); then nothing comes from the cache.
-    """
-    if not sets:
-        return []
-    names = list(sets[0])
-    for i, s in enumerate(sets):
-        if list(s) != names:
-            raise ValueError(f"parameter set {i} names {sorted(s)}, set 0 names {sorted(names)}")
-    ties = {v.name: v.tied for v in scenario.variables}
-    tied_away = {t for n in names for t in ties.get(n, ())}
-    fixed = {k: v for k, v in scenario.parameters.items() if k not in names and k not in tied_away}
-    for v in scenario.variables:  # optimised variables not in the sets keep their start value
-        if v.name not in names and v.start is not None:
-            fixed[v.name] = v.start
-            fixed.update({t: v.start for t in v.tied if t not in names})
-    X = np.array([[float(s[n]) for n in names] for s in sets], dtype=np.float64)
-    lo, hi = X.min(axis=0), X.max(axis=0)
-    variables = tuple(
-        Variable(n, float(a), float(b) if b > a else float(a) + max(1.0, abs(a)), None, ties.get(n, ()))
-        for n, a, b in zip(names, lo, hi, strict=True)
-    )
-    derived = scenario.replace(variables=variables, parameters=fixed)
-    settings = derived.algorithm if workers is None else derived.with_algorithm(workers=workers).algorithm
-    task = make_task(derived)
-    if run_dirs is not None and isinstance(task, SimulationTask):
-        folders: dict[tuple[float, ...], list[str]] = {}
-        for row, d in zip(X, run_dirs, strict=True):
-            folders.setdefault(tuple(float(v) for v in row), []).append(str(Path(d).resolve()))
-        task.write_run_dirs(names, folders)
-        cache_path = None  # a cached result has no run folder
-    cache = EvaluationCache(cache_path) if cache_path is not None else None
-    own = runner is None
-    runner = runner or make_runner(
-        task, settings.workers, settings.eval_timeout, settings.recycle_after, dask
-    )
-    problem = OptimizationProblem(derived, runner, cache, task.fingerprint())
-    try:
-        results = problem.evaluate_batch(X)
-    finally:
-        if own:
-            runner.close()
-        if cache is not None:
-            cache.close()
-    return [EvalResult(problem.value(r), r.info, r.status, r.seconds, r.cached) for r in results]
-
-
-def sweep_base(scenario: Scenario, base: str | Path | None) -> dict[str, float]:
-    """Base parameter values of a sweep: variable starts, then [parameters], then a result.json's best."""
-    values: dict[str, float] = {}
-    for v in scenario.variables:
-        if v.start is not None:
-            values[v.name] = v.start
-            values.update({t: v.start for t in v.tied})
-    values.update(scenario.parameters)
-    if base is not None:
-        path = Path(base)
-        try:
-            doc = json.loads(path.read_text(encoding="utf-8"))
-            values.update({k: float(v) for k, v in doc["best"]["parameters"].items()})
-        except FileNotFoundError:
-            raise UserError(f"{path}: sweep base not found (run `pyorchestrate optimize` first)") from None
-        except (KeyError, TypeError, ValueError, json.JSONDecodeError):
-            raise UserError(
-                f"{path}: best.parameters: expected a result.json written by `optimize`"
-            ) from None
-    return values
-
-
-def sweep(
-    scenario: Scenario | str | Path,
-    out_dir: str | Path,
-    *,
-    parameters: list[str] | None = None,
-    factors: list[float] | None = None,
-    mode: str | None = None,
-    base: str | Path | None = None,
-    workers: int | None = None,
-    dask: str | None = None,
-    echo: Echo = print,
-    force: bool = False,
-) -> list[dict[str, Any]]:
-    """Scale `parameters` by each factor (all together, or each alone) around a base; collect summaries.
-
-    Writes sweep.csv (one row per run: label, factor, values, objective, status, run verdict, scalar
-    summary values) and sweep.json (the same with full summaries). For a system, each point's run folder
-    OUT/<label> (result.csv, summary.json) and, with a prosthetic ankle, Fig. 9 (OUT/fig9_sensitivity.png).
-    A run's verdict (`run`) is "failed" when its evaluation failed, it fell or its gait verdict is not
-    "passed". With force a non-empty OUT is first moved aside (outdir.move_aside). Returns the records.
-    """
-    if not isinstance(scenario, Scenario):
-        scenario = load_scenario(scenario)
-    where = scenario.path or "<scenario>"
-    s = scenario.sweep or SweepSettings()
-    params = list(parameters) if parameters else list(s.parameters)
-    factors = list(factors) if factors else list(s.factors)
-    mode = mode or s.mode
-    base_path = base if base is not None else s.base
-    if not params:
-        raise UserError(
-            f"{where}: sweep.parameters: no parameters to sweep (give [sweep] parameters or --params)"
-        )
-    if mode not in ("together", "each"):
-        raise UserError(f"{where}: sweep.mode: expected 'together' or 'each', got {mode!r}")
-    values = sweep_base(scenario, base_path)
-    for p in params:
-        if p not in values:
-            raise UserError(
-                f"{where}: sweep.parameters: no base value for {p!r} (give --base RESULT.json, "
-                f"a [parameters] value or a variable start)"
-            )
-    points: list[tuple[str, str | None, float, dict[str, float]]] = []
-    if mode == "together":
-        for f in factors:
-            points.append((f"x{f:g}", None, f, {p: values[p] * f for p in params}))
-    else:
-        for p in params:
-            for f in factors:
-                points.append((f"{p} x{f:g}", p, f, {q: values[q] * (f if q == p else 1.0) for q in params}))
-    out = Path(out_dir)
-    with outdir.claimed(out, force=force) as held:
-        held.make_way()
-        out.mkdir(parents=True, exist_ok=True)
-        return _sweep(scenario, out, params, factors, mode, points, values, workers, dask, echo)
-
-
-def _sweep(
-    scenario: Scenario,
-    out: Path,
-    params: list[str],
-    factors: list[float],
-    mode: str,
-    points: list[tuple[str, str | None, float, dict[str, float]]],
-    values: dict[str, float],
-    workers: int | None,
-    dask: str | None,
-    echo: Echo,
-) -> list[dict[str, Any]]:
-    fixed_base = {k: v for k, v in values.items() if k not in params}
-    scen = scenario.replace(
-        parameters={**fixed_base},
-        variables=tuple(
-            Variable(v.name, v.lower, v.upper, v.start, tuple(t for t in v.tied if t not in params))
-            for v in scenario.variables
-            if v.name in params
-        ),
-    )
-    dirs = [out / run_folder_name(p[0]) for p in points]
-    if echo is not None:
-        echo(
-            f"sweep: {len(points)} runs of {', '.join(params)} x {', '.join(f'{f:g}' for f in factors)} -> {out}"
-        )
-    results = evaluate_parameter_sets(
-        scen,
-        [p[3] for p in points],
-        workers=workers,
-        dask=dask,
-        cache_path=out / "cache.sqlite",
-        run_dirs=dirs if scenario.system is not None else None,
-    )
-    records = []
-    for (label, param, factor, vals), r, d in zip(points, results, dirs, strict=True):
-        verdict, why = run_verdict(r.status, r.info)
-        summary = {k: v for k, v in r.info.items() if k != "status"}  # the run's verdict replaces it
-        records.append(
-            {
-                "label": label,
-                "parameter": param,
-                "factor": factor,
-                "values": vals,
-                "f": r.f,
-                "status": r.status,
-                "run": verdict,
-                "why": why,
-                "dir": d.name if (d / "summary.json").is_file() else None,
-                "cached": r.cached,
-                "seconds": r.seconds,
-                "summary": summary,
-            }
-        )
-        if echo is not None:
-            echo(f"{label:>24}  f {r.f:.6g}  {r.status}  run {verdict}" + (f" ({why})" if why else ""))
-    figure = _sweep_figure(out, records)
-    doc = {
-        "scenario": scenario.name,
-        "mode": mode,
-        "parameters": params,
-        "factors": factors,
-        "base": {p: values[p] for p in params},
-        "figure": figure.name if figure is not None else None,
-        "runs": records,
-    }
-    tmp = outdir.unique_tmp(out / "sweep.json")
-    tmp.write_text(json.dumps(jsonable(doc), indent=2, allow_nan=True) + "\n", encoding="utf-8")
-    tmp.replace(out / "sweep.json")
-    scalar_keys: list[str] = []
-    for rec in records:
-        for k, v in rec["summary"].items():
-            if isinstance(v, (int, float, str, bool)) and k not in scalar_keys:
-                scalar_keys.append(k)
-    with open(out / "sweep.csv", "w", newline="", encoding="utf-8") as fh:
-        w = csv.writer(fh)
-        fixed_cols = {"label", "parameter", "factor", "f", "status", "run", "why", "dir", *params}
-        w.writerow(
-            [
-                "label",
-                "parameter",
-                "factor",
-                *params,
-                "f",
-                "status",
-                "run",
-                "why",
-                "dir",
-                *[f"summary_{k}" if k in fixed_cols else k for k in scalar_keys],
-            ]
-        )
-        for rec in records:
-            w.writerow(
-                [
-                    rec["label"],
-                    rec["parameter"] or "",
-                    rec["factor"],
-                    *[rec["values"][p] for p in params],
-                    rec["f"],
-                    rec["status"],
-                    rec["run"],
-                    rec["why"],
-                    rec["dir"] or "",
-                    *[rec["summary"].get(k, "") for k in scalar_keys],
-                ]
-            )
-    return records
-
-
-def run_folder_name(label: str) -> str:
-    """A sweep point's run folder: its label without spaces ('x0.8', 'sach.acoef_x0.8')."""
-    return label.replace(" ", "_").replace("/", "_")
-
-
-def _sweep_figure(out: Path, records: list[dict[str, Any]]) -> Path | None:
-    """Fig. 9 of the sweep's run folders into OUT/fig9_sensitivity.png when the system has a prosthetic
-    ankle (report.figures.sensitivity_figure); None otherwise."""
-    from pyorchestrate.report.figures import sensitivity_figure
-    from pyorchestrate.report.results import load_run
-
-    runs = {r["label"]: out / r["dir"] for r in records if r["dir"]}
-    if not runs or all(load_run(d).amputation is None for d in runs.values()):
-        return None
-    progress.detail("sweep: drawing Fig. 9")
-    return sensitivity_figure(runs, out / "fig9_sensitivity.png")

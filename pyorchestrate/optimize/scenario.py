@@ -329,6 +329,44 @@ def load_scenario(path: str | Path) -> Scenario:
     return parse_scenario(text, path)
 
 
+def _parse_variables(
+    ctx: _Ctx, vars_t: dict, parameters: dict[str, float]
+) -> tuple[list[Variable], dict[str, str]]:
+    """[variables]: each { lower, upper, start, tie }, and which key sets each parameter (no parameter set
+    twice, none also fixed in [parameters])."""
+    variables: list[Variable] = []
+    claimed: dict[str, str] = {}  # parameter name -> key that sets it
+    for k, spec in vars_t.items():
+        key = f'variables."{k}"'
+        ctx.param_name(k, key)
+        if not isinstance(spec, dict):
+            raise ctx.fail(key, "expected an inline table { lower = ..., upper = ..., start = ... }")
+        ctx.known(spec, _VARIABLE_KEYS, f"{key}.")
+        lower = ctx.number(spec, "lower", f"{key}.")
+        upper = ctx.number(spec, "upper", f"{key}.")
+        if not lower < upper:
+            raise ctx.fail(f"{key}.upper", f"expected upper > lower ({lower}), got {upper}")
+        start = ctx.number(spec, "start", f"{key}.", default=None)
+        if start is not None and not lower <= start <= upper:
+            raise ctx.fail(f"{key}.start", f"expected a value within [{lower}, {upper}], got {start}")
+        tie = spec.get("tie", ())
+        tied = (tie,) if isinstance(tie, str) else tie
+        if not isinstance(tied, (list, tuple)):
+            raise ctx.fail(f"{key}.tie", f"expected a parameter name or a list of names, got {tie!r}")
+        for t in tied:
+            ctx.param_name(t, f"{key}.tie")
+            if t == k:
+                raise ctx.fail(f"{key}.tie", "a variable cannot be tied to itself")
+        for p in (k, *tied):
+            if p in claimed:
+                raise ctx.fail(key, f"parameter {p!r} is already set by {claimed[p]}")
+            if p in parameters:
+                raise ctx.fail(key, f"parameter {p!r} is also fixed in [parameters]; remove one")
+            claimed[p] = key
+        variables.append(Variable(k, lower, upper, start, tuple(tied)))
+    return variables, claimed
+
+
 def parse_scenario(text: str, path: str | Path = "<scenario>") -> Scenario:
     """Parse scenario TOML text; `path` names the file in errors and anchors relative paths."""
     ctx = _Ctx(path)
@@ -368,38 +406,7 @@ def parse_scenario(text: str, path: str | Path = "<scenario>") -> Scenario:
         ctx.param_name(k, f'parameters."{k}"')
         parameters[k] = ctx.number(params_t, k, "parameters.", label=f'parameters."{k}"')
 
-    # [variables]
-    vars_t = ctx.table(doc, "variables")
-    variables: list[Variable] = []
-    claimed: dict[str, str] = {}  # parameter name -> key that sets it
-    for k, spec in vars_t.items():
-        key = f'variables."{k}"'
-        ctx.param_name(k, key)
-        if not isinstance(spec, dict):
-            raise ctx.fail(key, "expected an inline table { lower = ..., upper = ..., start = ... }")
-        ctx.known(spec, _VARIABLE_KEYS, f"{key}.")
-        lower = ctx.number(spec, "lower", f"{key}.")
-        upper = ctx.number(spec, "upper", f"{key}.")
-        if not lower < upper:
-            raise ctx.fail(f"{key}.upper", f"expected upper > lower ({lower}), got {upper}")
-        start = ctx.number(spec, "start", f"{key}.", default=None)
-        if start is not None and not lower <= start <= upper:
-            raise ctx.fail(f"{key}.start", f"expected a value within [{lower}, {upper}], got {start}")
-        tie = spec.get("tie", ())
-        tied = (tie,) if isinstance(tie, str) else tie
-        if not isinstance(tied, (list, tuple)):
-            raise ctx.fail(f"{key}.tie", f"expected a parameter name or a list of names, got {tie!r}")
-        for t in tied:
-            ctx.param_name(t, f"{key}.tie")
-            if t == k:
-                raise ctx.fail(f"{key}.tie", "a variable cannot be tied to itself")
-        for p in (k, *tied):
-            if p in claimed:
-                raise ctx.fail(key, f"parameter {p!r} is already set by {claimed[p]}")
-            if p in parameters:
-                raise ctx.fail(key, f"parameter {p!r} is also fixed in [parameters]; remove one")
-            claimed[p] = key
-        variables.append(Variable(k, lower, upper, start, tuple(tied)))
+    variables, claimed = _parse_variables(ctx, ctx.table(doc, "variables"), parameters)
 
     algorithm = _parse_algorithm(ctx, ctx.table(doc, "algorithm"))
     sweep = _parse_sweep(ctx, doc, real_path)

@@ -59,7 +59,7 @@ def _run_pair(text: str) -> tuple[str, Path]:
 
 def cmd_sensitivity(args: argparse.Namespace) -> int:
     """Fig. 9 from labelled result directories."""
-    from pyorchestrate.report.figures import sensitivity_figure
+    from pyorchestrate.report.opt_plots import sensitivity_figure
 
     runs = dict(_run_pair(r) for r in args.run)
     with outdir.claimed(args.out, force=args.force) as held:

@@ -9,15 +9,15 @@ from pathlib import Path
 import numpy as np
 
 from pyorchestrate.errors import UserError
-from pyorchestrate.report.figures import (
+from pyorchestrate.report.plotting import (
     Folder,
-    _joint_angles,
-    _pct,
-    _ref_band,
-    _ref_joint,
-    _rms,
-    _save,
+    draw_reference_band,
+    joint_angles,
     plt,
+    reference_joint,
+    rms_difference,
+    save_figure,
+    stride_pct,
 )
 from pyorchestrate.report.results import fold_intervals, load_run, reference_curves
 from pyorchestrate.running.contacts import complete_stances
@@ -32,13 +32,13 @@ def feet_figure(runs: Mapping[str, str | Path], rows: Sequence[Mapping], out_png
         raise UserError("feet_figure: no runs given (expected {label: result_dir})")
     loaded = {label: load_run(d) for label, d in runs.items()}
     ref = reference_curves(next(iter(loaded.values())).speed)
-    pct = _pct()
+    pct = stride_pct()
     cmap = plt.get_cmap("tab10")
     fig, axes = plt.subplots(2, 2, figsize=(12, 8.5), layout="constrained")
     a_ank, a_grf, a_work, a_tq = axes.ravel()
-    mean, sd, _ = _ref_joint(ref, "ankle")
-    _ref_band(a_ank, ref.pct, mean, sd, "normal reference")
-    _ref_band(a_grf, ref.stance_pct, ref.stance_mean["vgrf"], ref.stance_sd["vgrf"], "measured")
+    mean, sd, _ = reference_joint(ref, "ankle")
+    draw_reference_band(a_ank, ref.pct, mean, sd, "normal reference")
+    draw_reference_band(a_grf, ref.stance_pct, ref.stance_mean["vgrf"], ref.stance_sd["vgrf"], "measured")
     failed_of = {r["label"]: bool(r.get("failed")) for r in rows}
     for i, (label, run) in enumerate(loaded.items()):
         colour = cmap(i % 10)
@@ -46,11 +46,11 @@ def feet_figure(runs: Mapping[str, str | Path], rows: Sequence[Mapping], out_png
         style = "--" if failed else "-"
         tag = f"{label}{' (gait FAILED)' if failed else ''}"
         side = run.prosthetic_side if run.prosthetic_side is not None else 0
-        ang, _, _ = _joint_angles(run)
+        ang, _, _ = joint_angles(run)
         folded = Folder(run).fold(ang[:, 3 * side + 2], side)
         if folded.shape[0]:
             m = folded.mean(0)
-            rms = _rms(m, np.interp(pct, ref.pct, mean))
+            rms = rms_difference(m, np.interp(pct, ref.pct, mean))
             a_ank.plot(pct, m, style, color=colour, lw=1.6, label=f"{tag}: RMS {rms:.2f}° vs the data mean")
         intact = 1 - side if run.prosthetic_side is not None else 1
         suf = "RL"[intact]
@@ -96,4 +96,4 @@ def feet_figure(runs: Mapping[str, str | Path], rows: Sequence[Mapping], out_png
         ax.grid(alpha=0.25, lw=0.5, axis="y")
     out = Path(out_png)
     out.parent.mkdir(parents=True, exist_ok=True)
-    return _save(fig, out)
+    return save_figure(fig, out)

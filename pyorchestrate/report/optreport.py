@@ -8,9 +8,9 @@ from pathlib import Path
 
 from pyorchestrate.errors import UserError
 from pyorchestrate.report.elements import Section, Table
-from pyorchestrate.report.figures import convergence_figure
 from pyorchestrate.report.html import write_report
 from pyorchestrate.report.labels import label
+from pyorchestrate.report.opt_plots import convergence_figure
 from pyorchestrate.report.parameters import parameter_rows
 
 

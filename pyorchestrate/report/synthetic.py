@@ -38,25 +38,11 @@ def _default_body() -> dict[str, float]:
     return {k: d[k] for k in (*GEOMETRY_PARAMETERS, *MASS_PARAMETERS, "g")}
 
 
-def synthetic_result(
-    out_dir: str | Path,
-    *,
-    duration: float = 3.0,
-    dt: float = 1e-3,
-    amputation: str | None = None,
-    speed: float = 3.0,
-    seed: int = 0,
-    drop: tuple[str, ...] = (),
-) -> Path:
-    """Write result.csv and summary.json of a synthetic run into out_dir; `drop` leaves columns out."""
-    from pyorchestrate.data.reference import reference_for_speed
-
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    ref = reference_for_speed(speed)
+def _kinematics(ref, t: np.ndarray, duration: float, amputation: str | None, seed: int):
+    """(q, qd, φ_HAT, legs) of a synthetic run: the reference's segment angles with a per-stride amplitude
+    variation, a stiff SACH-like ankle on an amputated side."""
     T = ref.stride_time
     rng = np.random.default_rng(seed)
-    t = np.arange(0.0, duration + 1e-12, dt)
     n_str = int(duration / T) + 2
     amp = 1.0 + 0.04 * rng.standard_normal((n_str, 4))  # per-stride amplitude variation per segment
     k = np.minimum((t / T).astype(int), n_str - 1)
@@ -83,6 +69,50 @@ def synthetic_result(
     q[:, 3:6] = np.stack(legs[0], axis=-1)
     q[:, 6:9] = np.stack(legs[1], axis=-1)
     qd = np.gradient(q, t, axis=0)
+    return q, qd, phi_hat, legs
+
+
+def _write_summary(out: Path, t, cols, bw: float, params, amputation, speed: float, seed: int) -> None:
+    """summary.json of a synthetic run: strides from its vertical GRF, made-up tracking and residuals."""
+    strikes = foot_strikes(t, cols.get("body.grfR[2]", np.zeros_like(t)))
+    summary = {
+        "system": f"systems/{'amputee_' + amputation if amputation else 'normal'}.ssd (synthetic)",
+        "synthetic": True,
+        "strides": max(len(strikes) - 1, 0),
+        "fell": False,
+        "fall_time": None,
+        "fall_reason": None,
+        "tracking_rms_deg": {"overall": 2.0},
+        "residual_peak_bw": 0.03,
+        "grf_peak_bw": float(np.max(cols.get("body.grfR[2]", np.zeros(1))) / bw),
+        "speed": speed,
+        "amputation": amputation,
+        "seed": seed,
+        "parameters": {f"body.{k}": v for k, v in params.items()},
+        "fmus": {"body": {"source": "synthetic", "sha256": "0" * 64}},
+    }
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+
+
+def synthetic_result(
+    out_dir: str | Path,
+    *,
+    duration: float = 3.0,
+    dt: float = 1e-3,
+    amputation: str | None = None,
+    speed: float = 3.0,
+    seed: int = 0,
+    drop: tuple[str, ...] = (),
+) -> Path:
+    """Write result.csv and summary.json of a synthetic run into out_dir; `drop` leaves columns out."""
+    from pyorchestrate.data.reference import reference_for_speed
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    ref = reference_for_speed(speed)
+    T = ref.stride_time
+    t = np.arange(0.0, duration + 1e-12, dt)
+    q, qd, phi_hat, legs = _kinematics(ref, t, duration, amputation, seed)
 
     params = _default_body()
     geom = BodyGeometry.from_parameters(params)
@@ -138,22 +168,5 @@ def synthetic_result(
     np.savetxt(
         out / "result.csv", data, delimiter=",", header=",".join(["time", *names]), comments="", fmt="%.9g"
     )
-    strikes = foot_strikes(t, cols.get("body.grfR[2]", np.zeros_like(t)))
-    summary = {
-        "system": f"systems/{'amputee_' + amputation if amputation else 'normal'}.ssd (synthetic)",
-        "synthetic": True,
-        "strides": max(len(strikes) - 1, 0),
-        "fell": False,
-        "fall_time": None,
-        "fall_reason": None,
-        "tracking_rms_deg": {"overall": 2.0},
-        "residual_peak_bw": 0.03,
-        "grf_peak_bw": float(np.max(cols.get("body.grfR[2]", np.zeros(1))) / bw),
-        "speed": speed,
-        "amputation": amputation,
-        "seed": seed,
-        "parameters": {f"body.{k}": v for k, v in params.items()},
-        "fmus": {"body": {"source": "synthetic", "sha256": "0" * 64}},
-    }
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+    _write_summary(out, t, cols, bw, params, amputation, speed, seed)
     return out

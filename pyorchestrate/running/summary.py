@@ -62,6 +62,23 @@ def intact_grf_peak(out: dict, prosthetic_joints: tuple[int, ...]) -> float | No
     return max(vals) if vals else None
 
 
+def prosthetic_ankle(tr: Trajectory, info: RunInfo, t_start: float, window) -> dict:
+    """The prosthetic ankle's metrics: Eq. 7 against the normal ankle reference, its work per stride and
+    its stance range (the first prosthetic ankle of `info`; Eq. 7's keys None without one)."""
+    t, out = tr.t, {}
+    for j in info.prosthetic_joints:
+        if j in (3, 6) and tr.theta is not None and tr.theta_ref is not None:
+            out.update(tracking.ankle_clock_aligned(t, tr.theta[:, j - 1], tr.theta_ref[:, j - 1], t_start))
+            out["prosthetic_joint"] = tracking.joint_name(j)
+            if tr.tau is not None:
+                out["ankle_work"] = balance.ankle_work(t, tr.tau[:, j - 1], tr.theta[:, j - 1], window)
+            grf_side = tr.grf_r if j == 3 else tr.grf_l
+            if grf_side is not None and window is not None:
+                out["ankle_stance_range_deg"] = stance_range(t, tr.theta[:, j - 1], grf_side[:, 1], window)
+            return out
+    return {"ankle_rms_deg": None, "eq7_integral_rad2s": None}
+
+
 def summarize(tr: Trajectory, info: RunInfo) -> dict:
     """Every metric of the running layer for one trajectory (keys: `schema.SUMMARY`)."""
     t = tr.t
@@ -111,19 +128,7 @@ def summarize(tr: Trajectory, info: RunInfo) -> dict:
         out["tracking_rms_strike_deg"] = tracking.strike_aligned(
             t, seg, ref, phase, st.right, st.left, t_start, use_hat, info.strike_phase
         )
-    # prosthetic ankle (Eq. 7)
-    for j in info.prosthetic_joints:
-        if j in (3, 6) and tr.theta is not None and tr.theta_ref is not None:
-            out.update(tracking.ankle_clock_aligned(t, tr.theta[:, j - 1], tr.theta_ref[:, j - 1], t_start))
-            out["prosthetic_joint"] = tracking.joint_name(j)
-            if tr.tau is not None:
-                out["ankle_work"] = balance.ankle_work(t, tr.tau[:, j - 1], tr.theta[:, j - 1], window)
-            grf_side = tr.grf_r if j == 3 else tr.grf_l
-            if grf_side is not None and window is not None:
-                out["ankle_stance_range_deg"] = stance_range(t, tr.theta[:, j - 1], grf_side[:, 1], window)
-            break
-    else:
-        out.update(ankle_rms_deg=None, eq7_integral_rad2s=None)
+    out.update(prosthetic_ankle(tr, info, t_start, window))
     bw = info.body_weight_N
     # residual channels
     if tr.res is not None and t.size > 1:

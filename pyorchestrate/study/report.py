@@ -121,10 +121,77 @@ def _per_joint(d: Mapping, cols: Mapping[str, str]) -> list[dict[str, Any]]:
     return [{"joint": j, **{label: _n(v.get(k)) for k, label in cols.items()}} for j, v in d.items()]
 
 
+def _paper_mode_section(pm: Mapping, st: Mapping) -> Any:
+    """The paper's mode: the torque the feedback applied beyond the normal runner's feed-forward, and how far
+    the synthesised amputee feed-forward is from the normal runner's."""
+    from pyorchestrate.report.html import Section, Table
+
+    return Section(
+        "The paper's mode: normal torques on the healthy joints",
+        f"The amputee with the normal runner's feed-forward, references, PD gains, trunk law and clock on "
+        f"every healthy joint: {pm['verdict']}. The first table is the torque the feedback applied beyond "
+        "that feed-forward (what the amputee needs beyond the normal runner's torques); the second how "
+        "far the feed-forward of the gait synthesised for the amputee is from the normal runner's.",
+        tables=[
+            Table(
+                "extra torque, paper's mode",
+                [
+                    {
+                        **row,
+                        "normal runner's own feedback, RMS (N·m)": _n(
+                            lookup(pm, f"normal_extra_torque.{row['joint']}.rms_Nm")
+                        ),
+                    }
+                    for row in _per_joint(
+                        pm["extra_torque"],
+                        {"rms_Nm": "RMS (N·m)", "peak_Nm": "peak (N·m)", "rms_Nm_per_kg": "RMS (N·m/kg)"},
+                    )
+                ],  # fmt: skip
+            ),
+            Table(
+                "synthesised amputee feed-forward minus the normal runner's",
+                _per_joint(
+                    st["ocp_feedforward_vs_normal"],
+                    {
+                        "rms_Nm": "RMS (N·m)",
+                        "rms_Nm_per_kg": "RMS (N·m/kg)",
+                        "relative": "relative to the normal's RMS",
+                    },
+                ),
+            ),
+        ],  # fmt: skip
+    )
+
+
+def _feet_section(out: Path, comp: Mapping, failed: list[str]) -> Any:
+    """The feet compared: the four-panel figure and the comparison table."""
+    from pyorchestrate.report.html import Figure, Section, Table
+
+    return Section(
+        "Prosthetic feet compared",
+        "The normal runner, the three feet each after its own GA (healthy joints under the gait "
+        "synthesised with the SACH in the dynamics and the optimised gains), the ESR foot on the gait "
+        "synthesised with it in the dynamics (its own controller) after its GA, the paper's mode and the "
+        "open loops.",
+        figures=[
+            Figure(
+                out / comp["figure"],
+                "The feet compared: (a) prosthetic ankle against the measured normal "
+                "ankle (Hamner & Delp 2013; the table's Eq. 7 compares with the same body's normal ankle instead), "
+                "(b) intact-side vertical GRF against the measured band, (c) prosthetic "
+                "ankle work per stride, (d) joint-torque peaks per body mass. Dashed: gait failed.",
+                "feet",
+            )
+        ],  # fmt: skip
+        tables=[Table("comparison", comparison_rows(comp["rows"]))],
+        alerts=[f"gait FAILED: {lbl}" for lbl in failed],
+    )
+
+
 def write(out: Path, study: Mapping) -> Path:
     """out/report.html from study.json's content."""
-    from pyorchestrate.report.figures import SENSITIVITY_CAPTION, convergence_figure
     from pyorchestrate.report.html import Figure, Section, Table, figures_section, write_report
+    from pyorchestrate.report.opt_plots import SENSITIVITY_CAPTION, convergence_figure
 
     st = study["stages"]
     comp = study["comparison"]
@@ -168,60 +235,8 @@ def write(out: Path, study: Mapping) -> Path:
             tables=[Table("sensitivity runs", comparison_rows(st["sensitivity"]["runs"]))],
             alerts=[f"gait FAILED: {lbl}" for lbl in sens_failed],
         ),
-        Section(
-            "Prosthetic feet compared",
-            "The normal runner, the three feet each after its own GA (healthy joints under the gait "
-            "synthesised with the SACH in the dynamics and the optimised gains), the ESR foot on the gait "
-            "synthesised with it in the dynamics (its own controller) after its GA, the paper's mode and the "
-            "open loops.",
-            figures=[
-                Figure(
-                    out / comp["figure"],
-                    "The feet compared: (a) prosthetic ankle against the measured normal "
-                    "ankle (Hamner & Delp 2013; the table's Eq. 7 compares with the same body's normal ankle instead), "
-                    "(b) intact-side vertical GRF against the measured band, (c) prosthetic "
-                    "ankle work per stride, (d) joint-torque peaks per body mass. Dashed: gait failed.",
-                    "feet",
-                )
-            ],  # fmt: skip
-            tables=[Table("comparison", comparison_rows(comp["rows"]))],
-            alerts=[f"gait FAILED: {lbl}" for lbl in failed],
-        ),
-        Section(
-            "The paper's mode: normal torques on the healthy joints",
-            f"The amputee with the normal runner's feed-forward, references, PD gains, trunk law and clock on "
-            f"every healthy joint: {pm['verdict']}. The first table is the torque the feedback applied beyond "
-            "that feed-forward (what the amputee needs beyond the normal runner's torques); the second how "
-            "far the feed-forward of the gait synthesised for the amputee is from the normal runner's.",
-            tables=[
-                Table(
-                    "extra torque, paper's mode",
-                    [
-                        {
-                            **row,
-                            "normal runner's own feedback, RMS (N·m)": _n(
-                                lookup(pm, f"normal_extra_torque.{row['joint']}.rms_Nm")
-                            ),
-                        }
-                        for row in _per_joint(
-                            pm["extra_torque"],
-                            {"rms_Nm": "RMS (N·m)", "peak_Nm": "peak (N·m)", "rms_Nm_per_kg": "RMS (N·m/kg)"},
-                        )
-                    ],  # fmt: skip
-                ),
-                Table(
-                    "synthesised amputee feed-forward minus the normal runner's",
-                    _per_joint(
-                        st["ocp_feedforward_vs_normal"],
-                        {
-                            "rms_Nm": "RMS (N·m)",
-                            "rms_Nm_per_kg": "RMS (N·m/kg)",
-                            "relative": "relative to the normal's RMS",
-                        },
-                    ),
-                ),
-            ],  # fmt: skip
-        ),
+        _feet_section(out, comp, failed),
+        _paper_mode_section(pm, st),
         Section(
             "Open loop",
             f"The amputee's healthy joints replay the normal run's recorded torques without feedback: "
