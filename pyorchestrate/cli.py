@@ -1,9 +1,10 @@
 """Command-line entry point. Each subcommand lives next to the code it drives and registers itself here.
 
 A command module exposes `register(subparsers)`, which adds its parser and sets `func(args) -> int`.
-The options every command shares are defined here once: --quiet / --verbose (added to each command by
-make_parser, routed through pyorchestrate.progress), and the helpers `add_out` (--out is a folder) and
-`add_force` (the one meaning of --force, pyorchestrate.outdir.FORCE_HELP).
+The options the commands share are defined once in pyorchestrate.options (which every command imports;
+no command imports this dispatcher); make_parser adds --quiet / --verbose to each command (routed through
+pyorchestrate.progress). A misspelt command or option is refused with the command's own usage and the
+closest name ("did you mean ...?").
 """
 
 from __future__ import annotations
@@ -12,7 +13,6 @@ import argparse
 import importlib
 import sys
 import traceback
-from pathlib import Path
 
 from pyorchestrate import (
     outdir,
@@ -20,6 +20,7 @@ from pyorchestrate import (
     resources,  # noqa: F401  shipped system names and the FMU folder, for the core
 )
 from pyorchestrate.errors import UserError
+from pyorchestrate.options import Parser, add_verbosity
 
 # subcommand modules, in the order `--help` lists them
 COMMAND_MODULES = [
@@ -45,40 +46,8 @@ def _version() -> str:
         return __version__
 
 
-def add_out(
-    p: argparse.ArgumentParser,
-    writes: str,
-    *,
-    required: bool = True,
-    default: Path | None = None,
-    help: str = "",
-) -> None:
-    """--out DIR: the folder the command writes `writes` into (a file-like name is refused in main())."""
-    p.add_argument(
-        "--out", type=Path, required=required, default=default, metavar="DIR",
-        help=help or f"output folder: {writes} are written in it",
-    )  # fmt: skip
-    p.set_defaults(out_writes=writes)
-
-
-def add_force(p: argparse.ArgumentParser) -> None:
-    """--force with its one meaning (outdir.FORCE_HELP)."""
-    p.add_argument("--force", action="store_true", help=outdir.FORCE_HELP)
-
-
-def add_verbosity(p: argparse.ArgumentParser) -> None:
-    """-q/--quiet and -v/--verbose, on every command."""
-    g = p.add_mutually_exclusive_group()
-    g.add_argument(
-        "-q", "--quiet", action="store_true", help="print only errors and the final result line(s)"
-    )
-    g.add_argument(
-        "-v", "--verbose", action="store_true", help="also print per-stage / per-evaluation details"
-    )
-
-
-def make_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+def make_parser() -> Parser:
+    parser = Parser(
         prog="pyorchestrate",
         description="Build running-model FMUs from Modelica, co-simulate them, and run GA studies.",
     )
@@ -91,12 +60,15 @@ def make_parser() -> argparse.ArgumentParser:
         importlib.import_module(name).register(sub)
     for command in sub.choices.values():
         add_verbosity(command)
+    parser.commands = sub.choices
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = make_parser()
-    args = parser.parse_args(argv)
+    args, extras = parser.parse_known_args(argv)
+    if extras:  # the command's own usage, not the top-level one
+        parser.commands.get(args.command, parser).unrecognized(extras)
     if not getattr(args, "func", None):
         parser.print_help()
         return 1

@@ -152,7 +152,7 @@ def test_unwritable_out_is_refused_before_any_work(
 def test_full_disk_while_writing_publishes_nothing(
     tmp_path: Path, capsys: pytest.CaptureFixture, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import pyorchestrate.report.rundir as rundir
+    import pyorchestrate.rundir as rundir
 
     class FullDisk:
         """The run's result, but its CSV writer hits a full disk half-way."""

@@ -178,7 +178,7 @@ def test_figures_hook_sees_the_results_and_cannot_lose_them(tmp_path, capsys, mo
 
     seen = {}
 
-    def run_figures(result_dir):
+    def run_figures(result_dir, gif=True):
         d = Path(result_dir)
         seen["files"] = sorted(p.name for p in d.iterdir())
         (d / "fig.png").write_bytes(b"png")
@@ -192,7 +192,7 @@ def test_figures_hook_sees_the_results_and_cannot_lose_them(tmp_path, capsys, mo
     assert seen["files"] == ["result.csv", "summary.json"]
     assert json.loads((out / "summary.json").read_text())["figures"] == ["fig.png"]
 
-    def broken(result_dir):
+    def broken(result_dir, gif=True):
         raise ValueError("no data")
 
     fake.run_figures = broken

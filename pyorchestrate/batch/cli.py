@@ -16,8 +16,8 @@ import sys
 from pathlib import Path
 
 from pyorchestrate import outdir, progress
-from pyorchestrate.cli import add_force, add_out
 from pyorchestrate.errors import UserError
+from pyorchestrate.options import add_force, add_out, add_replace, add_step, add_stop, replace_pairs
 
 
 def _positive_int(text: str) -> int:
@@ -43,15 +43,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     add_out(p, "batch.csv and one run folder per set")
     add_force(p)
-    p.add_argument("--stop", type=float, default=None, help="stop time [s] (default: the .ssd's, else 5)")
-    p.add_argument("--step", type=float, default=1e-3, help="macro (communication) step [s] (default 1e-3)")
-    p.add_argument(
-        "--replace",
-        action="append",
-        default=[],
-        metavar="UNIT=FMU",
-        help="swap a unit's FMU, e.g. sach=fmus/LinearSpring.fmu (interface checked; repeatable)",
-    )
+    add_stop(p)
+    add_step(p)
+    add_replace(p)
     p.add_argument("--workers", type=_positive_int, default=2, help="worker processes (default 2)")
     p.add_argument(
         "--dask",
@@ -70,7 +64,6 @@ def batch(args: argparse.Namespace) -> int:
     from pyorchestrate.batch.run import check_out, run_batch
     from pyorchestrate.batch.sets import read_sets
     from pyorchestrate.cosim.system import System
-    from pyorchestrate.running.cli import _pairs
 
     if not (math.isfinite(args.timeout) and args.timeout > 0):
         raise UserError(f"--timeout {args.timeout}: expected a finite number of seconds > 0")
@@ -79,7 +72,7 @@ def batch(args: argparse.Namespace) -> int:
         if aside is not None:
             progress.say(f"moved the previous {args.out} to {aside}")
     check_out(args.out, "--out")
-    replace = dict(_pairs(args.replace, "--replace", "UNIT=path/to/unit.fmu"))
+    replace = dict(replace_pairs(args.replace))
     system = System.load(args.system)
     for unit, path in replace.items():
         system.replace(unit, path)

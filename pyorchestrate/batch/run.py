@@ -200,22 +200,22 @@ def check_out(out: str | Path, what: str = "out") -> None:
 
 
 def _write_run(r: BatchResult, csv_text: str, figures: bool) -> None:
-    from pyorchestrate.report.rundir import write_run_dir
+    from pyorchestrate.report.hooks import run_figure_hook
+    from pyorchestrate.rundir import write_run_dir
 
     extra = {"batch": {"run": r.index + 1, "parameters": r.parameters, "status": r.status}}
-    write_run_dir(_Recorded(r.summary, csv_text), r.run_dir, figures=figures, gif=figures, extra=extra)
+    write_run_dir(_Recorded(r.summary, csv_text), r.run_dir, figures=run_figure_hook(figures), extra=extra)
 
 
 def write_batch_csv(path: Path, sets: list[dict[str, float]], results: list[BatchResult | None]) -> None:
     """One row per set: run, folder, its parameters, status, reason, gait verdict and the `run` command's
     metrics (a set that never ran, the batch having been interrupted, says "not run")."""
-    from pyorchestrate.running.cli import CLI_KEYS
-    from pyorchestrate.running.schema import lookup
+    from pyorchestrate.running.schema import HEADLINE_KEYS, lookup
 
     names: list[str] = []
     for s in sets:
         names += [n for n in s if n not in names]
-    keys = [*_HEAD_KEYS, *CLI_KEYS, "wall_time_s"]
+    keys = [*_HEAD_KEYS, *HEADLINE_KEYS, "wall_time_s"]
     tmp = outdir.unique_tmp(path)
     with open(tmp, "w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)

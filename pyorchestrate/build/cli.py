@@ -8,8 +8,8 @@ from pathlib import Path
 
 from pyorchestrate import progress, resources
 from pyorchestrate.build.manifest import build_all
-from pyorchestrate.cli import add_out
 from pyorchestrate.errors import UserError
+from pyorchestrate.options import add_out
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -40,7 +40,7 @@ from pyorchestrate.cosim.ssp import (
     read_ssd,
     write_ssd,
 )
-from pyorchestrate.errors import UserError
+from pyorchestrate.errors import UserError, did_you_mean
 
 SETTABLE = ("parameter", "input")
 #: sensor inputs a replacement unit may lack: `replace` drops the connections that feed them (listed in
@@ -218,7 +218,8 @@ class System:
             return self.components[unit]
         except KeyError:
             raise UserError(
-                f"{self.path or self.name}: unknown unit '{unit}' (units: {', '.join(self.components)})"
+                f"{self.path or self.name}: unknown unit '{unit}'{did_you_mean(unit, self.components)} "
+                f"(units: {', '.join(self.components)})"
             ) from None
 
     def check(self) -> None:
@@ -263,7 +264,8 @@ class System:
         itf = self.interface(unit)
         v = itf.variables.get(var)
         if v is None:
-            return f"unit '{unit}' ({Path(itf.source).name}) has no variable '{var}'"
+            hint = did_you_mean(var, itf.variables)
+            return f"unit '{unit}' ({Path(itf.source).name}) has no variable '{var}'{hint}"
         if not settable(v):
             return f"'{unit}.{var}' is {v.causality} ({v.initial or 'no initial'}), expected a parameter, input or start value"
         if v.variability == "constant":

@@ -11,9 +11,9 @@ import warnings
 from pathlib import Path
 
 from pyorchestrate import outdir, progress
-from pyorchestrate.cli import add_force, add_out
 from pyorchestrate.data.fourier import FMU_ORDER
 from pyorchestrate.errors import UserError
+from pyorchestrate.options import add_force, add_out
 
 #: the file `subject` writes into --out
 SUBJECT_FILE = "subject.json"

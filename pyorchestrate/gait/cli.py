@@ -6,8 +6,8 @@ import argparse
 import sys
 
 from pyorchestrate import progress
-from pyorchestrate.cli import add_force, add_out
 from pyorchestrate.errors import UserError
+from pyorchestrate.options import add_force, add_out
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -453,7 +453,8 @@ def synthesize(
     """Solve, write, check (module docstring); returns the system path, gait.json's content and the gates."""
     from pyorchestrate import ocp
     from pyorchestrate.gait.system import write_runner_system
-    from pyorchestrate.report.rundir import finite, write_run_dir
+    from pyorchestrate.report.hooks import run_figure_hook
+    from pyorchestrate.rundir import finite, write_run_dir
     from pyorchestrate.running import Simulation
 
     out = Path(out)
@@ -534,7 +535,7 @@ def synthesize(
         check_wall = time.perf_counter() - t_check
         summary = res.summary
         gates = gates_of(res)
-        write_run_dir(res, stage / "check", figures=figures, gif=False, extra={"gait": True})
+        write_run_dir(res, stage / "check", figures=run_figure_hook(figures, gif=False), extra={"gait": True})
         report = {
             "system": f"{name}.ssd",
             "subject": {"mass_kg": subj.mass, "height_m": subj.height, "sex": subj.sex, "amputation": spec.amputation,

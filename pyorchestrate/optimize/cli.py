@@ -6,8 +6,8 @@ import argparse
 from pathlib import Path
 
 from pyorchestrate import progress
-from pyorchestrate.cli import add_force, add_out
 from pyorchestrate.errors import UserError
+from pyorchestrate.options import add_force, add_out
 
 
 def _int_at_least(minimum: int):  # noqa: ANN202 - argparse type factory

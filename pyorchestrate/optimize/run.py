@@ -623,7 +623,7 @@ def evaluate_parameter_sets(
 
     All sets must name the same parameters. Failed runs come back as EvalResults with their status;
     the `f` of a failed run is the scenario's penalty. With `run_dirs` (one folder per set) a system's
-    run is also written there (report.rundir.write_run_dir); then nothing comes from the cache.
+    run is also written there (pyorchestrate.rundir.write_run_dir); then nothing comes from the cache.
     """
     if not sets:
         return []

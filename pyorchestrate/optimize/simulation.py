@@ -80,7 +80,7 @@ class SimulationTask(ScenarioTask):
         self._check_names()
 
     def write_run_dirs(self, names: list[str], dirs: dict[tuple[float, ...], list[str]]) -> None:
-        """Also write each run's folder (result.csv, summary.json; report.rundir): the run whose values of
+        """Also write each run's folder (result.csv, summary.json; pyorchestrate.rundir): the run whose values of
         `names` are a key of `dirs` goes into each folder listed there (a sweep's OUT/<label>)."""
         self.run_dir_names, self.run_dirs = tuple(names), dirs
 
@@ -125,11 +125,11 @@ class SimulationTask(ScenarioTask):
         result = self.sim.run(stop, self.scenario.step_size, overrides=overrides)
         summary = result.summary
         if self.run_dirs is not None:
-            from pyorchestrate.report.rundir import write_run_dir
+            from pyorchestrate.rundir import write_run_dir
 
             key = tuple(float(overrides[n]) for n in self.run_dir_names)
             for d in self.run_dirs.get(key, []):
-                write_run_dir(result, Path(d), figures=False, extra={"sweep_point": Path(d).name})
+                write_run_dir(result, Path(d), extra={"sweep_point": Path(d).name})
         if summary.get("status") == "failed":
             raise SimulationFailed(summary.get("error") or "simulation failed")
         info = {k: v for k, v in summary.items() if k not in _DROP}

@@ -8,8 +8,8 @@ import argparse
 from pathlib import Path
 
 from pyorchestrate import outdir, progress
-from pyorchestrate.cli import add_force, add_out
 from pyorchestrate.errors import UserError
+from pyorchestrate.options import add_force, add_out
 
 #: the files `report` and `sensitivity-figure` write into --out
 REPORT_FILE = "report.html"

@@ -21,9 +21,18 @@ from pathlib import Path
 import numpy as np
 
 from pyorchestrate import outdir, progress
-from pyorchestrate.cli import add_force, add_out
 from pyorchestrate.cosim.observer import Observer
-from pyorchestrate.errors import UserError
+from pyorchestrate.errors import UserError, did_you_mean
+from pyorchestrate.options import (
+    add_force,
+    add_out,
+    add_replace,
+    add_set,
+    add_step,
+    add_stop,
+    replace_pairs,
+    set_pairs,
+)
 
 #: simulated seconds between two progress lines of `run --verbose`
 PROGRESS_EVERY_S = 2.0
@@ -48,22 +57,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         "system",
         help="SSP system: an .ssd file, an .ssp archive, or a shipped system's name (systems/normal.ssd, normal)",
     )
-    p.add_argument("--stop", type=float, default=None, help="stop time [s] (default: the .ssd's, else 5)")
-    p.add_argument("--step", type=float, default=1e-3, help="macro (communication) step [s] (default 1e-3)")
-    p.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="UNIT.VAR=VALUE",
-        help="set a parameter or start value, e.g. controller.K[1]=300 (repeatable)",
-    )
-    p.add_argument(
-        "--replace",
-        action="append",
-        default=[],
-        metavar="UNIT=FMU",
-        help="swap a unit's FMU, e.g. sach=fmus/LinearSpring.fmu (interface checked; repeatable)",
-    )
+    add_stop(p)
+    add_step(p)
+    add_set(p)
+    add_replace(p)
     p.add_argument(
         "--input",
         action="append",
@@ -108,8 +105,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     e.add_argument("system", help="an .ssd, an .ssp or a shipped system's name")
     add_out(e, "SYSTEM.ssp (named after the system)")
-    e.add_argument("--set", action="append", default=[], metavar="UNIT.VAR=VALUE", help="as for run")
-    e.add_argument("--replace", action="append", default=[], metavar="UNIT=FMU", help="as for run")
+    add_set(e)
+    add_replace(e)
     add_force(e)
     e.set_defaults(func=export)
 
@@ -120,9 +117,9 @@ def export(args: argparse.Namespace) -> int:
 
     with outdir.claimed(args.out, force=args.force) as held:
         system = System.load(args.system)
-        for unit, path in _pairs(args.replace, "--replace", "UNIT=path/to/unit.fmu"):
+        for unit, path in replace_pairs(args.replace):
             system.replace(unit, path)
-        for name, value in _pairs(args.set, "--set", "unit.variable=value, e.g. controller.K[1]=300"):
+        for name, value in set_pairs(args.set):
             system.set(name, value)
         system.check()
         held.make_way()
@@ -135,16 +132,6 @@ def export(args: argparse.Namespace) -> int:
         f"{out}: {len(system.components)} FMUs, {n} parameter values, {out.stat().st_size / 1e6:.1f} MB"
     )
     return 0
-
-
-def _pairs(items: list[str], what: str, example: str) -> list[tuple[str, str]]:
-    out = []
-    for item in items:
-        key, eq, value = item.partition("=")
-        if not eq or not key.strip() or not value.strip():
-            raise UserError(f"{what} '{item}': expected {example}")
-        out.append((key.strip(), value.strip()))
-    return out
 
 
 def prepare(args: argparse.Namespace):
@@ -162,7 +149,7 @@ def prepare(args: argparse.Namespace):
         raise UserError(f"--record-interval {args.record_interval}: expected a finite number > 0 (seconds)")
     out = Path(args.out)  # claimed (non-empty needs --force, writable) by run() before this
     system = System.load(args.system)
-    for unit, path in _pairs(args.replace, "--replace", "UNIT=path/to/unit.fmu"):
+    for unit, path in replace_pairs(args.replace):
         system.replace(unit, path)
         if system.dropped_parameters.get(unit):
             progress.note(
@@ -174,7 +161,7 @@ def prepare(args: argparse.Namespace):
                 f"{unit}: {Path(path).name} has no input for {'; '.join(system.dropped_connections[unit])}"
                 " (an optional sensor input): connection dropped"
             )
-    for name, value in _pairs(args.set, "--set", "unit.variable=value, e.g. controller.K[1]=300"):
+    for name, value in set_pairs(args.set):
         system.set(name, value)
     system.check()
     stop = args.stop if args.stop is not None else (system.stop_time or 5.0)
@@ -184,7 +171,9 @@ def prepare(args: argparse.Namespace):
         for name in record:
             unit, _, var = name.partition(".")
             if unit not in system.components or var not in system.interface(unit).variables:
-                raise UserError(f"--record {name}: no such unit.variable in {args.system}")
+                known = [f"{u}.{v}" for u in system.components for v in system.interface(u).variables]
+                hint = did_you_mean(name, known)
+                raise UserError(f"--record {name}: no such unit.variable in {args.system}{hint}")
     from pyorchestrate.cosim.manipulators import TimeSeriesInput
 
     inputs = [TimeSeriesInput.from_csv(path) for path in args.input]
@@ -237,7 +226,8 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from pyorchestrate.report.rundir import write_run_dir
+    from pyorchestrate.report.hooks import run_figure_hook
+    from pyorchestrate.rundir import write_run_dir
 
     sim, stop, out, inputs = prepare(args)
     args.claim.make_way()
@@ -249,7 +239,7 @@ def _run(args: argparse.Namespace) -> int:
         "command": ["pyorchestrate", "run", *sys.argv[2:]] if sys.argv[1:2] == ["run"] else None,
         "inputs": [str(Path(p).resolve()) for p in args.input],
     }
-    summary = write_run_dir(result, out, figures=not args.no_figures, extra=extra)
+    summary = write_run_dir(result, out, figures=run_figure_hook(not args.no_figures), extra=extra)
     print_summary(summary, out)
     if summary["status"] == "failed":
         print(f"error: run failed: {summary['error']}", file=sys.stderr)
@@ -257,28 +247,10 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
-#: the summary lines the CLI prints (labels and units from pyorchestrate.running.schema)
-CLI_KEYS = [
-    "strides",
-    "double_contacts",
-    "tracking_rms_deg.overall",
-    "tracking_rms_strike_deg.overall",
-    "ankle_rms_deg",
-    "residual.fx.peak_bw",
-    "residual.fx.mean_bw",
-    "residual.fy.peak_bw",
-    "residual.mz.peak",
-    "residual.net_work_J_per_stride",
-    "grf_peak_bw",
-    "stance_right.toe_off_pct",
-    "stance_right.humps",
-]
-
-
 def print_summary(s: dict, out: Path | None = None) -> None:
     """The run's status, gait verdict and main metrics, one labelled value per line (--quiet: the first
     line only, with the output folder)."""
-    from pyorchestrate.running.schema import lookup, rows
+    from pyorchestrate.running.schema import HEADLINE_KEYS, lookup, rows
 
     head = f"{s['system']}: run {s['status']} at t={s['end_time']:.3f} s" + (
         f" (fell: {s['fall_reason']})" if s.get("fell") else ""
@@ -291,7 +263,7 @@ def print_summary(s: dict, out: Path | None = None) -> None:
     if progress.quiet():
         progress.result(head + (f" -> {out}/" if out else ""))
         return
-    keys = [k for k in CLI_KEYS if lookup(s, k) is not None]
+    keys = [k for k in HEADLINE_KEYS if lookup(s, k) is not None]
     lines = [head, *(f"  {label}: {value}" for label, value in rows(s, keys))]
     rt = s.get("realtime_factor")
     lines.append(f"  wall {s['wall_time_s']:.2f} s, {rt:.3g}x real time" + (f" -> {out}/" if out else ""))

@@ -251,3 +251,21 @@ def rows(summary: Mapping, keys: list[str] | None = None) -> list[tuple[str, str
         if v is not None or k in (keys or ()):
             out.append((SUMMARY[k].label, format_value(k, v)))
     return out
+
+
+#: a run's headline metrics, in the order `run` prints them and batch.csv tabulates them
+HEADLINE_KEYS = [
+    "strides",
+    "double_contacts",
+    "tracking_rms_deg.overall",
+    "tracking_rms_strike_deg.overall",
+    "ankle_rms_deg",
+    "residual.fx.peak_bw",
+    "residual.fx.mean_bw",
+    "residual.fy.peak_bw",
+    "residual.mz.peak",
+    "residual.net_work_J_per_stride",
+    "grf_peak_bw",
+    "stance_right.toe_off_pct",
+    "stance_right.humps",
+]

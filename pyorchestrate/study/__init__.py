@@ -99,9 +99,10 @@ def simulate(system: str, params: dict[str, float], stop: float, step: float = 1
 
 def save_run(result, out: Path, figures: bool = True, gif: bool = True, extra: dict | None = None) -> dict:
     """result.csv + summary.json (+ figures) into out (written to a temporary folder, then moved)."""
-    from pyorchestrate.report.rundir import write_run_dir
+    from pyorchestrate.report.hooks import run_figure_hook
+    from pyorchestrate.rundir import write_run_dir
 
-    return write_run_dir(result, out, figures=figures, gif=gif, extra=extra)
+    return write_run_dir(result, out, figures=run_figure_hook(figures, gif=gif), extra=extra)
 
 
 def segment_rms_difference(a, b) -> dict[str, float]:

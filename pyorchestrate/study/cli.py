@@ -6,8 +6,8 @@ import argparse
 from pathlib import Path
 
 from pyorchestrate import outdir, progress
-from pyorchestrate.cli import add_force, add_out
 from pyorchestrate.errors import UserError
+from pyorchestrate.options import add_force, add_out, add_stop
 from pyorchestrate.resources import ensure_fmus, system_fmus
 
 #: exit status of `reproduce` when the study ran but at least one of its targets was not met
@@ -24,7 +24,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=Path("results/demo"),
         help="output folder for the normal/ and amputee/ run folders (default results/demo)",
     )
-    p.add_argument("--stop", type=float, default=10.0, help="simulated seconds per run (default 10)")
+    add_stop(p, default=10.0, what=" of each run")
     add_force(p)
     p.set_defaults(func=_demo)
     p = sub.add_parser(

@@ -1,7 +1,9 @@
 """The run directory: result.csv, summary.json and the figures of one run, written by every command that
-runs a system (`run`, `sweep`, `demo`, `reproduce`). It is written in a temporary folder next to the
-target and renamed into place, so the target is either the old complete result or the new one; an
-interrupted run (SIGINT/SIGTERM, also while figures are drawn) publishes nothing."""
+runs a system (`run`, `batch`, `sweep`, `demo`, `reproduce`). It is written in a temporary folder next to
+the target and renamed into place, so the target is either the old complete result or the new one; an
+interrupted run (SIGINT/SIGTERM, also while figures are drawn) publishes nothing. The figures are drawn
+by a function the caller passes in (e.g. pyorchestrate.report.figures.run_figures): this writer sits
+below the running layer and knows no figure."""
 
 from __future__ import annotations
 
@@ -11,6 +13,7 @@ import os
 import shutil
 import sys
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 
 from pyorchestrate import outdir
@@ -23,10 +26,12 @@ def finite(x):
     return plain(x)
 
 
-def write_run_dir(
-    result, out: Path, *, figures: bool = True, gif: bool = True, extra: dict | None = None
-) -> dict:
-    """result.csv, summary.json and (unless figures=False) the figures of one run into `out`, written in
+#: draws a run's figures into its (temporary) run folder, which holds result.csv and summary.json
+FigureHook = Callable[[Path], object]
+
+
+def write_run_dir(result, out: Path, *, figures: FigureHook | None = None, extra: dict | None = None) -> dict:
+    """result.csv, summary.json and (when `figures` is given) the figures it draws into `out`, written in
     a temporary folder next to it and moved into place (an existing `out` is replaced only after the new
     one is complete). Returns the summary as written."""
     out = Path(out)
@@ -46,11 +51,9 @@ def write_run_dir(
                 fh.write("\n")
 
         write_summary()  # the figures hook sees result.csv and summary.json
-        if figures:
-            from pyorchestrate.report.figures import run_figures
-
+        if figures is not None:
             try:
-                run_figures(tmp) if gif else run_figures(tmp, gif=False)
+                figures(tmp)
                 figs = [p for p in tmp.rglob("*") if p.suffix in (".png", ".svg", ".gif", ".html")]
                 summary["figures"] = sorted(str(p.relative_to(tmp)) for p in figs)
             except Exception as exc:  # figures never cost the run its results
