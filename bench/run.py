@@ -24,7 +24,7 @@ from fmpy import extract, read_model_description  # noqa: E402
 from fmpy.fmi2 import FMU2Slave  # noqa: E402
 
 from pyorchestrate.cosim.algorithms import GaussSeidel  # noqa: E402
-from pyorchestrate.cosim.execution import make_plan  # noqa: E402
+from pyorchestrate.cosim.plan import make_plan  # noqa: E402
 from pyorchestrate.cosim.system import System  # noqa: E402
 from pyorchestrate.running import Simulation  # noqa: E402
 

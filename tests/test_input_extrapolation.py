@@ -14,9 +14,10 @@ import numpy as np
 import pytest
 from conftest import ROOT, project_fmu
 
-from pyorchestrate.cosim.execution import Execution, _extrapolator, make_plan
+from pyorchestrate.cosim.execution import Execution, _extrapolator
 from pyorchestrate.cosim.native import OP_EXTRAP, OP_REC, NativeLoop, Op
 from pyorchestrate.cosim.observer import Recorder
+from pyorchestrate.cosim.plan import make_plan
 from pyorchestrate.cosim.system import System
 from pyorchestrate.running import Simulation
 

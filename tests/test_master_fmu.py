@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pyorchestrate.cosim import Execution, Recorder
+from pyorchestrate.cosim import Execution, GaussSeidel, Jacobi, Recorder
 from pyorchestrate.cosim.fmi import FMIError, FmuSlave, read_interface, sha256_file
 from pyorchestrate.errors import UserError
 from pyorchestrate.running import Simulation
@@ -118,7 +118,7 @@ def test_master_on_fmus_gauss_seidel_is_consistent_and_jacobi_lags(test_fmus):
                 sl.close()
         return rec
 
-    gs, jac = run("gauss-seidel"), run("jacobi")
+    gs, jac = run(GaussSeidel()), run(Jacobi())
     np.testing.assert_allclose(gs.data[:, 1], 2 * gs.time, atol=1e-12)
     np.testing.assert_allclose(jac.data[:, 1], 2 * np.maximum(jac.time - 0.1, 0), atol=1e-12)
 
@@ -227,7 +227,7 @@ def test_jacobi_agrees_with_fmpys_own_ssp_simulator(test_fmus, tmp_path):
     h, stop = 0.01, 1.0
     theirs = simulate_ssp(str(tmp_path / "chain.ssp"), stop_time=stop, step_size=h)
     with Simulation(
-        System.load(tmp_path / "chain.ssd"), algorithm="jacobi", record=["gain.y", "osc.x"]
+        System.load(tmp_path / "chain.ssd"), algorithm=Jacobi(), record=["gain.y", "osc.x"]
     ) as sim:
         ours = sim.run(stop, h)
     # FMPy labels row k with the time the step started and stores the values after it: ours at t_{k+1}
@@ -235,3 +235,30 @@ def test_jacobi_agrees_with_fmpys_own_ssp_simulator(test_fmus, tmp_path):
     assert k >= 99
     np.testing.assert_allclose(ours["gain.y"][1 : k + 1], theirs["gain.y"][:k], rtol=0, atol=1e-12)
     np.testing.assert_allclose(ours["osc.x"][1 : k + 1], theirs["osc.x"][:k], rtol=0, atol=1e-12)
+
+
+def test_a_fallback_from_the_compiled_loop_is_said_and_changes_no_result(monkeypatch, capsys):
+    """When the compiled loop cannot be built or loaded the run goes on in Python with the same result,
+    and says so on stderr once (not silently 2x slower)."""
+    import pyorchestrate.cosim.execution as execution
+    import pyorchestrate.cosim.native as native
+
+    system = ROOT / "systems" / "normal.ssd"
+    with Simulation(system, record=["body.q[1]", "body.q[3]"]) as sim:
+        compiled = sim.run(0.3, 1e-3)
+    assert capsys.readouterr().err == ""
+
+    def no_compiler(*args, **kwargs):
+        raise OSError("cc: command not found")
+
+    monkeypatch.setattr(native, "NativeLoop", no_compiler)
+    monkeypatch.setattr(execution, "_SAID", set())
+    with Simulation(system, record=["body.q[1]", "body.q[3]"]) as sim:
+        python = sim.run(0.3, 1e-3)
+        again = sim.run(0.3, 1e-3)
+    err = capsys.readouterr().err
+    assert err.count("warning:") == 1, err  # said once, not on every run
+    assert "compiled loop could not be built or loaded (OSError: cc: command not found)" in err
+    assert "running the Python loop instead" in err
+    np.testing.assert_array_equal(python.data, compiled.data)
+    np.testing.assert_array_equal(again.data, compiled.data)

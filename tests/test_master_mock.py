@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from mock_slaves import delay, gain, integrator, latch_body, pd_controller, source
 
-from pyorchestrate.cosim import Execution, Observer, Recorder, step_count
+from pyorchestrate.cosim import Algorithm, Execution, GaussSeidel, Jacobi, Observer, Recorder, step_count
 from pyorchestrate.cosim.fmi import FMIError, MockSlave
 from pyorchestrate.cosim.manipulators import TimeSeriesInput
 from pyorchestrate.errors import UserError
@@ -26,7 +26,7 @@ def chain_slaves(order: list[str]) -> dict:
     return {name: make[name]() for name in order}
 
 
-def run_chain(algorithm: str, order: list[str], h: float = 0.1, stop: float = 1.0) -> Recorder:
+def run_chain(algorithm: Algorithm, order: list[str], h: float = 0.1, stop: float = 1.0) -> Recorder:
     rec = Recorder(NAMES)
     Execution(chain_slaves(order), CHAIN, algorithm=algorithm).run(stop, h, observers=[rec])
     return rec
@@ -40,7 +40,7 @@ def test_gauss_seidel_chain_matches_closed_form_in_any_listing_order():
         ["g3", "d", "g2", "g1", "src"],
         ["g2", "src", "g3", "g1", "d"],
     ):
-        rec = run_chain("gauss-seidel", order)
+        rec = run_chain(GaussSeidel(), order)
         t = rec.time
         prev = np.concatenate([[0.0], t[:-1]])
         expected = np.column_stack([t, 2 * t, 6 * t, 6 * prev, 6 * prev + 1])
@@ -49,7 +49,7 @@ def test_gauss_seidel_chain_matches_closed_form_in_any_listing_order():
 
 
 def test_jacobi_delays_each_feedthrough_unit_by_one_step():
-    rec = run_chain("jacobi", ["g3", "d", "g2", "g1", "src"])
+    rec = run_chain(Jacobi(), ["g3", "d", "g2", "g1", "src"])
     t, h = rec.time, 0.1
 
     def lag(k: int) -> np.ndarray:
@@ -58,7 +58,7 @@ def test_jacobi_delays_each_feedthrough_unit_by_one_step():
     expected = np.column_stack([t, 2 * lag(1), 6 * lag(2), 6 * lag(3), 6 * lag(4) + 1])
     expected[:4, 4] = 1.0  # g3 = d + 1 with d still 0
     np.testing.assert_allclose(rec.data, expected, rtol=0, atol=1e-12)
-    gs = run_chain("gauss-seidel", ["g3", "d", "g2", "g1", "src"])
+    gs = run_chain(GaussSeidel(), ["g3", "d", "g2", "g1", "src"])
     assert np.abs(gs.data[5:, 2] - rec.data[5:, 2]).min() > 0.5  # the two algorithms really differ
 
 
@@ -252,3 +252,23 @@ def test_metrics_against_analytic_values():
     assert s["body_weight_N"] == pytest.approx(700.0) and s["residual_peak_bw"] == pytest.approx(50 / 700)
     assert s["grf_peak_bw"] == pytest.approx(1500 / 700, rel=1e-9)
     assert s["right_foot_strikes_s"] == pytest.approx([0.5, 1.0, 1.5, 2.0]) and s["strides"] == 3
+
+
+def test_a_new_algorithm_is_a_class_make_plan_follows():
+    """An algorithm that keeps Gauss-Seidel's order but reads every output after doStep (Jacobi's rule)
+    gives Jacobi's results: make_plan branches on no algorithm, it follows the object's read placement."""
+    from pyorchestrate.cosim.algorithms import Algorithm as Base
+
+    class OrderedLateReads(GaussSeidel):
+        name = "ordered-late-reads"
+        place_reads = Base.place_reads
+
+    order = ["g3", "d", "g2", "g1", "src"]
+    late, jac = run_chain(OrderedLateReads(), order), run_chain(Jacobi(), order)
+    np.testing.assert_array_equal(late.data, jac.data)
+    assert not np.array_equal(late.data, run_chain(GaussSeidel(), order).data)
+
+
+def test_an_algorithm_is_an_object_not_a_name():
+    with pytest.raises(UserError, match="expected an Algorithm object, e.g. pyorchestrate.cosim.GaussSeidel"):
+        Execution(chain_slaves(["src", "g1", "g2", "d", "g3"]), CHAIN, algorithm="jacobi")

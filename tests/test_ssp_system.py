@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 
+from pyorchestrate.cosim import Jacobi
 from pyorchestrate.cosim.ssp import (
     Ssd,
     SsdBinding,
@@ -351,7 +352,7 @@ def test_fmpys_ssp_simulator_runs_our_exported_ssp_like_our_jacobi_mode(tmp_path
         str(ssp), stop_time=stop, step_size=h, parameter_set=types.SimpleNamespace(parameters=params)
     )
     q = [f"body.q[{i}]" for i in range(1, 10)]
-    with Simulation(System.load(ssp), algorithm="jacobi", record=q, record_interval=h) as sim:
+    with Simulation(System.load(ssp), algorithm=Jacobi(), record=q, record_interval=h) as sim:
         ours = sim.run(stop, h)
     assert ours.summary["status"] == "completed"
     # FMPy labels row k with the time the step started and stores the values after it: ours at t_{k+1}
@@ -426,7 +427,7 @@ def test_unit_without_output_derivatives_warns_that_its_outputs_are_extrapolated
         "warning: sach: NoDerivatives.fmu exports no output derivatives; its outputs are held constant over "
         "each step (extrapolation is off: less accurate than the other units' interpolated outputs)"
     ]
-    with Simulation(s, algorithm="jacobi") as sim:  # no interpolation, nothing to warn about
+    with Simulation(s, algorithm=Jacobi()) as sim:  # no interpolation, nothing to warn about
         sim.run(0.01, 1e-3)
     assert capsys.readouterr().err == ""
     assert System.load(SYSTEMS / "amputee_right.ssd").outputs_without_derivatives() == []

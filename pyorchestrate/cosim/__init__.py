@@ -3,12 +3,16 @@ inputs from outside (`manipulators`), algorithms (`algorithms`), the execution p
 (`execution`, with the compiled loop in `native`), observers (`observer`) and `Simulation`. It knows
 nothing of running; `pyorchestrate.running` builds on it."""
 
+from pyorchestrate.cosim.algorithms import Algorithm, GaussSeidel, Jacobi
 from pyorchestrate.cosim.execution import Execution, ExecutionReport, step_count
 from pyorchestrate.cosim.fmi import FMIError, FmuSlave, MockSlave, Slave
 from pyorchestrate.cosim.observer import Observer, ObserverContext, Recorder
 from pyorchestrate.cosim.simulation import RunResult, Simulation
 
 __all__ = [
+    "Algorithm",
+    "GaussSeidel",
+    "Jacobi",
     "Execution",
     "ExecutionReport",
     "FMIError",

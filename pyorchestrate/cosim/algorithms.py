@@ -1,5 +1,7 @@
 """Co-simulation algorithms as small objects: each turns the units and connections into the order in which
-the units exchange values at a communication point (libcosim's algorithm).
+the units exchange values at a communication point and says where each unit's outputs are read (right
+after its doStep, or during the exchange once its inputs are set): libcosim's algorithm. A new algorithm
+is a new class; `make_plan` (pyorchestrate.cosim.execution) only follows what the object says.
 
 - `GaussSeidel` (default): outputs are made consistent in dependency order at each communication point.
   Outputs that depend on no driven input (states) are read right after doStep; then the units are visited
@@ -14,19 +16,30 @@ the units exchange values at a communication point (libcosim's algorithm).
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
 
-from pyorchestrate.errors import UserError
+from pyorchestrate.errors import UserError, did_you_mean
 
 ConnectionTuple = tuple[str, str, str, str]  # (start unit, start variable, end unit, end variable)
 IsFeedthrough = Callable[[str, str], bool]
+#: one FMI read call: the variables of one unit read together (contiguous value slots)
+ReadGroup = list[str]
+
+
+@dataclass
+class Reads:
+    """Where one unit's outputs are read in a step: `after_step` right after its doStep, `in_exchange` at
+    the communication point, after its inputs are set; each a list of read calls."""
+
+    after_step: list[ReadGroup] = field(default_factory=list)
+    in_exchange: list[ReadGroup] = field(default_factory=list)
 
 
 class Algorithm:
-    """How a communication point is made consistent."""
+    """How a communication point is made consistent: the exchange order and where outputs are read.
+    The base is Jacobi's rule: every output read after the step, the exchange only sets inputs."""
 
     name = "algorithm"
-    #: feedthrough outputs are read during the exchange, after the unit's inputs are set
-    reads_in_exchange = False
     #: input derivatives (interpolated inputs) can be passed on
     supports_input_derivatives = False
 
@@ -36,6 +49,28 @@ class Algorithm:
         """The order in which units set inputs (and read feedthrough outputs) at a communication point."""
         return list(units)
 
+    def place_reads(
+        self,
+        order: Sequence[str],
+        conns: Sequence[ConnectionTuple],
+        is_ft: IsFeedthrough,
+        outputs: Mapping[str, tuple[list[str], list[str]]],
+    ) -> dict[str, Reads]:
+        """unit -> where its (state outputs, feedthrough outputs and extra variables) are read; the two
+        lists lie in that order in contiguous value slots."""
+        return {
+            u: Reads(after_step=[g for g in (states, rest) if g]) for u, (states, rest) in outputs.items()
+        }
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}()"
+
+    def __eq__(self, other: object) -> bool:
+        return type(other) is type(self)
+
+    def __hash__(self) -> int:
+        return hash(type(self))
+
 
 class Jacobi(Algorithm):
     name = "jacobi"
@@ -43,8 +78,28 @@ class Jacobi(Algorithm):
 
 class GaussSeidel(Algorithm):
     name = "gauss-seidel"
-    reads_in_exchange = True
     supports_input_derivatives = True
+
+    def place_reads(
+        self,
+        order: Sequence[str],
+        conns: Sequence[ConnectionTuple],
+        is_ft: IsFeedthrough,
+        outputs: Mapping[str, tuple[list[str], list[str]]],
+    ) -> dict[str, Reads]:
+        """Feedthrough outputs are read in the exchange, after the unit's inputs are set. A unit's state
+        outputs need a read of their own right after doStep only if a unit visited no later than itself
+        (or itself, through a self-connection) consumes them; otherwise they are read together with its
+        feedthrough outputs (one FMI call less per step)."""
+        pos = {name: i for i, name in enumerate(order)}
+        early = {su for su, sv, du, _ in conns if pos[du] <= pos[su] and not is_ft(su, sv)}
+        out: dict[str, Reads] = {}
+        for u, (states, rest) in outputs.items():
+            if states and u in early:
+                out[u] = Reads(after_step=[states], in_exchange=[rest] if rest else [])
+            else:
+                out[u] = Reads(in_exchange=[states + rest] if states or rest else [])
+        return out
 
     def order(
         self, units: Sequence[str], conns: Sequence[ConnectionTuple], is_ft: IsFeedthrough
@@ -90,11 +145,21 @@ class GaussSeidel(Algorithm):
 ALGORITHMS: Mapping[str, type[Algorithm]] = {"gauss-seidel": GaussSeidel, "jacobi": Jacobi}
 
 
-def algorithm(spec: str | Algorithm) -> Algorithm:
-    """An Algorithm from its name ("gauss-seidel", "jacobi") or itself."""
-    if isinstance(spec, Algorithm):
-        return spec
+def algorithm(name: str) -> Algorithm:
+    """The Algorithm a command line names ("gauss-seidel", "jacobi")."""
     try:
-        return ALGORITHMS[spec]()
+        return ALGORITHMS[name]()
     except (KeyError, TypeError):
-        raise UserError(f"algorithm '{spec}': expected one of {', '.join(ALGORITHMS)}") from None
+        raise UserError(
+            f"algorithm '{name}': expected one of {', '.join(ALGORITHMS)}{did_you_mean(str(name), ALGORITHMS)}"
+        ) from None
+
+
+def checked(alg: object) -> Algorithm:
+    """`alg` itself when it is an Algorithm object; a name or anything else is a UserError saying what to pass."""
+    if isinstance(alg, Algorithm):
+        return alg
+    raise UserError(
+        f"algorithm {alg!r}: expected an Algorithm object, e.g. pyorchestrate.cosim.GaussSeidel() or Jacobi() "
+        "(pyorchestrate.cosim.algorithms.algorithm(name) maps a name to one)"
+    )

@@ -36,20 +36,19 @@ from __future__ import annotations
 
 import math
 import os
+import sys
 import time as _time
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
-from pyorchestrate.cosim.algorithms import Algorithm, ConnectionTuple
-from pyorchestrate.cosim.algorithms import algorithm as make_algorithm
-from pyorchestrate.cosim.fmi import FMIError, Interface, Slave
+from pyorchestrate.cosim.algorithms import Algorithm, ConnectionTuple, GaussSeidel, checked
+from pyorchestrate.cosim.fmi import FMIError, Slave
 from pyorchestrate.cosim.manipulators import Manipulator
 from pyorchestrate.cosim.native import (
     OP_EXTRAP,
     OP_GET,
-    OP_GETDER,
     OP_NAMES,
     OP_REC,
     OP_SET,
@@ -57,6 +56,7 @@ from pyorchestrate.cosim.native import (
     OP_STEP,
 )
 from pyorchestrate.cosim.observer import Observer, ObserverContext
+from pyorchestrate.cosim.plan import Call, Plan, make_plan
 from pyorchestrate.errors import UserError
 
 
@@ -73,17 +73,6 @@ def step_count(start_time: float, stop_time: float, step: float) -> int:
     return max(1, math.ceil((stop_time - start_time) / step - 1e-9))
 
 
-def input_derivative(src: Interface, dst: Interface, extrapolate: bool) -> str | None:
-    """The derivative an interpolating destination gets for a connection src -> dst: "output" (the source's
-    fmi2GetRealOutputDerivatives), "extrapolated" (estimated from the source's last two values) or None
-    (the input is held over each step)."""
-    if not dst.can_interpolate_inputs:
-        return None
-    if src.max_output_derivative_order >= 1:
-        return "output"
-    return "extrapolated" if extrapolate else None
-
-
 @dataclass
 class ExecutionReport:
     """How a run ended: steps done, end time, who stopped it and why, or the FMI error."""
@@ -96,178 +85,6 @@ class ExecutionReport:
     wall_time_s: float = 0.0
 
 
-@dataclass
-class Call:
-    """One FMI call of a plan: `kind` (native OP_*) on `unit` for variables `names`; `slots` are the
-    value-vector positions read from (set) or written to (get)."""
-
-    kind: int
-    unit: str
-    names: list[str] = field(default_factory=list)
-    slots: list[int] = field(default_factory=list)
-
-
-@dataclass
-class Plan:
-    """What one run executes: the slot layout and the FMI calls at each communication point (`exchange`)
-    and per step (`advance`: each unit's doStep followed by its reads). The value vector holds `nslots`
-    exchanged values, then `nhist` previous values of extrapolated outputs (NaN at the start of a run)."""
-
-    units: list[str]
-    slots: dict[str, int]
-    nslots: int
-    manip_slices: list[slice]
-    exchange: list[Call]
-    advance: list[Call]
-    nhist: int = 0
-
-
-@dataclass
-class _Unit:
-    inputs: list[str] = field(default_factory=list)  # driven inputs (connected or manipulated)
-    input_src: list[int] = field(default_factory=list)  # their source slots
-    pre: list[str] = field(default_factory=list)  # outputs read after doStep (no feedthrough)
-    post: list[str] = field(default_factory=list)  # feedthrough outputs + extra variables, read after set
-    d_inputs: list[str] = field(default_factory=list)  # inputs interpolated with their source's derivative
-    d_src: list[int] = field(default_factory=list)
-    d_out: bool = False  # some consumer interpolates this unit's outputs: read their derivatives too
-    pre_slots: list[int] = field(default_factory=list)
-    post_slots: list[int] = field(default_factory=list)
-
-
-def make_plan(
-    slaves: Mapping[str, Slave],
-    connections: Sequence[ConnectionTuple],
-    alg: Algorithm,
-    manipulators: Sequence[Manipulator],
-    input_derivatives: bool,
-    extra: Sequence[str],
-    *,
-    extrapolate: bool = True,
-) -> Plan:
-    """Slots, per-unit read/write groups and the calls in the algorithm's order; `extrapolate`: estimate the
-    derivatives that sources without output derivatives cannot give (see input_derivative)."""
-    manip_cols: dict[tuple[str, str], tuple[int, int]] = {}
-    for mi, m in enumerate(manipulators):
-        for ci, tgt in enumerate(m.targets):
-            unit, _, var = tgt.partition(".")
-            if (unit, var) in manip_cols:
-                raise UserError(f"input '{tgt}' is driven by two manipulators")
-            manip_cols[(unit, var)] = (mi, ci)
-    conns = [c for c in connections if (c[2], c[3]) not in manip_cols]
-    units = {name: _Unit() for name in slaves}
-    driven: dict[str, set[str]] = {n: set() for n in units}
-    for _, _, du, dv in conns:
-        driven[du].add(dv)
-    for du, dv in manip_cols:
-        driven[du].add(dv)
-    needed: dict[str, list[str]] = {n: [] for n in units}
-    extra_vars: dict[str, list[str]] = {n: [] for n in units}
-
-    def need(unit: str, var: str) -> None:
-        if var not in needed[unit]:
-            needed[unit].append(var)
-
-    for su, sv, _, _ in conns:
-        need(su, sv)
-    for name in extra:
-        unit, _, var = name.partition(".")
-        s = slaves.get(unit)
-        if s is None or var not in s.interface.variables:
-            raise UserError(f"observed variable '{name}': no such unit or variable")
-        if s.interface.variables[var].causality == "output":
-            need(unit, var)
-        elif (
-            var not in extra_vars[unit]
-            and (unit, var) not in manip_cols
-            and not any(c[2] == unit and c[3] == var for c in conns)
-        ):
-            extra_vars[unit].append(var)
-
-    def is_ft(unit: str, var: str) -> bool:
-        return any(d in driven[unit] for d in slaves[unit].interface.depends_on_inputs(var))
-
-    slots: dict[str, int] = {}
-    k = 0
-    for name, u in units.items():
-        u.pre = [v for v in needed[name] if not is_ft(name, v)]
-        u.post = [v for v in needed[name] if is_ft(name, v)] + extra_vars[name]
-        u.pre_slots = list(range(k, k + len(u.pre)))
-        u.post_slots = list(range(k + len(u.pre), k + len(u.pre) + len(u.post)))
-        k += len(u.pre) + len(u.post)
-        for v, s in zip(u.pre + u.post, u.pre_slots + u.post_slots, strict=True):
-            slots[f"{name}.{v}"] = s
-    manip_slices = []
-    for m in manipulators:
-        manip_slices.append(slice(k, k + len(m.targets)))
-        for ci, tgt in enumerate(m.targets):
-            slots[tgt] = k + ci
-        k += len(m.targets)
-    # driven inputs and their source slots; connected inputs are observable under their own name too
-    for su, sv, du, dv in conns:
-        units[du].inputs.append(dv)
-        units[du].input_src.append(slots[f"{su}.{sv}"])
-        slots.setdefault(f"{du}.{dv}", slots[f"{su}.{sv}"])
-    for (du, dv), (mi, ci) in manip_cols.items():
-        units[du].inputs.append(dv)
-        units[du].input_src.append(manip_slices[mi].start + ci)
-    hist: dict[int, int] = {}  # slot of an extrapolated output -> slot of its previous value
-    if input_derivatives and alg.supports_input_derivatives:
-        for su, sv, du, dv in conns:
-            kind = input_derivative(slaves[su].interface, slaves[du].interface, extrapolate)
-            if kind is None:
-                continue
-            src_slot = slots[f"{su}.{sv}"]
-            units[du].d_inputs.append(dv)
-            units[du].d_src.append(src_slot)
-            if kind == "output":
-                units[su].d_out = True
-            elif src_slot not in hist:
-                hist[src_slot] = k + len(hist)
-    slot_name = {s: n for n, s in reversed(slots.items())}  # a source's output, not an input it feeds
-    order = alg.order(list(units), conns, is_ft)
-    gs = alg.reads_in_exchange
-    if gs:
-        # a unit's state outputs need an extra read right after doStep only if a unit visited no later
-        # than itself in the exchange (or itself, through a self-connection) consumes them; otherwise
-        # they are read together with its feedthrough outputs (one FMI call less per step)
-        pos = {name: i for i, name in enumerate(order)}
-        early = {su for su, sv, du, _ in conns if pos[du] <= pos[su] and not is_ft(su, sv)}
-        for name, u in units.items():
-            if u.pre and name not in early:
-                u.post, u.pre = u.pre + u.post, []
-                u.post_slots, u.pre_slots = u.pre_slots + u.post_slots, []
-
-    def reads(name: str, u: _Unit, names: list[str], sl: list[int]) -> list[Call]:
-        out = [Call(OP_GET, name, names, sl)]
-        if u.d_out:
-            out.append(Call(OP_GETDER, name, names, sl))
-        return out
-
-    exchange: list[Call] = []
-    estimated: set[int] = set()
-    for name in order:
-        u = units[name]
-        if u.inputs:
-            exchange.append(Call(OP_SET, name, list(u.inputs), list(u.input_src)))
-        new = [s for s in dict.fromkeys(u.d_src) if s in hist and s not in estimated]
-        if new:  # each extrapolated output once per communication point, before its first consumer
-            estimated.update(new)
-            exchange.append(Call(OP_EXTRAP, name, [slot_name[s] for s in new], new + [hist[s] for s in new]))
-        if u.d_inputs:
-            exchange.append(Call(OP_SETDER, name, list(u.d_inputs), list(u.d_src)))
-        if u.post and gs:
-            exchange += reads(name, u, u.post, u.post_slots)
-    advance: list[Call] = []
-    for name, u in units.items():
-        advance.append(Call(OP_STEP, name))
-        if u.pre:
-            advance += reads(name, u, u.pre, u.pre_slots)
-        if u.post and not gs:
-            advance += reads(name, u, u.post, u.post_slots)
-    return Plan(list(units), slots, k, manip_slices, exchange, advance, len(hist))
-
-
 class Execution:
     """Slaves + connections + algorithm (+ manipulators): runs the fixed-step co-simulation loop."""
 
@@ -276,16 +93,17 @@ class Execution:
         slaves: Mapping[str, Slave],
         connections: Iterable[ConnectionTuple],
         *,
-        algorithm: str | Algorithm = "gauss-seidel",
+        algorithm: Algorithm | None = None,
         manipulators: Sequence[Manipulator] = (),
         input_derivatives: bool = False,
         extrapolate_inputs: bool = True,
         native: bool | None = None,
     ):
-        """`native`: run the plan in compiled code when possible; None = automatic (default, off when the
-        environment variable PYORCHESTRATE_NATIVE=0), False = always the Python loop.
-        `extrapolate_inputs` (with input_derivatives): estimate the derivatives of sources that export none."""
-        self.algorithm = make_algorithm(algorithm)
+        """`algorithm`: an Algorithm object (default GaussSeidel()). `native`: run the plan in compiled code
+        when possible; None = automatic (default, off when the environment variable PYORCHESTRATE_NATIVE=0),
+        False = always the Python loop. `extrapolate_inputs` (with input_derivatives): estimate the
+        derivatives of sources that export none."""
+        self.algorithm = GaussSeidel() if algorithm is None else checked(algorithm)
         self.input_derivatives = input_derivatives and self.algorithm.supports_input_derivatives
         self.extrapolate_inputs = extrapolate_inputs
         self.slaves = dict(slaves)
@@ -295,6 +113,8 @@ class Execution:
             native = os.environ.get("PYORCHESTRATE_NATIVE", "1") != "0"
         self.native = native
         self.used_native = False
+        #: why the compiled loop could not run a plan it should have run (None: it ran, or was not asked)
+        self.native_fallback: str | None = None
         self._check_connections()
 
     def _check_connections(self) -> None:
@@ -333,7 +153,9 @@ class Execution:
 
     # ------------------------------------------------------------------------------ compiled loop
     def _native_loop(self, plan: Plan, values: np.ndarray, dvalues: np.ndarray, observers):
-        """The plan as a compiled program, or None when the Python loop must run it."""
+        """The plan as a compiled program, or None when the Python loop must run it: by request (native
+        off), by design (manipulators, per-step observers, slaves that are not FMUs) or because the
+        compiled loop failed to build or load, which is said on stderr (the Python loop is about 2x slower)."""
         if not self.native or self.manipulators or any(o.observe_block is None for o in observers):
             return None
         handles = [self.slaves[n].native_handle() for n in plan.units]
@@ -341,8 +163,8 @@ class Execution:
             return None  # mock or foreign slaves
         try:
             from pyorchestrate.cosim import native as nat
-        except Exception:
-            return None
+        except Exception as exc:
+            return self._fall_back(f"the compiled loop cannot be imported ({_one_line(exc)})")
         index = {n: i for i, n in enumerate(plan.units)}
 
         def op(c: Call) -> nat.Op:
@@ -356,9 +178,22 @@ class Execution:
             loop = nat.NativeLoop(
                 handles, ops, plan.nslots, list(range(plan.nslots)), buf=values, dbuf=dvalues
             )
-        except Exception:
-            return None
+        except Exception as exc:
+            return self._fall_back(f"the compiled loop could not be built or loaded ({_one_line(exc)})")
         return loop
+
+    def _fall_back(self, why: str) -> None:
+        """Record and say (once per reason and process) that the Python loop runs what the compiled loop
+        should have run; returns None (no compiled loop)."""
+        self.native_fallback = why
+        if why not in _SAID:
+            _SAID.add(why)
+            print(
+                f"warning: {why}: running the Python loop instead (about 2x slower; PYORCHESTRATE_NATIVE=0 "
+                "chooses it without this warning)",
+                file=sys.stderr,
+            )
+        return None
 
     def _bind(self, c: Call, values: np.ndarray, dvalues: np.ndarray, h: float) -> tuple:
         """A plan call as (gather source, indices, buffer, fn, args, slave, FMI function name)."""
@@ -393,7 +228,8 @@ class Execution:
         """Set up every slave, run to stop_time (or until an observer stops it) and terminate the slaves.
 
         `parameters[unit]` maps variable names to values applied before initialisation. With
-        on_error="stop" an FMIError ends the run and is returned in the report instead of raised.
+        on_error="stop" an FMIError ends the run and is returned in the report instead of raised. The plan
+        runs in the compiled loop when it can (see _native_loop), else in the Python loop.
         """
         n_steps = step_count(start_time, stop_time, step)
         h = float(step)
@@ -403,9 +239,7 @@ class Execution:
             raise UserError(f"parameters for unknown unit(s): {', '.join(unknown)}")
         extra: list[str] = []
         for obs in observers:
-            for v in obs.variables(self._has):
-                if v not in extra:
-                    extra.append(v)
+            extra += [v for v in obs.variables(self._has) if v not in extra]
         plan = make_plan(
             self.slaves,
             self.connections,
@@ -420,7 +254,6 @@ class Execution:
         dvalues = np.zeros_like(values)
         t0 = float(start_time)
         wall0 = _time.perf_counter()
-        n = 0
         report = ExecutionReport(steps=0, end_time=t0)
         started: list[Observer] = []
         try:
@@ -430,91 +263,18 @@ class Execution:
             for obs in observers:
                 obs.start(ctx)
                 started.append(obs)
-            manips = [(m, values[s]) for m, s in zip(self.manipulators, plan.manip_slices, strict=True)]
-            for m, _ in manips:
-                m.start(t0, h)
-            exchange = [self._bind(c, values, dvalues, h) for c in plan.exchange]
-            stepping: list[tuple] = []  # (slave, raw doStep or None, reads after the step)
-            for c in plan.advance:
-                if c.kind == OP_STEP:
-                    sl = self.slaves[c.unit]
-                    stepping.append((sl, sl.raw_step, []))
-                else:
-                    stepping[-1][2].append(self._bind(c, values, dvalues, h)[3:])
-            for _, _, reads in stepping:  # values at t0, as after a step
-                for fn, args, slave, fname in reads:
-                    st = fn(*args)
-                    if st:
-                        slave.check_status(st, fname)
-            take = np.take
+            loop = _PythonLoop(self, plan, values, dvalues, h)
+            loop.start(t0)
             native = self._native_loop(plan, values, dvalues, observers)
             self.used_native = native is not None
-            stopped = False
-            if native is not None:
-                chunk = max(1, min(n_steps, int(round(0.25 / h))))
-                while n < n_steps:
-                    m = min(chunk, n_steps - n)
-                    rows, failure = native.run(n, m, h, rec_every=1, t0=t0)
-                    tt, vals = rows[:, 0], rows[:, 1:]
-                    stop = None
-                    for obs in observers:
-                        i = obs.stop_index(n, tt, vals)
-                        if i is not None and (stop is None or i < stop):
-                            stop = i
-                    if stop is not None:
-                        tt, vals = tt[: stop + 1], vals[: stop + 1]
-                    reason = None
-                    for obs in observers:
-                        r = obs.observe_block(n, tt, vals)
-                        if r and reason is None:
-                            reason, report.stopped_by = r, obs.name
-                    if stop is not None:
-                        n += stop
-                        values[: vals.shape[1]] = vals[-1]
-                        report.stop_reason = reason
-                        stopped = True
-                        break
-                    if failure is not None:
-                        n = failure.step
-                        slave = self.slaves[plan.units[failure.op.unit]]
-                        slave.time = t0 + n * h
-                        slave.check_status(failure.status, failure.function)  # raises FMIError
-                    n += m
-            while not stopped:
-                t = t0 + n * h
-                for m, out in manips:
-                    m.apply(n, t, out)
-                for src, idx, buf, fn, args, slave, fname in exchange:
-                    if src is not None:
-                        take(src, idx, out=buf)
-                    st = fn(*args)
-                    if st:
-                        slave.check_status(st, fname)
-                reason = None
-                for obs in observers:
-                    r = obs.observe(n, t, values)
-                    if r and reason is None:
-                        reason, report.stopped_by = r, obs.name
-                if reason is not None or n >= n_steps:
-                    report.stop_reason = reason
-                    break
-                for slave, raw, reads in stepping:
-                    if raw is None:
-                        slave.do_step(t, h)
-                    else:
-                        st = raw[0](raw[1], t, h, 1)
-                        if st:
-                            slave.time = t
-                            slave.check_status(st, "fmi2DoStep")
-                    for fn, args, rslave, fname in reads:
-                        st = fn(*args)
-                        if st:
-                            rslave.check_status(st, fname)
-                n += 1
+            if native is None or not _run_native(
+                native, self.slaves, plan, observers, report, values, n_steps, t0, h
+            ):
+                loop.run(observers, report, n_steps, t0)
         except FMIError as exc:
             report.error = _name_the_source(exc, plan, values)
         finally:
-            report.steps = n
+            n = report.steps
             report.end_time = t0 + n * h
             report.wall_time_s = _time.perf_counter() - wall0
             for obs in started:
@@ -536,6 +296,118 @@ class Execution:
         unit, _, var = name.partition(".")
         s = self.slaves.get(unit)
         return s is not None and var in s.interface.variables
+
+
+def _run_native(
+    native, slaves, plan: Plan, observers, report: ExecutionReport, values, n_steps, t0, h
+) -> bool:
+    """The compiled loop, in chunks of about 0.25 simulated s handed to the observers as blocks; it moves
+    `report.steps` on. True when an observer stopped the run (else the run reached its last step)."""
+    n = report.steps
+    chunk = max(1, min(n_steps, int(round(0.25 / h))))
+    while n < n_steps:
+        m = min(chunk, n_steps - n)
+        rows, failure = native.run(n, m, h, rec_every=1, t0=t0)
+        tt, vals = rows[:, 0], rows[:, 1:]
+        stop = None
+        for obs in observers:
+            i = obs.stop_index(n, tt, vals)
+            if i is not None and (stop is None or i < stop):
+                stop = i
+        if stop is not None:
+            tt, vals = tt[: stop + 1], vals[: stop + 1]
+        reason = None
+        for obs in observers:
+            r = obs.observe_block(n, tt, vals)
+            if r and reason is None:
+                reason, report.stopped_by = r, obs.name
+        if stop is not None:
+            report.steps = n + stop
+            values[: vals.shape[1]] = vals[-1]
+            report.stop_reason = reason
+            return True
+        if failure is not None:
+            report.steps = n = failure.step
+            slave = slaves[plan.units[failure.op.unit]]
+            slave.time = t0 + n * h
+            slave.check_status(failure.status, failure.function)  # raises FMIError
+        n += m
+        report.steps = n
+    return False
+
+
+class _PythonLoop:
+    """The plan run call by call from Python (with manipulators and per-step observers): the same FMI
+    calls in the same order as the compiled loop."""
+
+    def __init__(self, ex: Execution, plan: Plan, values: np.ndarray, dvalues: np.ndarray, h: float) -> None:
+        self.h, self.values = h, values
+        self.manips = [(m, values[s]) for m, s in zip(ex.manipulators, plan.manip_slices, strict=True)]
+        self.exchange = [ex._bind(c, values, dvalues, h) for c in plan.exchange]
+        self.stepping: list[tuple] = []  # (slave, raw doStep or None, reads after the step)
+        for c in plan.advance:
+            if c.kind == OP_STEP:
+                sl = ex.slaves[c.unit]
+                self.stepping.append((sl, sl.raw_step, []))
+            else:
+                self.stepping[-1][2].append(ex._bind(c, values, dvalues, h)[3:])
+
+    def start(self, t0: float) -> None:
+        """Start the manipulators, then the reads that follow each doStep once at t0 (values at t0, as
+        after a step)."""
+        for m, _ in self.manips:
+            m.start(t0, self.h)
+        for _, _, reads in self.stepping:
+            for fn, args, slave, fname in reads:
+                st = fn(*args)
+                if st:
+                    slave.check_status(st, fname)
+
+    def run(self, observers: Sequence[Observer], report: ExecutionReport, n_steps: int, t0: float) -> None:
+        """From step report.steps to n_steps or an observer's stop; moves report.steps on."""
+        h, values, take = self.h, self.values, np.take
+        n = report.steps
+        while True:
+            t = t0 + n * h
+            for m, out in self.manips:
+                m.apply(n, t, out)
+            for src, idx, buf, fn, args, slave, fname in self.exchange:
+                if src is not None:
+                    take(src, idx, out=buf)
+                st = fn(*args)
+                if st:
+                    slave.check_status(st, fname)
+            reason = None
+            for obs in observers:
+                r = obs.observe(n, t, values)
+                if r and reason is None:
+                    reason, report.stopped_by = r, obs.name
+            if reason is not None or n >= n_steps:
+                report.stop_reason = reason
+                return
+            for slave, raw, reads in self.stepping:
+                if raw is None:
+                    slave.do_step(t, h)
+                else:
+                    st = raw[0](raw[1], t, h, 1)
+                    if st:
+                        slave.time = t
+                        slave.check_status(st, "fmi2DoStep")
+                for fn, args, rslave, fname in reads:
+                    st = fn(*args)
+                    if st:
+                        rslave.check_status(st, fname)
+            n += 1
+            report.steps = n
+
+
+#: the fallback reasons already said in this process (a GA's thousand runs say it once)
+_SAID: set[str] = set()
+
+
+def _one_line(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()
+    return f"{type(exc).__name__}: {text[0]}" if text else type(exc).__name__
 
 
 def _name_the_source(exc: FMIError, plan: Plan, values: np.ndarray) -> FMIError:

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pyorchestrate.cosim.algorithms import ALGORITHMS
+from pyorchestrate.cosim.algorithms import Algorithm, GaussSeidel, checked
 from pyorchestrate.cosim.execution import Execution
 from pyorchestrate.cosim.fmi import Slave
 from pyorchestrate.cosim.manipulators import Manipulator
@@ -96,7 +96,7 @@ class Simulation:
     reset between runs. Picklable before and after use (FMU handles are dropped and rebuilt in the
     receiving process), so a GA can ship it to worker processes.
 
-        sim = Simulation("systems/x.ssd", {"unit.k": 300.0})
+        sim = Simulation("systems/x.ssd", {"unit.k": 300.0})  # algorithm=Jacobi() to change the default
         res = sim.run(stop=5.0, step=1e-3)               # RunResult
         res2 = sim.run(5.0, 1e-3, overrides={"unit.k": 350.0})
     """
@@ -107,7 +107,7 @@ class Simulation:
         overrides: Mapping[str, float] | None = None,
         *,
         replace: Mapping[str, str | os.PathLike] | None = None,
-        algorithm: str = "gauss-seidel",
+        algorithm: Algorithm | None = None,
         record: Sequence[str] | None = None,
         record_interval: float | None = None,
         input_derivatives: bool = True,
@@ -128,9 +128,7 @@ class Simulation:
                 )
         for name, value in (overrides or {}).items():
             self.system.set(name, value)
-        if algorithm not in ALGORITHMS:
-            raise UserError(f"algorithm '{algorithm}': expected one of {', '.join(ALGORITHMS)}")
-        self.algorithm = algorithm
+        self.algorithm = GaussSeidel() if algorithm is None else checked(algorithm)
         self.record = list(record) if record is not None else None
         self.record_interval = record_interval
         self.input_derivatives = input_derivatives
@@ -147,7 +145,7 @@ class Simulation:
         """The instantiated slaves (created on first use)."""
         if self._slaves is None:
             self._slaves = self.system.instantiate()
-            if self.input_derivatives and self.algorithm == "gauss-seidel":
+            if self.input_derivatives and self.algorithm.supports_input_derivatives:
                 self.system.warn_outputs_without_derivatives(self.extrapolate_inputs)
         return self._slaves
 
@@ -193,7 +191,7 @@ class Simulation:
         report = ex.run(stop, step, parameters=params, observers=observers, on_error=on_error)
         summary: dict = {
             "system": str(self.system.path) if self.system.path else self.system.name,
-            "algorithm": self.algorithm,
+            "algorithm": self.algorithm.name,
             "input_derivatives": ex.input_derivatives,
             "extrapolate_inputs": ex.input_derivatives and ex.extrapolate_inputs,
             "step": step,

@@ -27,8 +27,8 @@ from pathlib import Path
 from typing import NamedTuple
 
 from pyorchestrate.cosim import paths
-from pyorchestrate.cosim.execution import input_derivative
 from pyorchestrate.cosim.fmi import FmuSlave, Interface, Variable, read_interface
+from pyorchestrate.cosim.plan import input_derivative
 from pyorchestrate.cosim.ssp import (
     Ssd,
     SsdBinding,

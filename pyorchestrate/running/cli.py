@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from pyorchestrate import outdir, progress
+from pyorchestrate.cosim.algorithms import ALGORITHMS
 from pyorchestrate.cosim.observer import Observer
 from pyorchestrate.errors import UserError, did_you_mean
 from pyorchestrate.options import (
@@ -69,7 +70,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="time series driving inputs: a 'time' column and one column per unit.variable (linear "
         "interpolation, last value held); a driven input is disconnected from its SSP connection (repeatable)",
     )
-    p.add_argument("--algorithm", choices=("gauss-seidel", "jacobi"), default="gauss-seidel")
+    p.add_argument("--algorithm", choices=tuple(ALGORITHMS), default="gauss-seidel")
     p.add_argument(
         "--no-input-derivatives",
         action="store_true",
@@ -137,6 +138,7 @@ def export(args: argparse.Namespace) -> int:
 def prepare(args: argparse.Namespace):
     """Load and check everything the user gave (no simulation yet): returns (Simulation, stop, out,
     time-series inputs)."""
+    from pyorchestrate.cosim.algorithms import algorithm
     from pyorchestrate.cosim.execution import step_count
     from pyorchestrate.cosim.system import System
     from pyorchestrate.running import Simulation
@@ -187,7 +189,7 @@ def prepare(args: argparse.Namespace):
                 )
     sim = Simulation(
         system,
-        algorithm=args.algorithm,
+        algorithm=algorithm(args.algorithm),
         record=record,
         record_interval=args.record_interval,
         input_derivatives=not args.no_input_derivatives,
