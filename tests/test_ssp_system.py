@@ -431,3 +431,49 @@ def test_unit_without_output_derivatives_warns_that_its_outputs_are_extrapolated
         sim.run(0.01, 1e-3)
     assert capsys.readouterr().err == ""
     assert System.load(SYSTEMS / "amputee_right.ssd").outputs_without_derivatives() == []
+
+
+@needs_fmus
+def test_what_an_input_may_lack_is_declared_by_the_system_file_or_the_caller(tmp_path, monkeypatch):
+    """The shipped amputee's foot-load connector carries the optional-input annotation (a replacement unit
+    without `load` is accepted, its connection dropped); without the annotation the same swap is refused,
+    unless the caller names the input; the annotation survives save, export and the gait writer."""
+    import copy
+
+    import pyorchestrate.cosim.system as cosys
+    from pyorchestrate.cosim.ssp import OPTIONAL_INPUT
+    from pyorchestrate.gait.system import runner_system
+
+    real = cosys.read_interface
+
+    def without_load(path):
+        itf = copy.deepcopy(real(path))
+        if Path(path).name == "LinearSpring.fmu":
+            itf.variables.pop("load")
+        return itf
+
+    monkeypatch.setattr(cosys, "read_interface", without_load)
+    shipped = System.load(SYSTEMS / "amputee_right.ssd")
+    assert shipped.optional_inputs("sach") == {"load"} and shipped.optional_inputs("body") == set()
+    saved = tmp_path / "saved.ssd"
+    shipped.save(saved)
+    assert validate(saved) == [] and System.load(saved).optional_inputs("sach") == {"load"}
+    shipped.replace("sach", FMUS / "LinearSpring.fmu")
+    assert shipped.dropped_connections["sach"] == ["body.grfR[2] -> sach.load"]
+
+    plain = tmp_path / "plain.ssd"
+    text = (SYSTEMS / "amputee_right.ssd").read_text()
+    plain.write_text(text.replace(f'<ssc:Annotation type="{OPTIONAL_INPUT}"/>', ""))
+    for f in SYSTEMS.glob("amputee_right_*.ssv"):
+        shutil.copy(f, tmp_path / f.name)
+    monkeypatch.chdir(tmp_path)
+    s = System.load(plain)
+    assert s.optional_inputs("sach") == set()
+    with pytest.raises(UserError, match="missing input 'load'"):
+        s.replace("sach", FMUS / "LinearSpring.fmu")
+    s.replace("sach", FMUS / "LinearSpring.fmu", optional_inputs=["load"])
+    assert s.dropped_connections["sach"] == ["body.grfR[2] -> sach.load"]
+
+    written = runner_system("r", {}, "../fmus", amputation="right")
+    sach = next(c for c in written.components if c.name == "sach")
+    assert [c.name for c in sach.connectors if c.optional] == ["load"]

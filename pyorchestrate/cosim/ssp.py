@@ -33,10 +33,17 @@ SSV_TYPE = "application/x-ssp-parameter-set"
 CONNECTOR_KINDS = ("input", "output", "parameter", "calculatedParameter", "inout", "unspecified")
 
 
+#: the SSP annotation that marks an input connector optional: a unit swapped in without this input is
+#: accepted and the connections feeding it are dropped (a sensor signal only some units use)
+OPTIONAL_INPUT = "org.pyorchestrate.optional-input"
+
+
 @dataclass
 class SsdConnector:
     name: str
     kind: str
+    #: an input a replacement unit may lack (written as the OPTIONAL_INPUT annotation)
+    optional: bool = False
 
 
 def connector_kinds(connections: Iterable, unit: str) -> dict[str, str]:
@@ -213,7 +220,9 @@ def read_ssd(path: str | os.PathLike) -> Ssd:
             kind = _req(c, "kind", path)
             if kind not in CONNECTOR_KINDS:
                 raise UserError(f"{path}: connector '{c.get('name')}' of '{name}' has kind '{kind}'")
-            comp.connectors.append(SsdConnector(_req(c, "name", path), kind))
+            notes = c.findall("ssd:Annotations/ssc:Annotation", NS)
+            optional = any(a.get("type") == OPTIONAL_INPUT for a in notes)
+            comp.connectors.append(SsdConnector(_req(c, "name", path), kind, optional))
         for b in el.findall("ssd:ParameterBindings/ssd:ParameterBinding", NS):
             src, prefix = b.get("source"), b.get("prefix", "")
             btype = b.get("type", SSV_TYPE)
@@ -277,6 +286,9 @@ def ssd_element(ssd: Ssd, inline_values: bool = False) -> etree._Element:
             for c in comp.connectors:
                 ce = etree.SubElement(cons, _q("ssd", "Connector"), name=c.name, kind=c.kind)
                 etree.SubElement(ce, _q("ssc", "Real"))
+                if c.optional:
+                    notes = etree.SubElement(ce, _q("ssd", "Annotations"))
+                    etree.SubElement(notes, _q("ssc", "Annotation"), type=OPTIONAL_INPUT)
         if comp.bindings:
             pbs = etree.SubElement(el, _q("ssd", "ParameterBindings"))
             for b in comp.bindings:

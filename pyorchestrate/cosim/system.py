@@ -21,7 +21,7 @@ import copy
 import math
 import os
 import sys
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
@@ -43,10 +43,6 @@ from pyorchestrate.cosim.ssp import (
 from pyorchestrate.errors import UserError, did_you_mean
 
 SETTABLE = ("parameter", "input")
-#: sensor inputs a replacement unit may lack: `replace` drops the connections that feed them (listed in
-#: `dropped_connections[unit]`) instead of refusing, so a passive ankle unit without a foot-load input still
-#: replaces one that has it (docs/interfaces.md, prosthetic ankle units)
-OPTIONAL_INPUTS = frozenset({"load"})
 
 
 def settable(v: Variable) -> bool:
@@ -303,14 +299,20 @@ class System:
             out[unit][var] = v
         return out
 
-    def replace(self, unit: str, fmu_path: str | os.PathLike) -> None:
+    def optional_inputs(self, unit: str) -> set[str]:
+        """The unit's inputs a replacement FMU may lack, as the system file declares them (input connectors
+        with the ssp.OPTIONAL_INPUT annotation)."""
+        return {c.name for c in self._component(unit).connectors if c.kind == "input" and c.optional}
+
+    def replace(self, unit: str, fmu_path: str | os.PathLike, *, optional_inputs: Iterable[str] = ()) -> None:
         """Swap the unit's FMU after checking the new interface against the old one and the system's use
         of it: every connected variable must exist with the same causality, variability and unit, every
         parameter the user set (overrides) must exist. All mismatches are listed in one UserError; nothing
         changes then. Values from the system's parameter sets (.ssv bindings) were written for the old FMU:
         those the new FMU has are kept, the others are dropped and listed in `dropped_parameters[unit]`.
-        A connected input in OPTIONAL_INPUTS (a sensor signal such as the foot `load`) that the new FMU lacks
-        is not a mismatch: its connections are removed and listed in `dropped_connections[unit]`."""
+        A connected input the system file declares optional (`optional_inputs(unit)`, e.g. a foot-load
+        sensor signal only some ankle units use) or the caller names in `optional_inputs` that the new FMU
+        lacks is not a mismatch: its connections are removed and listed in `dropped_connections[unit]`."""
         comp = self._component(unit)
         new_path = paths.locate_fmu(fmu_path)
         new = read_interface(new_path)
@@ -321,10 +323,11 @@ class System:
         undeclared: list[str] = []
         used = connector_kinds(self.connections, unit)
         optional_missing: list[str] = []
+        optional = self.optional_inputs(unit) | set(optional_inputs)
         for var, want in used.items():
             nv = new.variables.get(var)
             if nv is None:
-                if want == "input" and var in OPTIONAL_INPUTS:
+                if want == "input" and var in optional:
                     optional_missing.append(var)
                 else:
                     problems.append(f"missing {want} '{var}'")

@@ -106,6 +106,11 @@ def by_unit(parameters: Mapping[str, float]) -> dict[str, dict[str, float]]:
     return out
 
 
+#: the sensor inputs a replacement unit may lack, declared optional in the written system (the foot load
+#: of the prosthetic ankle: a passive unit without it replaces one that has it; docs/interfaces.md)
+SENSOR_INPUTS = frozenset({("sach", "load")})
+
+
 def runner_system(
     name: str,
     parameters: Mapping[str, float],
@@ -126,7 +131,7 @@ def runner_system(
         for unit in ("sach", "lock"):
             _wire(conns, "body", ["theta[3]", "omega[3]"], unit, ["theta", "omega"])
         # the foot load for ankle units with a controller (PoweredAnkle); passive units ignore it, and
-        # `--replace sach=...` with a unit lacking the input drops this connection (cosim OPTIONAL_INPUTS)
+        # `--replace sach=...` with a unit lacking the input drops this connection (SENSOR_INPUTS)
         _wire(conns, "body", ["grfR[2]"], "sach", ["load"])
         _wire(conns, "sach", ["tau0", "k", "b"], "ankle_sum", ["tau0_1", "k_1", "b_1"])
         _wire(conns, "lock", ["tau0", "k", "b"], "ankle_sum", ["tau0_2", "k_2", "b_2"])
@@ -150,7 +155,10 @@ def runner_system(
                 name=unit,
                 source=f"{fmu_dir.rstrip('/')}/{foot if unit == 'sach' else UNIT_FMUS[unit]}.fmu",
                 connectors=[
-                    SsdConnector(n, k) for k0 in ("input", "output") for n, k in kinds.items() if k == k0
+                    SsdConnector(n, k, optional=(unit, n) in SENSOR_INPUTS)
+                    for k0 in ("input", "output")
+                    for n, k in kinds.items()
+                    if k == k0
                 ],
                 bindings=bindings,
             )
