@@ -30,7 +30,8 @@ def make(amputation: str | None) -> bool:
         res = synthesize(spec, Path(tmp) / name, figures=False)
         per_unit = System.load(res.system).parameters_by_unit()
         params = {f"{u}.{k}": v for u, p in per_unit.items() for k, v in p.items()}
-        write_runner_system(HERE, name, params, HERE.parent / "fmus", amputation)  # ../fmus/, as shipped
+        fmus = HERE.parent / "fmus"  # referenced as ../fmus/, as shipped
+        write_runner_system(HERE, name, params, fmus, amputation, speed=spec.speed)
         report = json.loads((Path(tmp) / name / "gait.json").read_text())
         report["command"] = "python systems/make_systems.py"
         (HERE / f"{name}_gait.json").write_text(json.dumps(report, indent=2) + "\n")

@@ -48,6 +48,7 @@ def test_the_written_system_runs_like_any_system(normal_gait: Path, tmp_path: Pa
     assert rc == 0 and "gait passed" in out
     s = json.loads((tmp_path / "r" / "summary.json").read_text())
     assert s["gait_verdict"] == "passed" and s["residual"]["mz"]["peak"] == 0.0
+    assert s["speed"] == 3.0  # the gait's own speed, from the written system's gait annotation
 
 
 def test_a_propped_up_gait_fails(normal_gait: Path) -> None:

@@ -477,3 +477,26 @@ def test_what_an_input_may_lack_is_declared_by_the_system_file_or_the_caller(tmp
     written = runner_system("r", {}, "../fmus", amputation="right")
     sach = next(c for c in written.components if c.name == "sach")
     assert [c.name for c in sach.connectors if c.optional] == ["load"]
+
+
+@needs_fmus
+def test_the_runs_speed_is_the_gaits_own_value_not_a_model_parameter(tmp_path):
+    """summary['speed'] is the speed the system's gait annotation declares (kept through save); the
+    residual unit's vRef, a model parameter, is not read back as it; a bad annotation is one line."""
+    from pyorchestrate.running import Simulation
+    from pyorchestrate.running.simulation import GAIT_ANNOTATION, gait_speed
+
+    s = System.load(SYSTEMS / "normal.ssd")
+    assert s.annotations[GAIT_ANNOTATION] == {"speed": "3.0"} and gait_speed(s) == 3.0
+    s.annotations[GAIT_ANNOTATION] = {"speed": "3.25"}
+    s.set("residual.vRef", 2.0)
+    s.save(tmp_path / "faster.ssd")
+    assert validate(tmp_path / "faster.ssd") == []
+    with Simulation(tmp_path / "faster.ssd", record=["body.q[1]"]) as sim:
+        assert sim.run(0.05, 1e-3).summary["speed"] == 3.25
+    del s.annotations[GAIT_ANNOTATION]
+    with Simulation(s, record=["body.q[1]"]) as sim:
+        assert sim.run(0.05, 1e-3).summary["speed"] is None  # no gait declared: vRef = 2 is not a speed
+    s.annotations[GAIT_ANNOTATION] = {"speed": "fast"}
+    with pytest.raises(UserError, match="gait annotation speed='fast': expected a number of m/s > 0"):
+        gait_speed(s)

@@ -93,6 +93,9 @@ class Ssd:
     start_time: float | None = None
     stop_time: float | None = None
     description: str | None = None
+    #: the system's own annotations (SSP <Annotations> of the .ssd): type -> the attributes of its element,
+    #: e.g. {"org.pyorchestrate.gait": {"speed": "3.0"}}; the core keeps them and knows none of them
+    annotations: dict[str, dict[str, str]] = field(default_factory=dict)
 
 
 def _q(prefix: str, tag: str) -> str:
@@ -261,6 +264,9 @@ def read_ssd(path: str | os.PathLike) -> Ssd:
             ssd.start_time = _float(exp.get("startTime"), path, "DefaultExperiment startTime")
         if exp.get("stopTime") is not None:
             ssd.stop_time = _float(exp.get("stopTime"), path, "DefaultExperiment stopTime")
+    for a in root.findall("ssd:Annotations/ssc:Annotation", NS):
+        content = next(iter(a), None)
+        ssd.annotations[_req(a, "type", path)] = dict(content.attrib) if content is not None else {}
     return ssd
 
 
@@ -319,6 +325,11 @@ def ssd_element(ssd: Ssd, inline_values: bool = False) -> etree._Element:
         if ssd.stop_time is not None:
             attrs["stopTime"] = repr(float(ssd.stop_time))
         etree.SubElement(root, _q("ssd", "DefaultExperiment"), **attrs)
+    if ssd.annotations:
+        notes = etree.SubElement(root, _q("ssd", "Annotations"))
+        for kind, values in ssd.annotations.items():
+            note = etree.SubElement(notes, _q("ssc", "Annotation"), type=kind)
+            etree.SubElement(note, kind.rpartition(".")[2], **values)
     return root
 
 

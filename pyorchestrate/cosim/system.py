@@ -110,6 +110,8 @@ class System:
         self.start_time: float = 0.0
         self.stop_time: float | None = None
         self.description: str | None = None
+        #: the .ssd's own annotations (type -> attributes), kept and written back; a domain layer reads its own
+        self.annotations: dict[str, dict[str, str]] = {}
         self._interfaces: dict[str, Interface] = {}
         self.dropped_parameters: dict[str, list[str]] = {}  # per replaced unit: old parameter-set entries
         self.dropped_connections: dict[str, list[str]] = {}  # per replaced unit: optional inputs it lacks
@@ -139,6 +141,7 @@ class System:
         sysobj.description = ssd.description
         sysobj.start_time = ssd.start_time or 0.0
         sysobj.stop_time = ssd.stop_time
+        sysobj.annotations = {k: dict(v) for k, v in ssd.annotations.items()}
         for c in ssd.components:
             sysobj.components[c.name] = Component(
                 name=c.name,
@@ -169,7 +172,8 @@ class System:
             connectors = list(c.connectors) or self._connectors_for(c.name)
             comps.append(SsdComponent(name=c.name, source=c.source, connectors=connectors, bindings=bindings))
         conns = [SsdConnection(*c) for c in self.connections]
-        return Ssd(self.name, comps, conns, self.start_time, self.stop_time, self.description)
+        notes = {k: dict(v) for k, v in self.annotations.items()}
+        return Ssd(self.name, comps, conns, self.start_time, self.stop_time, self.description, notes)
 
     def _connectors_for(self, unit: str) -> list[SsdConnector]:
         return [SsdConnector(n, k) for n, k in connector_kinds(self.connections, unit).items()]

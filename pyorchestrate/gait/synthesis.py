@@ -506,7 +506,14 @@ def synthesize(
         params = system_parameters(spec, retimed(sol, t_strike), export.parameters, subj)
         name = spec.system_name()
         ssd = write_runner_system(
-            stage, name, params, fmus, spec.amputation, stop_time=spec.check_time, foot=spec.foot
+            stage,
+            name,
+            params,
+            fmus,
+            spec.amputation,
+            stop_time=spec.check_time,
+            foot=spec.foot,
+            speed=float(sol.speed),
         )
         data, notes = data_targets(cycle, speed, subj.height)
 
@@ -528,7 +535,14 @@ def synthesize(
             chosen = align_strikes(sim, {**params, **chosen}, chosen, spec, gates_of, tried, log)
         params.update(chosen)
         ssd = write_runner_system(
-            stage, name, params, fmus, spec.amputation, stop_time=spec.check_time, foot=spec.foot
+            stage,
+            name,
+            params,
+            fmus,
+            spec.amputation,
+            stop_time=spec.check_time,
+            foot=spec.foot,
+            speed=float(sol.speed),
         )
         with Simulation(ssd) as sim:
             res = sim.run(spec.check_time, spec.step)

@@ -23,6 +23,7 @@ from pyorchestrate.cosim.ssp import (
     write_ssd,
 )
 from pyorchestrate.errors import UserError
+from pyorchestrate.running.simulation import GAIT_ANNOTATION
 
 #: how the Body integrates: ROS3 (L-stable Rosenbrock, order 3; wrapper parameter `integrator` = 2) at
 #: 0.5 ms (converged against RK4 at 12.5-25 us: docs/build.md "Stiff integrators", docs/models.md)
@@ -119,9 +120,12 @@ def runner_system(
     description: str | None = None,
     stop_time: float = 16.0,
     foot: str = "SACHSpring",
+    speed: float | None = None,
 ) -> Ssd:
     """The SSP system of a runner with `parameters` ("unit.var" → value), FMUs from `fmu_dir` (relative to
-    the .ssd, e.g. "../fmus"); an amputee's ankle unit `sach` is the FMU `foot` (SACHSpring by default)."""
+    the .ssd, e.g. "../fmus"); an amputee's ankle unit `sach` is the FMU `foot` (SACHSpring by default);
+    `speed` (m/s), the gait's own running speed, goes into the system's gait annotation
+    (pyorchestrate.running.GAIT_ANNOTATION), which the run's summary reports."""
     if amputation not in (None, "right"):
         raise UserError(f"amputation {amputation!r}: expected none or 'right'")
     conns: list[SsdConnection] = []
@@ -171,7 +175,8 @@ def runner_system(
             else "Runner: 7-segment body, joint controller with stance-hip trunk control and a phase-locked "
             "gait clock, residual unit measuring only"
         )
-    return Ssd(name, components, conns, start_time=0.0, stop_time=stop_time, description=description)
+    notes = {GAIT_ANNOTATION: {"speed": repr(float(speed))}} if speed is not None else {}
+    return Ssd(name, components, conns, 0.0, stop_time, description, annotations=notes)
 
 
 def write_runner_system(
@@ -182,11 +187,15 @@ def write_runner_system(
     amputation: str | None = None,
     stop_time: float = 16.0,
     foot: str = "SACHSpring",
+    speed: float | None = None,
 ) -> Path:
-    """Write out_dir/<name>.ssd and its .ssv parameter sets; FMUs referenced relative to the .ssd."""
+    """Write out_dir/<name>.ssd and its .ssv parameter sets; FMUs referenced relative to the .ssd; `speed`
+    as for runner_system."""
     out = Path(out_dir)
     rel = os.path.relpath(Path(fmu_dir).resolve(), out.resolve())
-    ssd = runner_system(name, parameters, Path(rel).as_posix(), amputation, stop_time=stop_time, foot=foot)
+    ssd = runner_system(
+        name, parameters, Path(rel).as_posix(), amputation, stop_time=stop_time, foot=foot, speed=speed
+    )
     path = out / f"{name}.ssd"
     write_ssd(ssd, path)
     return path

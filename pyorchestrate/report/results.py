@@ -225,9 +225,7 @@ def load_run(result_dir: str | Path) -> RunData:
         notes.append(
             f"summary body_weight_N {float(bw):.1f} N differs from the segment masses' {mass * g:.1f} N"
         )
-    speed = summary.get("speed")
-    if speed is None and _is_number((summary.get("parameters") or {}).get("residual.vRef")):
-        speed = float(summary["parameters"]["residual.vRef"])  # the residual unit's target speed
+    speed = summary.get("speed")  # the gait's own speed (its system's annotation)
     if speed is None:
         speed = DEFAULT_SPEED
         notes.append(f"no speed in summary.json: reference at {DEFAULT_SPEED:g} m/s")

@@ -42,7 +42,6 @@ class TrajectoryObserver(Observer):
         "controller.trunkEnable",
         "controller.psiStrikeR",
         "controller.psiStrikeL",
-        "residual.vRef",
     )
 
     def start(self, ctx: ObserverContext) -> None:

@@ -18,6 +18,25 @@ from pyorchestrate.running.trajectory import RunInfo, body_weight
 FALL_OPTIONS = ("min_hip_height", "hip_fraction", "max_hat_deg")
 WINDOW_OPTIONS = ("skip_first_stride", "start")
 TRACKING_OPTIONS = ("hat_ref", "reference")
+#: the system file's description of the gait it was made for (an .ssd annotation, written by
+#: pyorchestrate.gait.system): {"speed": running speed in m/s}
+GAIT_ANNOTATION = "org.pyorchestrate.gait"
+
+
+def gait_speed(system) -> float | None:
+    """The running speed [m/s] the system's gait was made for, from its .ssd's gait annotation (None when
+    the system declares none: a model parameter such as the residual unit's vRef is not read as one)."""
+    text = (getattr(system, "annotations", {}).get(GAIT_ANNOTATION) or {}).get("speed")
+    if text is None:
+        return None
+    try:
+        speed = float(text)
+    except ValueError:
+        speed = math.nan
+    if not (math.isfinite(speed) and speed > 0):
+        where = system.path or system.name
+        raise UserError(f"{where}: gait annotation speed={text!r}: expected a number of m/s > 0")
+    return speed
 
 
 def prosthetic_joints(system, body: str = "body", controller: str = "controller") -> list[int]:
@@ -89,9 +108,9 @@ class Simulation(CoSimulation):
         summary["amputation"] = (
             {3: "right", 6: "left"}.get(info.prosthetic_joints[0]) if info.prosthetic_joints else None
         )
-        summary["speed"] = traj.params.get("residual.vRef")
+        summary["speed"] = gait_speed(self.system)
         if summary["status"] == "stopped" and summary.get("fell"):
             summary["status"] = "fell"
 
 
-__all__ = ["RunResult", "Simulation", "prosthetic_joints", "run_info"]
+__all__ = ["GAIT_ANNOTATION", "RunResult", "Simulation", "gait_speed", "prosthetic_joints", "run_info"]
