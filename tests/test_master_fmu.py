@@ -239,7 +239,7 @@ def test_jacobi_agrees_with_fmpys_own_ssp_simulator(test_fmus, tmp_path):
 
 def test_a_fallback_from_the_compiled_loop_is_said_and_changes_no_result(monkeypatch, capsys):
     """When the compiled loop cannot be built or loaded the run goes on in Python with the same result,
-    and says so on stderr once (not silently 2x slower)."""
+    and says so on stderr once (not silently slower)."""
     import pyorchestrate.cosim.execution as execution
     import pyorchestrate.cosim.native as native
 

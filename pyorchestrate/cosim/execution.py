@@ -155,7 +155,7 @@ class Execution:
     def _native_loop(self, plan: Plan, values: np.ndarray, dvalues: np.ndarray, observers):
         """The plan as a compiled program, or None when the Python loop must run it: by request (native
         off), by design (manipulators, per-step observers, slaves that are not FMUs) or because the
-        compiled loop failed to build or load, which is said on stderr (the Python loop is about 2x slower)."""
+        compiled loop failed to build or load, which is said on stderr (the Python loop is slower)."""
         if not self.native or self.manipulators or any(o.observe_block is None for o in observers):
             return None
         handles = [self.slaves[n].native_handle() for n in plan.units]
@@ -189,7 +189,7 @@ class Execution:
         if why not in _SAID:
             _SAID.add(why)
             print(
-                f"warning: {why}: running the Python loop instead (about 2x slower; PYORCHESTRATE_NATIVE=0 "
+                f"warning: {why}: running the Python loop instead (slower; PYORCHESTRATE_NATIVE=0 "
                 "chooses it without this warning)",
                 file=sys.stderr,
             )

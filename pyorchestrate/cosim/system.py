@@ -241,7 +241,8 @@ class System:
                     continue
                 v = self._interfaces[unit].variables.get(var)
                 if v is None:
-                    problems.append(f"connection {c}: unit '{unit}' has no variable '{var}'")
+                    hint = did_you_mean(var, self._interfaces[unit].variables)
+                    problems.append(f"connection {c}: unit '{unit}' has no variable '{var}'{hint}")
                 elif v.causality != want:
                     problems.append(f"connection {c}: '{unit}.{var}' is {v.causality}, expected {want}")
         ends: dict[tuple[str, str], Connection] = {}
