@@ -66,7 +66,11 @@ def make_parser() -> Parser:
 
 def main(argv: list[str] | None = None) -> int:
     parser = make_parser()
-    args, extras = parser.parse_known_args(argv)
+    try:
+        args, extras = parser.parse_known_args(argv)
+    except UserError as exc:  # an option refused while parsing (e.g. a renamed one): one line
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     if extras:  # the command's own usage, not the top-level one
         parser.commands.get(args.command, parser).unrecognized(extras)
     if not getattr(args, "func", None):

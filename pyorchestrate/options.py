@@ -61,6 +61,23 @@ def add_force(p: argparse.ArgumentParser) -> None:
     p.add_argument("--force", action="store_true", help=outdir.FORCE_HELP)
 
 
+class _Renamed(argparse.Action):
+    """An option given its old name: refused with the command's usage and the name to use now."""
+
+    def __init__(self, option_strings: list[str], dest: str, new: str, **kwargs) -> None:
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, **kwargs)
+        self.new = new
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:  # noqa: ANN001
+        raise UserError(f"{parser.prog} {option_string}: renamed; use {self.new}")
+
+
+def add_renamed(p: argparse.ArgumentParser, old: str, new: str) -> None:
+    """An option that was renamed (hidden from --help): using it is refused in one line naming `new`
+    (a UserError while parsing: exit 2), never silently taken for something else."""
+    p.add_argument(old, action=_Renamed, new=new, help=argparse.SUPPRESS)
+
+
 def add_verbosity(p: argparse.ArgumentParser) -> None:
     """-q/--quiet and -v/--verbose, on every command."""
     g = p.add_mutually_exclusive_group()

@@ -259,3 +259,25 @@ def test_the_private_use_walker_is_not_blind(tmp_path):
         and _is_cli(OPTIONS)
         and not _is_cli("pyorchestrate.running.schema")
     )
+
+
+#: the options every command shares, defined once in the options module
+SHARED_OPTIONS = ("--out", "--force", "--quiet", "--verbose", "--stop", "--step", "--set", "--replace")
+
+
+def test_the_shared_options_are_defined_once():
+    """No module but pyorchestrate/options.py adds --stop, --step, --set, --replace, --out, --force, -q or
+    -v itself: a command takes them from the helpers, so each has one meaning everywhere."""
+    own = []
+    for path in PKG.rglob("*.py"):
+        if _module(path) == OPTIONS:
+            continue
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if (
+                isinstance(node, ast.Call)
+                and isinstance(node.func, ast.Attribute)
+                and node.func.attr == "add_argument"
+                and any(isinstance(a, ast.Constant) and a.value in SHARED_OPTIONS for a in node.args)
+            ):
+                own.append(f"{_module(path)}:{node.lineno}")
+    assert own == [], f"shared options defined outside {OPTIONS}: {own}"

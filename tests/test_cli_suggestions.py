@@ -94,3 +94,15 @@ def test_a_misspelt_recorded_variable_names_the_right_one(capsys, tmp_path):
     )
     err = capsys.readouterr().err
     assert rc == 2 and "--record contrller.phiHAT" in err and "(did you mean 'controller.phiHAT'?)" in err
+
+
+def test_a_renamed_option_is_refused_naming_the_new_one(capsys):
+    assert main(["build", "--force"]) == 2
+    err = capsys.readouterr().err
+    assert (
+        err
+        == "error: pyorchestrate build --force: renamed; use --rebuild to rebuild FMUs that are up to date\n"
+    )
+    with pytest.raises(SystemExit):
+        main(["build", "--help"])
+    assert "--force" not in capsys.readouterr().out  # hidden from the help

@@ -8,8 +8,7 @@ from pathlib import Path
 
 from pyorchestrate import progress, resources
 from pyorchestrate.build.manifest import build_all
-from pyorchestrate.errors import UserError
-from pyorchestrate.options import add_out
+from pyorchestrate.options import add_out, add_renamed
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -33,13 +32,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         f"FMUs there when ${resources.FMU_DIR_ENV} names the same folder",
     )
     p.add_argument("--rebuild", action="store_true", help="rebuild even if up to date")
-    p.add_argument("--force", action="store_true", help=argparse.SUPPRESS)  # renamed --rebuild
+    add_renamed(p, "--force", "--rebuild to rebuild FMUs that are up to date")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.force:
-        raise UserError("build --force: renamed; use --rebuild to rebuild FMUs that are up to date")
     t0 = time.perf_counter()
     manifest = args.manifest or resources.manifest()
     modelica = args.modelica or resources.shipped("modelica")
