@@ -1,7 +1,7 @@
 """Co-simulation algorithms as small objects: each turns the units and connections into the order in which
 the units exchange values at a communication point and says where each unit's outputs are read (right
 after its doStep, or during the exchange once its inputs are set): libcosim's algorithm. A new algorithm
-is a new class; `make_plan` (pyorchestrate.cosim.execution) only follows what the object says.
+is a new class; `make_plan` (pyorchestrate.cosim.plan) only follows what the object says.
 
 - `GaussSeidel` (default): outputs are made consistent in dependency order at each communication point.
   Outputs that depend on no driven input (states) are read right after doStep; then the units are visited
@@ -56,20 +56,14 @@ class Algorithm:
         is_ft: IsFeedthrough,
         outputs: Mapping[str, tuple[list[str], list[str]]],
     ) -> dict[str, Reads]:
-        """unit -> where its (state outputs, feedthrough outputs and extra variables) are read; the two
-        lists lie in that order in contiguous value slots."""
+        """unit -> where its (state outputs, feedthrough outputs and extra variables) are read. The two
+        lists lie in that order in contiguous value slots, so a read call is one of them or both in order."""
         return {
             u: Reads(after_step=[g for g in (states, rest) if g]) for u, (states, rest) in outputs.items()
         }
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}()"
-
-    def __eq__(self, other: object) -> bool:
-        return type(other) is type(self)
-
-    def __hash__(self) -> int:
-        return hash(type(self))
 
 
 class Jacobi(Algorithm):

@@ -203,8 +203,10 @@ def _calls(
 
     def reads(name: str, groups: list[list[str]]) -> list[Call]:
         u, out = units[name], []
-        for names in groups:
+        for names in filter(None, groups):
             sl = [u.slot[v] for v in names]
+            if sl != list(range(sl[0], sl[0] + len(sl))):  # one FMI call reads one run of slots
+                raise ValueError(f"{name}: a read of {names} is not one of the algorithm's read groups")
             out.append(Call(OP_GET, name, list(names), sl))
             if u.d_out:
                 out.append(Call(OP_GETDER, name, list(names), sl))
