@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 
+from pyorchestrate.cosim import Jacobi
 from pyorchestrate.cosim.ssp import (
     Ssd,
     SsdBinding,
@@ -351,7 +352,7 @@ def test_fmpys_ssp_simulator_runs_our_exported_ssp_like_our_jacobi_mode(tmp_path
         str(ssp), stop_time=stop, step_size=h, parameter_set=types.SimpleNamespace(parameters=params)
     )
     q = [f"body.q[{i}]" for i in range(1, 10)]
-    with Simulation(System.load(ssp), algorithm="jacobi", record=q, record_interval=h) as sim:
+    with Simulation(System.load(ssp), algorithm=Jacobi(), record=q, record_interval=h) as sim:
         ours = sim.run(stop, h)
     assert ours.summary["status"] == "completed"
     # FMPy labels row k with the time the step started and stores the values after it: ours at t_{k+1}
@@ -426,7 +427,76 @@ def test_unit_without_output_derivatives_warns_that_its_outputs_are_extrapolated
         "warning: sach: NoDerivatives.fmu exports no output derivatives; its outputs are held constant over "
         "each step (extrapolation is off: less accurate than the other units' interpolated outputs)"
     ]
-    with Simulation(s, algorithm="jacobi") as sim:  # no interpolation, nothing to warn about
+    with Simulation(s, algorithm=Jacobi()) as sim:  # no interpolation, nothing to warn about
         sim.run(0.01, 1e-3)
     assert capsys.readouterr().err == ""
     assert System.load(SYSTEMS / "amputee_right.ssd").outputs_without_derivatives() == []
+
+
+@needs_fmus
+def test_what_an_input_may_lack_is_declared_by_the_system_file_or_the_caller(tmp_path, monkeypatch):
+    """The shipped amputee's foot-load connector carries the optional-input annotation (a replacement unit
+    without `load` is accepted, its connection dropped); without the annotation the same swap is refused,
+    unless the caller names the input; the annotation survives save, export and the gait writer."""
+    import copy
+
+    import pyorchestrate.cosim.system as cosys
+    from pyorchestrate.cosim.ssp import OPTIONAL_INPUT
+    from pyorchestrate.gait.system import runner_system
+
+    real = cosys.read_interface
+
+    def without_load(path):
+        itf = copy.deepcopy(real(path))
+        if Path(path).name == "LinearSpring.fmu":
+            itf.variables.pop("load")
+        return itf
+
+    monkeypatch.setattr(cosys, "read_interface", without_load)
+    shipped = System.load(SYSTEMS / "amputee_right.ssd")
+    assert shipped.optional_inputs("sach") == {"load"} and shipped.optional_inputs("body") == set()
+    saved = tmp_path / "saved.ssd"
+    shipped.save(saved)
+    assert validate(saved) == [] and System.load(saved).optional_inputs("sach") == {"load"}
+    shipped.replace("sach", FMUS / "LinearSpring.fmu")
+    assert shipped.dropped_connections["sach"] == ["body.grfR[2] -> sach.load"]
+
+    plain = tmp_path / "plain.ssd"
+    text = (SYSTEMS / "amputee_right.ssd").read_text()
+    plain.write_text(text.replace(f'<ssc:Annotation type="{OPTIONAL_INPUT}"/>', ""))
+    for f in SYSTEMS.glob("amputee_right_*.ssv"):
+        shutil.copy(f, tmp_path / f.name)
+    monkeypatch.chdir(tmp_path)
+    s = System.load(plain)
+    assert s.optional_inputs("sach") == set()
+    with pytest.raises(UserError, match="missing input 'load'"):
+        s.replace("sach", FMUS / "LinearSpring.fmu")
+    s.replace("sach", FMUS / "LinearSpring.fmu", optional_inputs=["load"])
+    assert s.dropped_connections["sach"] == ["body.grfR[2] -> sach.load"]
+
+    written = runner_system("r", {}, "../fmus", amputation="right")
+    sach = next(c for c in written.components if c.name == "sach")
+    assert [c.name for c in sach.connectors if c.optional] == ["load"]
+
+
+@needs_fmus
+def test_the_runs_speed_is_the_gaits_own_value_not_a_model_parameter(tmp_path):
+    """summary['speed'] is the speed the system's gait annotation declares (kept through save); the
+    residual unit's vRef, a model parameter, is not read back as it; a bad annotation is one line."""
+    from pyorchestrate.running import Simulation
+    from pyorchestrate.running.simulation import GAIT_ANNOTATION, gait_speed
+
+    s = System.load(SYSTEMS / "normal.ssd")
+    assert s.annotations[GAIT_ANNOTATION] == {"speed": "3.0"} and gait_speed(s) == 3.0
+    s.annotations[GAIT_ANNOTATION] = {"speed": "3.25"}
+    s.set("residual.vRef", 2.0)
+    s.save(tmp_path / "faster.ssd")
+    assert validate(tmp_path / "faster.ssd") == []
+    with Simulation(tmp_path / "faster.ssd", record=["body.q[1]"]) as sim:
+        assert sim.run(0.05, 1e-3).summary["speed"] == 3.25
+    del s.annotations[GAIT_ANNOTATION]
+    with Simulation(s, record=["body.q[1]"]) as sim:
+        assert sim.run(0.05, 1e-3).summary["speed"] is None  # no gait declared: vRef = 2 is not a speed
+    s.annotations[GAIT_ANNOTATION] = {"speed": "fast"}
+    with pytest.raises(UserError, match="gait annotation speed='fast': expected a number of m/s > 0"):
+        gait_speed(s)

@@ -33,10 +33,17 @@ SSV_TYPE = "application/x-ssp-parameter-set"
 CONNECTOR_KINDS = ("input", "output", "parameter", "calculatedParameter", "inout", "unspecified")
 
 
+#: the SSP annotation that marks an input connector optional: a unit swapped in without this input is
+#: accepted and the connections feeding it are dropped (a sensor signal only some units use)
+OPTIONAL_INPUT = "org.pyorchestrate.optional-input"
+
+
 @dataclass
 class SsdConnector:
     name: str
     kind: str
+    #: an input a replacement unit may lack (written as the OPTIONAL_INPUT annotation)
+    optional: bool = False
 
 
 def connector_kinds(connections: Iterable, unit: str) -> dict[str, str]:
@@ -86,6 +93,9 @@ class Ssd:
     start_time: float | None = None
     stop_time: float | None = None
     description: str | None = None
+    #: the system's own annotations (SSP <Annotations> of the .ssd): type -> the attributes of its element,
+    #: e.g. {"org.pyorchestrate.gait": {"speed": "3.0"}}; the core keeps them and knows none of them
+    annotations: dict[str, dict[str, str]] = field(default_factory=dict)
 
 
 def _q(prefix: str, tag: str) -> str:
@@ -213,7 +223,9 @@ def read_ssd(path: str | os.PathLike) -> Ssd:
             kind = _req(c, "kind", path)
             if kind not in CONNECTOR_KINDS:
                 raise UserError(f"{path}: connector '{c.get('name')}' of '{name}' has kind '{kind}'")
-            comp.connectors.append(SsdConnector(_req(c, "name", path), kind))
+            notes = c.findall("ssd:Annotations/ssc:Annotation", NS)
+            optional = any(a.get("type") == OPTIONAL_INPUT for a in notes)
+            comp.connectors.append(SsdConnector(_req(c, "name", path), kind, optional))
         for b in el.findall("ssd:ParameterBindings/ssd:ParameterBinding", NS):
             src, prefix = b.get("source"), b.get("prefix", "")
             btype = b.get("type", SSV_TYPE)
@@ -252,6 +264,9 @@ def read_ssd(path: str | os.PathLike) -> Ssd:
             ssd.start_time = _float(exp.get("startTime"), path, "DefaultExperiment startTime")
         if exp.get("stopTime") is not None:
             ssd.stop_time = _float(exp.get("stopTime"), path, "DefaultExperiment stopTime")
+    for a in root.findall("ssd:Annotations/ssc:Annotation", NS):
+        content = next(iter(a), None)
+        ssd.annotations[_req(a, "type", path)] = dict(content.attrib) if content is not None else {}
     return ssd
 
 
@@ -277,6 +292,9 @@ def ssd_element(ssd: Ssd, inline_values: bool = False) -> etree._Element:
             for c in comp.connectors:
                 ce = etree.SubElement(cons, _q("ssd", "Connector"), name=c.name, kind=c.kind)
                 etree.SubElement(ce, _q("ssc", "Real"))
+                if c.optional:
+                    notes = etree.SubElement(ce, _q("ssd", "Annotations"))
+                    etree.SubElement(notes, _q("ssc", "Annotation"), type=OPTIONAL_INPUT)
         if comp.bindings:
             pbs = etree.SubElement(el, _q("ssd", "ParameterBindings"))
             for b in comp.bindings:
@@ -307,6 +325,11 @@ def ssd_element(ssd: Ssd, inline_values: bool = False) -> etree._Element:
         if ssd.stop_time is not None:
             attrs["stopTime"] = repr(float(ssd.stop_time))
         etree.SubElement(root, _q("ssd", "DefaultExperiment"), **attrs)
+    if ssd.annotations:
+        notes = etree.SubElement(root, _q("ssd", "Annotations"))
+        for kind, values in ssd.annotations.items():
+            note = etree.SubElement(notes, _q("ssc", "Annotation"), type=kind)
+            etree.SubElement(note, kind.rpartition(".")[2], **values)
     return root
 
 

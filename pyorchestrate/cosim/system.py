@@ -21,14 +21,14 @@ import copy
 import math
 import os
 import sys
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
 
 from pyorchestrate.cosim import paths
-from pyorchestrate.cosim.execution import input_derivative
 from pyorchestrate.cosim.fmi import FmuSlave, Interface, Variable, read_interface
+from pyorchestrate.cosim.plan import input_derivative
 from pyorchestrate.cosim.ssp import (
     Ssd,
     SsdBinding,
@@ -40,13 +40,9 @@ from pyorchestrate.cosim.ssp import (
     read_ssd,
     write_ssd,
 )
-from pyorchestrate.errors import UserError
+from pyorchestrate.errors import UserError, did_you_mean
 
 SETTABLE = ("parameter", "input")
-#: sensor inputs a replacement unit may lack: `replace` drops the connections that feed them (listed in
-#: `dropped_connections[unit]`) instead of refusing, so a passive ankle unit without a foot-load input still
-#: replaces one that has it (docs/interfaces.md, prosthetic ankle units)
-OPTIONAL_INPUTS = frozenset({"load"})
 
 
 def settable(v: Variable) -> bool:
@@ -114,6 +110,8 @@ class System:
         self.start_time: float = 0.0
         self.stop_time: float | None = None
         self.description: str | None = None
+        #: the .ssd's own annotations (type -> attributes), kept and written back; a domain layer reads its own
+        self.annotations: dict[str, dict[str, str]] = {}
         self._interfaces: dict[str, Interface] = {}
         self.dropped_parameters: dict[str, list[str]] = {}  # per replaced unit: old parameter-set entries
         self.dropped_connections: dict[str, list[str]] = {}  # per replaced unit: optional inputs it lacks
@@ -143,6 +141,7 @@ class System:
         sysobj.description = ssd.description
         sysobj.start_time = ssd.start_time or 0.0
         sysobj.stop_time = ssd.stop_time
+        sysobj.annotations = {k: dict(v) for k, v in ssd.annotations.items()}
         for c in ssd.components:
             sysobj.components[c.name] = Component(
                 name=c.name,
@@ -173,7 +172,8 @@ class System:
             connectors = list(c.connectors) or self._connectors_for(c.name)
             comps.append(SsdComponent(name=c.name, source=c.source, connectors=connectors, bindings=bindings))
         conns = [SsdConnection(*c) for c in self.connections]
-        return Ssd(self.name, comps, conns, self.start_time, self.stop_time, self.description)
+        notes = {k: dict(v) for k, v in self.annotations.items()}
+        return Ssd(self.name, comps, conns, self.start_time, self.stop_time, self.description, notes)
 
     def _connectors_for(self, unit: str) -> list[SsdConnector]:
         return [SsdConnector(n, k) for n, k in connector_kinds(self.connections, unit).items()]
@@ -218,7 +218,8 @@ class System:
             return self.components[unit]
         except KeyError:
             raise UserError(
-                f"{self.path or self.name}: unknown unit '{unit}' (units: {', '.join(self.components)})"
+                f"{self.path or self.name}: unknown unit '{unit}'{did_you_mean(unit, self.components)} "
+                f"(units: {', '.join(self.components)})"
             ) from None
 
     def check(self) -> None:
@@ -240,7 +241,8 @@ class System:
                     continue
                 v = self._interfaces[unit].variables.get(var)
                 if v is None:
-                    problems.append(f"connection {c}: unit '{unit}' has no variable '{var}'")
+                    hint = did_you_mean(var, self._interfaces[unit].variables)
+                    problems.append(f"connection {c}: unit '{unit}' has no variable '{var}'{hint}")
                 elif v.causality != want:
                     problems.append(f"connection {c}: '{unit}.{var}' is {v.causality}, expected {want}")
         ends: dict[tuple[str, str], Connection] = {}
@@ -263,7 +265,8 @@ class System:
         itf = self.interface(unit)
         v = itf.variables.get(var)
         if v is None:
-            return f"unit '{unit}' ({Path(itf.source).name}) has no variable '{var}'"
+            hint = did_you_mean(var, itf.variables)
+            return f"unit '{unit}' ({Path(itf.source).name}) has no variable '{var}'{hint}"
         if not settable(v):
             return f"'{unit}.{var}' is {v.causality} ({v.initial or 'no initial'}), expected a parameter, input or start value"
         if v.variability == "constant":
@@ -301,14 +304,20 @@ class System:
             out[unit][var] = v
         return out
 
-    def replace(self, unit: str, fmu_path: str | os.PathLike) -> None:
+    def optional_inputs(self, unit: str) -> set[str]:
+        """The unit's inputs a replacement FMU may lack, as the system file declares them (input connectors
+        with the ssp.OPTIONAL_INPUT annotation)."""
+        return {c.name for c in self._component(unit).connectors if c.kind == "input" and c.optional}
+
+    def replace(self, unit: str, fmu_path: str | os.PathLike, *, optional_inputs: Iterable[str] = ()) -> None:
         """Swap the unit's FMU after checking the new interface against the old one and the system's use
         of it: every connected variable must exist with the same causality, variability and unit, every
         parameter the user set (overrides) must exist. All mismatches are listed in one UserError; nothing
         changes then. Values from the system's parameter sets (.ssv bindings) were written for the old FMU:
         those the new FMU has are kept, the others are dropped and listed in `dropped_parameters[unit]`.
-        A connected input in OPTIONAL_INPUTS (a sensor signal such as the foot `load`) that the new FMU lacks
-        is not a mismatch: its connections are removed and listed in `dropped_connections[unit]`."""
+        A connected input the system file declares optional (`optional_inputs(unit)`, e.g. a foot-load
+        sensor signal only some ankle units use) or the caller names in `optional_inputs` that the new FMU
+        lacks is not a mismatch: its connections are removed and listed in `dropped_connections[unit]`."""
         comp = self._component(unit)
         new_path = paths.locate_fmu(fmu_path)
         new = read_interface(new_path)
@@ -319,10 +328,11 @@ class System:
         undeclared: list[str] = []
         used = connector_kinds(self.connections, unit)
         optional_missing: list[str] = []
+        optional = self.optional_inputs(unit) | set(optional_inputs)
         for var, want in used.items():
             nv = new.variables.get(var)
             if nv is None:
-                if want == "input" and var in OPTIONAL_INPUTS:
+                if want == "input" and var in optional:
                     optional_missing.append(var)
                 else:
                     problems.append(f"missing {want} '{var}'")

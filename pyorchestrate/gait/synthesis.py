@@ -455,7 +455,8 @@ def synthesize(
     """Solve, write, check (module docstring); returns the system path, gait.json's content and the gates."""
     from pyorchestrate import ocp
     from pyorchestrate.gait.system import write_runner_system
-    from pyorchestrate.report.rundir import finite, write_run_dir
+    from pyorchestrate.report.hooks import run_figure_hook
+    from pyorchestrate.rundir import finite, write_run_dir
     from pyorchestrate.running import Simulation
 
     out = Path(out)
@@ -507,7 +508,14 @@ def synthesize(
         params = system_parameters(spec, retimed(sol, t_strike), export.parameters, subj)
         name = spec.system_name()
         ssd = write_runner_system(
-            stage, name, params, fmus, spec.amputation, stop_time=spec.check_time, foot=spec.foot
+            stage,
+            name,
+            params,
+            fmus,
+            spec.amputation,
+            stop_time=spec.check_time,
+            foot=spec.foot,
+            speed=float(sol.speed),
         )
         data, notes = data_targets(cycle, speed, subj.height)
 
@@ -529,14 +537,21 @@ def synthesize(
             chosen = align_strikes(sim, {**params, **chosen}, chosen, spec, gates_of, tried, log)
         params.update(chosen)
         ssd = write_runner_system(
-            stage, name, params, fmus, spec.amputation, stop_time=spec.check_time, foot=spec.foot
+            stage,
+            name,
+            params,
+            fmus,
+            spec.amputation,
+            stop_time=spec.check_time,
+            foot=spec.foot,
+            speed=float(sol.speed),
         )
         with Simulation(ssd) as sim:
             res = sim.run(spec.check_time, spec.step)
         check_wall = time.perf_counter() - t_check
         summary = res.summary
         gates = gates_of(res)
-        write_run_dir(res, stage / "check", figures=figures, gif=False, extra={"gait": True})
+        write_run_dir(res, stage / "check", figures=run_figure_hook(figures, gif=False), extra={"gait": True})
         report = {
             "system": f"{name}.ssd",
             "subject": {"mass_kg": subj.mass, "height_m": subj.height, "sex": subj.sex, "amputation": spec.amputation,

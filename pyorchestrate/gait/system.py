@@ -23,6 +23,7 @@ from pyorchestrate.cosim.ssp import (
     write_ssd,
 )
 from pyorchestrate.errors import UserError
+from pyorchestrate.running.simulation import GAIT_ANNOTATION
 
 #: how the Body integrates: ROS3 (L-stable Rosenbrock, order 3; wrapper parameter `integrator` = 2) at
 #: 0.5 ms (converged against RK4 at 12.5-25 us: docs/build.md "Stiff integrators", docs/models.md)
@@ -106,6 +107,11 @@ def by_unit(parameters: Mapping[str, float]) -> dict[str, dict[str, float]]:
     return out
 
 
+#: the sensor inputs a replacement unit may lack, declared optional in the written system (the foot load
+#: of the prosthetic ankle: a passive unit without it replaces one that has it; docs/interfaces.md)
+SENSOR_INPUTS = frozenset({("sach", "load")})
+
+
 def runner_system(
     name: str,
     parameters: Mapping[str, float],
@@ -114,9 +120,12 @@ def runner_system(
     description: str | None = None,
     stop_time: float = 16.0,
     foot: str = "SACHSpring",
+    speed: float | None = None,
 ) -> Ssd:
     """The SSP system of a runner with `parameters` ("unit.var" → value), FMUs from `fmu_dir` (relative to
-    the .ssd, e.g. "../fmus"); an amputee's ankle unit `sach` is the FMU `foot` (SACHSpring by default)."""
+    the .ssd, e.g. "../fmus"); an amputee's ankle unit `sach` is the FMU `foot` (SACHSpring by default);
+    `speed` (m/s), the gait's own running speed, goes into the system's gait annotation
+    (pyorchestrate.running.GAIT_ANNOTATION), which the run's summary reports."""
     if amputation not in (None, "right"):
         raise UserError(f"amputation {amputation!r}: expected none or 'right'")
     conns: list[SsdConnection] = []
@@ -126,7 +135,7 @@ def runner_system(
         for unit in ("sach", "lock"):
             _wire(conns, "body", ["theta[3]", "omega[3]"], unit, ["theta", "omega"])
         # the foot load for ankle units with a controller (PoweredAnkle); passive units ignore it, and
-        # `--replace sach=...` with a unit lacking the input drops this connection (cosim OPTIONAL_INPUTS)
+        # `--replace sach=...` with a unit lacking the input drops this connection (SENSOR_INPUTS)
         _wire(conns, "body", ["grfR[2]"], "sach", ["load"])
         _wire(conns, "sach", ["tau0", "k", "b"], "ankle_sum", ["tau0_1", "k_1", "b_1"])
         _wire(conns, "lock", ["tau0", "k", "b"], "ankle_sum", ["tau0_2", "k_2", "b_2"])
@@ -150,7 +159,10 @@ def runner_system(
                 name=unit,
                 source=f"{fmu_dir.rstrip('/')}/{foot if unit == 'sach' else UNIT_FMUS[unit]}.fmu",
                 connectors=[
-                    SsdConnector(n, k) for k0 in ("input", "output") for n, k in kinds.items() if k == k0
+                    SsdConnector(n, k, optional=(unit, n) in SENSOR_INPUTS)
+                    for k0 in ("input", "output")
+                    for n, k in kinds.items()
+                    if k == k0
                 ],
                 bindings=bindings,
             )
@@ -163,7 +175,8 @@ def runner_system(
             else "Runner: 7-segment body, joint controller with stance-hip trunk control and a phase-locked "
             "gait clock, residual unit measuring only"
         )
-    return Ssd(name, components, conns, start_time=0.0, stop_time=stop_time, description=description)
+    notes = {GAIT_ANNOTATION: {"speed": repr(float(speed))}} if speed is not None else {}
+    return Ssd(name, components, conns, 0.0, stop_time, description, annotations=notes)
 
 
 def write_runner_system(
@@ -174,11 +187,15 @@ def write_runner_system(
     amputation: str | None = None,
     stop_time: float = 16.0,
     foot: str = "SACHSpring",
+    speed: float | None = None,
 ) -> Path:
-    """Write out_dir/<name>.ssd and its .ssv parameter sets; FMUs referenced relative to the .ssd."""
+    """Write out_dir/<name>.ssd and its .ssv parameter sets; FMUs referenced relative to the .ssd; `speed`
+    as for runner_system."""
     out = Path(out_dir)
     rel = os.path.relpath(Path(fmu_dir).resolve(), out.resolve())
-    ssd = runner_system(name, parameters, Path(rel).as_posix(), amputation, stop_time=stop_time, foot=foot)
+    ssd = runner_system(
+        name, parameters, Path(rel).as_posix(), amputation, stop_time=stop_time, foot=foot, speed=speed
+    )
     path = out / f"{name}.ssd"
     write_ssd(ssd, path)
     return path
