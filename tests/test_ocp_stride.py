@@ -19,10 +19,10 @@ from pyorchestrate.data.anthropometry import subject_parameters
 from pyorchestrate.data.reference import interpolate_cycle
 from pyorchestrate.errors import UserError
 from pyorchestrate.gait.system import DEFAULT_PROSTHESIS as PROSTHESIS
+from pyorchestrate.ocp import OcpSolveError, default_settings, solve_stride
 from pyorchestrate.ocp.check import validate
 from pyorchestrate.ocp.export import controller_export, series_from_parameters
 from pyorchestrate.ocp.model import DEFAULT_CONTACT, passive_ankle_law
-from pyorchestrate.ocp.problem import OcpSolveError, default_settings, solve_stride
 from pyorchestrate.ocp.solution import StrideSolution
 
 N = 40

@@ -20,7 +20,8 @@ from pyorchestrate.ocp.model import (
     load_body,
     passive_ankle_law,
 )
-from pyorchestrate.ocp.problem import OcpSettings, OcpSolveError, default_settings, solve_stride
+from pyorchestrate.ocp.policy import OcpSolveError, SolverPolicy, solve_stride
+from pyorchestrate.ocp.problem import OcpSettings, StrideProblem, default_settings
 from pyorchestrate.ocp.solution import StrideSolution
 from pyorchestrate.ocp.targets import Targets, tracking_targets
 
@@ -30,6 +31,8 @@ __all__ = [
     "ControllerExport",
     "OcpSettings",
     "OcpSolveError",
+    "SolverPolicy",
+    "StrideProblem",
     "StrideSolution",
     "Targets",
     "Validation",

@@ -22,7 +22,7 @@ import casadi as ca
 import numpy as np
 from scipy.signal import find_peaks
 
-from pyorchestrate.ocp.model import NQ, joint_angles, load_body, passive_ankle_law
+from pyorchestrate.ocp.model import JOINTS, NQ, SEGMENTS, joint_angles, load_body, passive_ankle_law
 from pyorchestrate.ocp.solution import StrideSolution
 from pyorchestrate.ocp.targets import CONTACT_THRESHOLD_N
 
@@ -30,8 +30,6 @@ from pyorchestrate.ocp.targets import CONTACT_THRESHOLD_N
 REINTEGRATION_DT = 4e-5
 #: a vGRF maximum counts as a peak above this height (BW) and prominence (BW)
 PEAK_HEIGHT_BW, PEAK_PROMINENCE_BW = 0.5, 0.1
-_SEGMENTS = ("HAT", "thighR", "shankR", "footR", "thighL", "shankL", "footL")
-_JOINTS = ("hipR", "kneeR", "ankleR", "hipL", "kneeL", "ankleL")
 
 
 @dataclass
@@ -207,12 +205,12 @@ def validate(sol: StrideSolution) -> Validation:
     d_strike, d_toe_off = _crossings(data_v > thr, data_v, thr, pct)
     rms = {}
     ang_err = sol.q[:, 2:] - tg["angles"]
-    for i, name in enumerate(_SEGMENTS):
+    for i, name in enumerate(SEGMENTS):
         rms[name] = float(np.rad2deg(np.sqrt(np.mean(ang_err[:, i] ** 2))))
     ref_q = np.zeros_like(sol.q)
     ref_q[:, 2:] = tg["angles"]
     joint_err = sol.theta - joint_angles(ref_q)
-    for j, name in enumerate(_JOINTS):
+    for j, name in enumerate(JOINTS):
         rms[name] = float(np.rad2deg(np.sqrt(np.mean(joint_err[:, j] ** 2))))
     vgrf_err = np.c_[vr, vl] - tg["vgrf"]
     diag = sol.diagnostics
@@ -248,7 +246,7 @@ def validate(sol: StrideSolution) -> Validation:
         tracking_rms_deg=rms,
         vgrf_rms_bw=float(np.sqrt(np.mean(vgrf_err**2))),
         torque_peak_Nm_per_kg={
-            name: float(np.abs(sol.tau[:, j]).max() / mass) for j, name in enumerate(_JOINTS)
+            name: float(np.abs(sol.tau[:, j]).max() / mass) for j, name in enumerate(JOINTS)
         },
         problems=stride_problems(sol),
     )

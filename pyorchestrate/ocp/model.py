@@ -8,7 +8,7 @@ include the Hunt-Crossley contact and friction law exactly as written in Body.mo
 
     defect(q, qd, qdd, tau, res) = M(q) qdd - (Q(q, qd, tau, res) - h(q, qd))      [N, N, N.m x 7]
 
-as one CasADi SX function. Every sqrt in it is guarded (`causalize._nan_safe_sqrt`): pen * sqrt(pen) has NaN
+as one CasADi SX function. Every sqrt in it is guarded (`nan_safe_sqrt`): pen * sqrt(pen) has NaN
 derivatives at pen = 0, i.e. for every contact point off the ground. The joint channels are used as pure
 torques (k = b = 0) and the residual channels as pure forces/moment (kres = bres = 0).
 
@@ -30,6 +30,7 @@ import numpy as np
 
 from pyorchestrate import resources
 from pyorchestrate.build import causalize, frontend
+from pyorchestrate.build.symbolic import nan_safe_sqrt
 from pyorchestrate.errors import UserError
 
 BODY_MODEL = "ProstheticRunning.Body.Body"
@@ -50,6 +51,38 @@ JOINT_INCIDENCE = np.array(
     ],
     dtype=float,
 )
+#: the generalised coordinates of Body.mo in order (q, qd, qdd rows): hip x, hip y, then the segment angles
+SEGMENTS = ("HAT", "thighR", "shankR", "footR", "thighL", "shankL", "footL")
+COORDINATES = ("x", "y", *(f"phi_{s}" for s in SEGMENTS))
+#: the joints in the order of the torque controls tau (and of the columns of JOINT_INCIDENCE)
+JOINTS = ("hipR", "kneeR", "ankleR", "hipL", "kneeL", "ankleL")
+#: the residual channels in the order of the controls res
+RESIDUALS = ("fx", "fy", "mz")
+#: rows of the contact forces grf (x, y) per foot
+GRF_ROWS = {"right": (0, 1), "left": (2, 3)}
+
+
+def coordinate(name: str) -> int:
+    """Row of a generalised coordinate in q (`x`, `y`, `phi_<segment>`)."""
+    return COORDINATES.index(name)
+
+
+def segment(name: str) -> int:
+    """Row of a segment angle in q (SEGMENTS name)."""
+    return COORDINATES.index(f"phi_{name}")
+
+
+def joint(name: str) -> int:
+    """Row of a joint in tau (JOINTS name)."""
+    return JOINTS.index(name)
+
+
+def joint_segments(name: str) -> tuple[int, int]:
+    """(child, parent) rows in q of a joint: its angle is q[child] - q[parent] (JOINT_INCIDENCE)."""
+    col = JOINT_INCIDENCE[:, joint(name)]
+    return 2 + int(np.flatnonzero(col > 0)[0]), 2 + int(np.flatnonzero(col < 0)[0])
+
+
 #: contact parameters of systems/normal_body.ssv (kContact there is softer than the .mo default 2e6)
 DEFAULT_CONTACT: dict[str, float] = {"kContact": 3e5, "dContact": 1.0}
 MASS_PARAMETERS = ("mHAT", "mThigh[1]", "mThigh[2]", "mShank[1]", "mShank[2]", "mFoot[1]", "mFoot[2]")
@@ -98,7 +131,8 @@ class BodyModel:
         """Every Body parameter: `params` over the .mo defaults."""
         return dict(zip(self.parameter_names, self.parameter_vector(params).tolist(), strict=True))
 
-    def _bind(self, expr: ca.SX, params: Mapping[str, float]) -> ca.SX:
+    def bind(self, expr: ca.SX, params: Mapping[str, float]) -> ca.SX:
+        """`expr` with the parameters bound to `params` (Body names over the .mo defaults)."""
         return ca.substitute(expr, self.p, ca.DM(self.parameter_vector(params)))
 
     def node_function(self, params: Mapping[str, float]) -> ca.Function:
@@ -106,7 +140,7 @@ class BodyModel:
         return ca.Function(
             "body_dyn",
             [self.q, self.qd, self.qdd, self.tau, self.res],
-            [self._bind(self.defect, params), self._bind(self.grf, params)],
+            [self.bind(self.defect, params), self.bind(self.grf, params)],
             ["q", "qd", "qdd", "tau", "res"],
             ["defect", "grf"],
         )
@@ -115,13 +149,13 @@ class BodyModel:
         """parts(q, qd, tau, res) -> (M, Q - h, grf, contact_y): for inverse dynamics and checks."""
         outs = [self.mass_matrix, self.force, self.grf, self.contact_y]
         return ca.Function(
-            "body_parts", [self.q, self.qd, self.tau, self.res], [self._bind(e, params) for e in outs]
+            "body_parts", [self.q, self.qd, self.tau, self.res], [self.bind(e, params) for e in outs]
         )
 
     def xdot_function(self, params: Mapping[str, float]) -> ca.Function:
         """The model's explicit ODE xdot(x, tau, res), x = [q; qd], as the FMU integrates it."""
         return ca.Function(
-            "body_xdot", [ca.vertcat(self.q, self.qd), self.tau, self.res], [self._bind(self.xdot, params)]
+            "body_xdot", [ca.vertcat(self.q, self.qd), self.tau, self.res], [self.bind(self.xdot, params)]
         )
 
 
@@ -153,8 +187,8 @@ def load_body(root: Path = MODELICA_ROOT) -> BodyModel:
 
     syms = [ode.x, tau, res, ode.p]
     m_mat = ca.reshape(bind_inputs(w("M", NQ * NQ)), NQ, NQ)
-    force = causalize._nan_safe_sqrt(bind_inputs(w("Q", NQ) - w("h", NQ)), syms)
-    grf = causalize._nan_safe_sqrt(bind_inputs(ca.vertcat(w("grfR", 2), w("grfL", 2))), syms)
+    force = nan_safe_sqrt(bind_inputs(w("Q", NQ) - w("h", NQ)), syms)
+    grf = nan_safe_sqrt(bind_inputs(ca.vertcat(w("grfR", 2), w("grfL", 2))), syms)
     contact_y = bind_inputs(w("pcy", 4))
     xdot = bind_inputs(ode.xdot)
     for e in (m_mat, force, grf, contact_y, xdot):

@@ -15,6 +15,10 @@ variables make IPOPT stall at N = 100; the exact Hessian (CasADi) and the variab
 IPOPT converge in ~100 iterations; the torque-rate term makes torque peaks mesh-independent; the continuation
 on the residual weight halves the iteration count compared with the final weight directly.
 
+`StrideProblem` builds this NLP once (variables, defects, named objective terms, bounds, the strike rows);
+`policy.SolverPolicy` solves it (continuation, first guesses, retries, the strike fallback) by changing only
+its parameters, bounds and initial guesses.
+
 `amputation="right"`: the right ankle torque is not free but equals a passive law tau(theta, omega) (SACH spring
 + lock, model.passive_ankle_law), and the right foot angle is tracked only loosely.
 """
@@ -24,7 +28,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass
 
 import casadi as ca
 import numpy as np
@@ -32,14 +36,23 @@ import numpy as np
 from pyorchestrate.data.gaitdata import GaitCycle
 from pyorchestrate.data.reference import Reference, stride_time_at
 from pyorchestrate.errors import UserError
-from pyorchestrate.ocp.check import stride_problems
-from pyorchestrate.ocp.model import NQ, NRES, NTAU, BodyModel, body_mass, load_body, passive_ankle_law
+from pyorchestrate.ocp import guess as guesses
+from pyorchestrate.ocp.model import (
+    GRF_ROWS,
+    NQ,
+    NRES,
+    NTAU,
+    SEGMENTS,
+    body_mass,
+    coordinate,
+    joint,
+    joint_segments,
+    load_body,
+    passive_ankle_law,
+    segment,
+)
 from pyorchestrate.ocp.solution import StrideSolution
-from pyorchestrate.ocp.targets import CONTACT_THRESHOLD_N, Targets, tracking_targets
-
-RIGHT_ANKLE = 2  # index of the right ankle in the joint order
-RIGHT_FOOT_SEGMENT = 3  # index of phi_footR in the 7 segment angles
-
+from pyorchestrate.ocp.targets import CONTACT_THRESHOLD_N, tracking_targets
 
 STRIKE_MIN_NODES = 100
 
@@ -82,15 +95,20 @@ class OcpSettings:
     ipopt_output_file: str | None = None
 
 
-class OcpSolveError(RuntimeError):
-    """IPOPT did not converge; `solution` holds the last iterate (success = False) for inspection."""
+def default_settings(**changes: float | str | Sequence[float] | None) -> OcpSettings:
+    """OcpSettings with some fields changed (e.g. `default_settings(w_torque_rate=0)`)."""
+    base = asdict(OcpSettings())
+    unknown = sorted(set(changes) - set(base))
+    if unknown:
+        raise UserError(f"OCP settings: unknown name(s) {', '.join(unknown)}")
+    base.update(changes)
+    for key in ("w_residual", "rate_stages", "guess_retries"):
+        base[key] = tuple(base[key])
+    return OcpSettings(**base)
 
-    def __init__(self, message: str, solution: StrideSolution):
-        super().__init__(message)
-        self.solution = solution
 
-
-def _as_cycle(reference: GaitCycle | Reference) -> GaitCycle:
+def as_cycle(reference: GaitCycle | Reference) -> GaitCycle:
+    """The GaitCycle of a reference (a Reference carries one)."""
     if isinstance(reference, Reference):
         return reference.cycle
     if isinstance(reference, GaitCycle):
@@ -111,386 +129,317 @@ def _check_inputs(speed: float, stride_time: float, n: int, amputation: str | No
         raise UserError(f"stride OCP: amputation {amputation!r}: expected None or 'right'")
 
 
-def _fourier_smooth(
-    y: np.ndarray, period: float, harmonics: int
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Periodic Fourier truncation of node samples (n, m) -> value, d/dt, d2/dt2."""
-    c = np.fft.rfft(y, axis=0)
-    c[harmonics + 1 :] = 0.0
-    w = 2.0 * np.pi * np.arange(c.shape[0]) / period
-    n = y.shape[0]
-    return (
-        np.fft.irfft(c, n, axis=0),
-        np.fft.irfft(1j * w[:, None] * c, n, axis=0),
-        np.fft.irfft(-(w**2)[:, None] * c, n, axis=0),
-    )
+@dataclass(frozen=True)
+class ObjectiveTerm:
+    """One named term of the objective: `weight * value / N` (weight a number or an NLP parameter)."""
+
+    name: str
+    weight: float | ca.MX
+    value: ca.MX  # the unweighted sum over the nodes
+    weighted: ca.MX  # weight * value
 
 
-def _initial_guess(
-    model: BodyModel,
-    params: Mapping[str, float],
-    targets: Targets,
-    speed: float,
-    period: float,
-    settings: OcpSettings,
-    ankle_law: ca.Function | None,
-) -> tuple[np.ndarray, ...]:
-    """Data angles; x = v t; hip height from the loaded foot's lowest point at the data's penetration;
-    qd, qdd from a Fourier fit; tau and res by inverse dynamics of that motion (the residuals absorb the rest)."""
-    full = model.full_parameters(params)
-    bw = body_mass(full, model) * full["g"]
-    n = targets.pct.size
-    t = np.arange(n) * period / n
-    parts = model.parts_function(full)
-    q = np.zeros((n, NQ))
-    q[:, 2:] = targets.angles
-    for k in range(n):
-        q_k = q[k].copy()
-        q_k[1] = 0.0
-        rel = np.array(parts(q_k, np.zeros(NQ), np.zeros(NTAU), np.zeros(NRES))[3]).ravel()
-        heights = []
-        for side, pts in ((0, rel[:2]), (1, rel[2:])):
-            f = targets.vgrf[k, side] * bw
-            pen = (f / full["kContact"]) ** (2.0 / 3.0) if f > CONTACT_THRESHOLD_N else 0.0
-            heights.append(-pts.min() - pen)
-        q[k, 1] = max(heights)
-    val, vel, acc = _fourier_smooth(q, period, settings.guess_harmonics)
-    val[:, 0] += speed * t
-    vel[:, 0] += speed
-    # inverse dynamics: Q - h is affine in u = [tau; res]: force = force0 + B u
-    u_sym = ca.vertcat(model.tau, model.res)
-    b_mat = np.array(ca.Function("b", [], [ca.jacobian(model._bind(model.force, full), u_sym)])()["o0"])
-    u = np.zeros((n, NTAU + NRES))
-    free = [j for j in range(NTAU + NRES) if not (ankle_law is not None and j == RIGHT_ANKLE)]
-    for k in range(n):
-        m_mat, force0, _, _ = parts(val[k], vel[k], np.zeros(NTAU), np.zeros(NRES))
-        rhs = np.array(m_mat @ acc[k]).ravel() - np.array(force0).ravel()
-        if ankle_law is not None:
-            th = val[k, 5] - val[k, 4]
-            om = vel[k, 5] - vel[k, 4]
-            u[k, RIGHT_ANKLE] = float(ankle_law(th, om))
-            rhs -= b_mat[:, RIGHT_ANKLE] * u[k, RIGHT_ANKLE]
-        u[k, free] = np.linalg.lstsq(b_mat[:, free], rhs, rcond=None)[0]
-    return val, vel, acc, u[:, :NTAU], u[:, NTAU:]
+class IterationHook(ca.Callback):
+    """IPOPT's per-iteration callback: hands (iteration, objective) to `listener`; a listener that returns
+    True, or raises (a signal handler's exception while it runs), stops IPOPT (User_Requested_Stop)."""
+
+    def __init__(self, nx: int, ng: int, npar: int) -> None:
+        ca.Callback.__init__(self)
+        self._sizes = {"x": nx, "lam_x": nx, "g": ng, "lam_g": ng, "lam_p": npar, "f": 1}
+        self.listener: Callable[[int, float], bool] | None = None
+        self.iteration = 0
+        self.stopped_by: BaseException | None = None
+        self.construct("stride_iterations", {})
+
+    def get_n_in(self) -> int:
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_name_in(self, i: int) -> str:
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i: int) -> str:
+        return "ret"
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        return ca.Sparsity.dense(self._sizes[ca.nlpsol_out(i)], 1)
+
+    def eval(self, arg: list) -> list:
+        self.iteration += 1
+        try:
+            stop = bool(self.listener(self.iteration, float(arg[1]))) if self.listener else False
+        except BaseException as exc:  # noqa: BLE001 - a KeyboardInterrupt/SystemExit must stop IPOPT, not CasADi
+            self.stopped_by, stop = exc, True
+        return [1 if stop else 0]
 
 
-def _guess_from(previous: StrideSolution, n: int, speed: float, period: float) -> tuple[np.ndarray, ...]:
-    """A previous solution resampled (periodic, in stride fraction) onto n nodes, x re-based on speed * t."""
-    frac_old = np.arange(previous.n) / previous.n
-    frac = np.arange(n) / n
+class StrideProblem:
+    """The stride NLP, built once (module docstring): variables, defects, named objective terms, bounds.
 
-    def per(y: np.ndarray) -> np.ndarray:
-        return np.stack([np.interp(frac, frac_old, y[:, j], period=1.0) for j in range(y.shape[1])], axis=1)
-
-    q_old = previous.q.copy()
-    q_old[:, 0] -= previous.speed * previous.t
-    q = per(q_old)
-    q[:, 0] += speed * frac * period
-    qd, qdd = per(previous.qd), per(previous.qdd)
-    qd[:, 0] += speed - previous.speed
-    tau = per(previous.tau)
-    res = per(previous.res)
-    return q, qd, qdd, tau, res
-
-
-def solve_stride(
-    body: Mapping[str, float],
-    reference: GaitCycle | Reference,
-    *,
-    speed: float | None = None,
-    stride_time: float | None = None,
-    n: int = 100,
-    amputation: str | None = None,
-    prosthesis: Mapping[str, float] | None = None,
-    foot: str = "SACHSpring",
-    ankle_law: Callable | None = None,
-    settings: OcpSettings | None = None,
-    initial: StrideSolution | None = None,
-    raise_on_failure: bool = True,
-    strike_fallback: bool = True,
-) -> StrideSolution:
-    """Solve the periodic tracking OCP for one stride and return the solution (nodes t_k = k T / n).
-
-    body: Body parameter names -> values (e.g. `subject_parameters(...).parameters` plus kContact); missing names
-    keep the Body.mo defaults. reference: a GaitCycle (`data.reference.interpolate_cycle(speed)` or a user CSV
-    from `data.gaitdata.load_cycle`) or a Reference. speed defaults to the cycle's; stride_time to the cycle's
-    (or the spatiotemporal table's at a different speed). amputation="right": the right ankle torque is
-    `ankle_law(theta, omega)` (a CasADi-callable; default: the `foot` unit, SACHSpring or ESRFoot, + lock with
-    `prosthesis` parameters).
-    initial: warm start from a previous solution (any N; e.g. the normal stride for the amputee) instead of
-    the data + inverse-dynamics guess.
-    Raises OcpSolveError when IPOPT fails (unless raise_on_failure=False: then success is False). With
-    `settings.strike_at_data` the feet land at the data's strikes; when no stride is found that way it is
-    solved again with free strike timing (`strike_fallback`), which the notes say.
+    A solve changes only its parameters (the continuation weights), the bounds of the strike rows
+    (`solve(..., strikes=False)` frees the strike timing) and the initial point: nothing is rebuilt.
     """
-    settings = settings or OcpSettings()
-    user_initial = initial
-    cycle = _as_cycle(reference)
-    speed = float(cycle.speed if speed is None else speed)
-    if stride_time is None:
-        same = math.isfinite(speed) and abs(speed - cycle.speed) < 1e-9
-        stride_time = cycle.stride_time if same or not (2.0 <= speed <= 5.0) else stride_time_at(speed)
-    stride_time = float(stride_time)
-    _check_inputs(speed, stride_time, n, amputation)
-    model = load_body()
-    full = model.full_parameters(body)
-    mass = body_mass(full, model)
-    bw = mass * full["g"]
-    law = None
-    if amputation == "right":
-        law = ankle_law if ankle_law is not None else passive_ankle_law(prosthesis or {}, foot=foot)
-        if not isinstance(law, ca.Function):
-            th_s, om_s = ca.SX.sym("theta"), ca.SX.sym("omega")
-            law = ca.Function("ankle_law", [th_s, om_s], [law(th_s, om_s)])
-    targets = tracking_targets(cycle, n)
-    warm_note = None
-    if law is not None and initial is None and settings.amputee_warm_start:
-        # start from the same body's free-ankle stride: from the data guess directly the amputee solve is erratic
-        # (3.0 m/s: N = 100 140 iterations / 14 s, but N = 40 ~125 s of failed guesses and retries)
-        t_warm = time.perf_counter()
-        initial = solve_stride(body, cycle, speed=speed, stride_time=stride_time, n=n, settings=settings)
-        warm_note = (
-            f"warm start: the same body with a free right ankle ({time.perf_counter() - t_warm:.1f} s)"
-        )
-    s = settings
-    h = stride_time / n
-    t_build = time.perf_counter()
 
-    xq, xv, xa = ca.MX.sym("q", NQ, n), ca.MX.sym("qd", NQ, n), ca.MX.sym("qdd", NQ, n)
-    ut, ur = ca.MX.sym("tau", NTAU, n), ca.MX.sym("res", NRES, n)
-    w_res, rate_on = ca.MX.sym("w_res"), ca.MX.sym("rate_on")
-    q, qd, qdd = xq * s.scale_q, xv * s.scale_qd, xa * s.scale_qdd
-    tau, res = ut * s.scale_tau, ur * s.scale_res
-    dyn = model.node_function(full).map(n)
-    defect, grf = dyn(q, qd, qdd, tau, res)
-    shift = ca.DM.zeros(NQ, 1)
-    shift[0] = speed * stride_time
-    q_next = ca.horzcat(q[:, 1:], q[:, 0] + shift)
-    qd_next = ca.horzcat(qd[:, 1:], qd[:, 0])
-    qdd_next = ca.horzcat(qdd[:, 1:], qdd[:, 0])
-    g = [
-        ca.vec(defect) / s.row_dynamics,
-        ca.vec((q_next - q) / h - 0.5 * (qd + qd_next)),
-        ca.vec((qd_next - qd) / h - 0.5 * (qdd + qdd_next)) / s.row_velocity,
-    ]
-    free = [j for j in range(NTAU) if not (law is not None and j == RIGHT_ANKLE)]
-    if law is not None:
-        theta_a = q[5, :] - q[4, :]
-        omega_a = qd[5, :] - qd[4, :]
-        g.append((tau[RIGHT_ANKLE, :] - law.map(n)(theta_a, omega_a)).T / s.row_dynamics)
-
-    ang_w = np.ones(7)
-    if law is not None:
-        ang_w[RIGHT_FOOT_SEGMENT] = s.amputee_foot_weight
-    j_ang = 0
-    for i in range(7):
-        err = (q[2 + i, :] - targets.angles[:, i][None, :]) / targets.angle_sd[:, i][None, :]
-        j_ang += ang_w[i] * ca.sumsqr(err)
-    j_ang /= 7
-    j_grf = 0
-    curves = 0
-    for side, (ix, iy) in enumerate(((0, 1), (2, 3))):
-        j_grf += ca.sumsqr(
-            (grf[iy, :] / bw - targets.vgrf[:, side][None, :]) / targets.vgrf_sd[:, side][None, :]
+    def __init__(
+        self,
+        body: Mapping[str, float],
+        reference: GaitCycle | Reference,
+        *,
+        speed: float | None = None,
+        stride_time: float | None = None,
+        n: int = 100,
+        amputation: str | None = None,
+        prosthesis: Mapping[str, float] | None = None,
+        foot: str = "SACHSpring",
+        ankle_law: Callable | None = None,
+        settings: OcpSettings | None = None,
+    ) -> None:
+        s = self.settings = settings or OcpSettings()
+        cycle = self.cycle = as_cycle(reference)
+        speed = float(cycle.speed if speed is None else speed)
+        if stride_time is None:
+            same = math.isfinite(speed) and abs(speed - cycle.speed) < 1e-9
+            stride_time = cycle.stride_time if same or not (2.0 <= speed <= 5.0) else stride_time_at(speed)
+        stride_time = float(stride_time)
+        _check_inputs(speed, stride_time, n, amputation)
+        self.body, self.speed, self.stride_time, self.n = dict(body), speed, stride_time, n
+        self.amputation, self.prosthesis, self.foot, self.ankle_law = (
+            amputation,
+            dict(prosthesis or {}),
+            foot,
+            ankle_law,
         )
-        curves += 1
-        if targets.track_apgrf:
+        self.model = load_body()
+        full = self.full = self.model.full_parameters(body)
+        mass = self.mass = body_mass(full, self.model)
+        bw = self.bw = mass * full["g"]
+        law = None
+        if amputation == "right":
+            law = ankle_law if ankle_law is not None else passive_ankle_law(prosthesis or {}, foot=foot)
+            if not isinstance(law, ca.Function):
+                th_s, om_s = ca.SX.sym("theta"), ca.SX.sym("omega")
+                law = ca.Function("ankle_law", [th_s, om_s], [law(th_s, om_s)])
+        self.law = law
+        self.targets = tracking_targets(cycle, n)
+        h = self.h = stride_time / n
+        t_build = time.perf_counter()
+
+        xq, xv, xa = ca.MX.sym("q", NQ, n), ca.MX.sym("qd", NQ, n), ca.MX.sym("qdd", NQ, n)
+        ut, ur = ca.MX.sym("tau", NTAU, n), ca.MX.sym("res", NRES, n)
+        w_res, rate_on = ca.MX.sym("w_res"), ca.MX.sym("rate_on")
+        q, qd, qdd = xq * s.scale_q, xv * s.scale_qd, xa * s.scale_qdd
+        tau, res = ut * s.scale_tau, ur * s.scale_res
+        dyn = self.model.node_function(full).map(n)
+        defect, grf = dyn(q, qd, qdd, tau, res)
+        ix, iy = coordinate("x"), coordinate("y")
+        shift = ca.DM.zeros(NQ, 1)
+        shift[ix] = speed * stride_time
+        q_next = ca.horzcat(q[:, 1:], q[:, 0] + shift)
+        qd_next = ca.horzcat(qd[:, 1:], qd[:, 0])
+        qdd_next = ca.horzcat(qdd[:, 1:], qdd[:, 0])
+        g = [
+            ca.vec(defect) / s.row_dynamics,
+            ca.vec((q_next - q) / h - 0.5 * (qd + qd_next)),
+            ca.vec((qd_next - qd) / h - 0.5 * (qdd + qdd_next)) / s.row_velocity,
+        ]
+        ankle = joint("ankleR")
+        self.free_joints = [j for j in range(NTAU) if not (law is not None and j == ankle)]
+        if law is not None:
+            child, parent = joint_segments("ankleR")
+            theta_a = q[child, :] - q[parent, :]
+            omega_a = qd[child, :] - qd[parent, :]
+            g.append((tau[ankle, :] - law.map(n)(theta_a, omega_a)).T / s.row_dynamics)
+        self.terms = self._objective(q, qdd, tau, res, grf, w_res, rate_on)
+        objective = sum(t.weighted for t in self.terms) / n
+
+        x = ca.vertcat(*[ca.vec(v) for v in (xq, xv, xa, ut, ur)])
+        n_eq = sum(int(v.numel()) for v in g)
+        lbg_extra: list[float] = []
+        self.strike_feet: tuple[str, ...] = ()
+        if s.strike_at_data and n >= STRIKE_MIN_NODES:
+            # right at 0 %, left at 50 %; not a prosthesis
+            self.strike_feet = ("right", "left") if law is None else ("left",)
+            for side in self.strike_feet:
+                k = 0 if side == "right" else n // 2
+                g.append(grf[GRF_ROWS[side][1], k] / bw)  # >= the threshold: in contact at the data's strike
+                lbg_extra.append(CONTACT_THRESHOLD_N / bw)
+        gg = ca.vertcat(*g)
+        self.lbg = np.r_[np.zeros(n_eq), lbg_extra]
+        self.ubg = np.r_[np.zeros(n_eq), np.inf * np.ones(len(lbg_extra))]
+        self.strike_rows = slice(n_eq, n_eq + len(lbg_extra))
+        leg = full["lThigh[1]"] + full["lShank[1]"] - full["heelY[1]"]
+        lbq = -np.inf * np.ones((NQ, n))
+        ubq = np.inf * np.ones((NQ, n))
+        lbq[iy, :], ubq[iy, :] = (b * leg / s.scale_q for b in s.hip_height_bounds)
+        # x_hip(0) = 0: nothing else depends on the absolute x, so without this a uniform shift of x is a null
+        # direction of the KKT system (IPOPT then takes 1e13-long steps and can stall in restoration)
+        lbq[ix, 0] = ubq[ix, 0] = 0.0
+        self.hip_height = (lbq[iy, 0] * s.scale_q, ubq[iy, 0] * s.scale_q)
+        nx = self.nx = int(x.numel())
+        self.ng = int(gg.numel())
+        self.lbx, self.ubx = -np.inf * np.ones(nx), np.inf * np.ones(nx)
+        self.lbx[: NQ * n], self.ubx[: NQ * n] = lbq.ravel(order="F"), ubq.ravel(order="F")
+        self.hook = IterationHook(nx, self.ng, 2)
+        opts = {
+            "print_time": False,
+            "expand": s.expand,
+            "iteration_callback": self.hook,
+            "ipopt": {
+                "tol": s.tol,
+                "constr_viol_tol": s.constr_viol_tol,
+                "max_iter": s.max_iter,
+                "mu_strategy": "adaptive",
+                "linear_solver": "mumps",
+                "print_level": 5 if s.ipopt_output_file else 0,
+                "sb": "yes",
+                **(
+                    {"output_file": s.ipopt_output_file, "file_print_level": 5} if s.ipopt_output_file else {}
+                ),
+            },
+        }
+        nlp = {"x": x, "p": ca.vertcat(w_res, rate_on), "f": objective, "g": gg}
+        self.solver = ca.nlpsol("stride", "ipopt", nlp, opts)
+        self.f_terms = ca.Function(
+            "terms", [x, w_res, rate_on], [ca.vertcat(*[t.weighted / n for t in self.terms])]
+        )
+        self.f_out = ca.Function("out", [x], [q, qd, qdd, tau, res, grf, defect])
+        self.build_s = time.perf_counter() - t_build
+
+    def _objective(self, q, qdd, tau, res, grf, w_res, rate_on) -> list[ObjectiveTerm]:
+        """The named objective terms (OcpSettings for the weights)."""
+        s, t = self.settings, self.targets
+        ang_w = np.ones(len(SEGMENTS))
+        if self.law is not None:
+            ang_w[SEGMENTS.index("footR")] = s.amputee_foot_weight
+        j_ang = 0
+        for i, name in enumerate(SEGMENTS):
+            err = (q[segment(name), :] - t.angles[:, i][None, :]) / t.angle_sd[:, i][None, :]
+            j_ang += ang_w[i] * ca.sumsqr(err)
+        j_ang /= len(SEGMENTS)
+        j_grf = 0
+        curves = 0
+        for side, foot in enumerate(("right", "left")):
+            ix, iy = GRF_ROWS[foot]
             j_grf += ca.sumsqr(
-                (grf[ix, :] / bw - targets.apgrf[:, side][None, :]) / targets.apgrf_sd[:, side][None, :]
+                (grf[iy, :] / self.bw - t.vgrf[:, side][None, :]) / t.vgrf_sd[:, side][None, :]
             )
             curves += 1
-    j_grf /= curves
-    tau_free = tau[free, :]
-    j_eff = ca.sumsqr(tau_free / mass)
-    j_rate = ca.sumsqr((ca.horzcat(tau_free[:, 1:], tau_free[:, 0]) - tau_free) / (mass * h))
-    j_res = ca.sumsqr(res / bw)
-    j_acc = ca.sumsqr(qdd[3:, :] / 1000.0)
-    terms = {
-        "angles": s.w_angles * j_ang,
-        "grf": s.w_grf * j_grf,
-        "effort": s.w_effort * j_eff,
-        "torque_rate": rate_on * s.w_torque_rate * j_rate,
-        "residual": w_res * j_res,
-        "acceleration": s.w_acceleration * j_acc,
-    }
-    objective = sum(terms.values()) / n
-
-    x = ca.vertcat(*[ca.vec(v) for v in (xq, xv, xa, ut, ur)])
-    n_eq = sum(int(v.numel()) for v in g)
-    lbg_extra: list[float] = []
-    if s.strike_at_data and n >= STRIKE_MIN_NODES:
-        feet = (
-            ((1, 0), (3, n // 2)) if law is None else ((3, n // 2),)
-        )  # right at 0 %, left at 50 %; not a prosthesis
-        for iy, k in feet:
-            g.append(grf[iy, k] / bw)  # >= the threshold: in contact at the data's strike, not later
-            lbg_extra.append(CONTACT_THRESHOLD_N / bw)
-    gg = ca.vertcat(*g)
-    lbg = np.r_[np.zeros(n_eq), lbg_extra]
-    ubg = np.r_[np.zeros(n_eq), np.inf * np.ones(len(lbg_extra))]
-    leg = full["lThigh[1]"] + full["lShank[1]"] - full["heelY[1]"]
-    lbq = -np.inf * np.ones((NQ, n))
-    ubq = np.inf * np.ones((NQ, n))
-    lbq[1, :], ubq[1, :] = (b * leg / s.scale_q for b in s.hip_height_bounds)
-    # x_hip(0) = 0: nothing else depends on the absolute x, so without this a uniform shift of x is a null
-    # direction of the KKT system (IPOPT then takes 1e13-long steps and can stall in restoration)
-    lbq[0, 0] = ubq[0, 0] = 0.0
-    nx = x.numel()
-    lbx, ubx = -np.inf * np.ones(nx), np.inf * np.ones(nx)
-    lbx[: NQ * n], ubx[: NQ * n] = lbq.ravel(order="F"), ubq.ravel(order="F")
-    opts = {
-        "print_time": False,
-        "expand": s.expand,
-        "ipopt": {
-            "tol": s.tol,
-            "constr_viol_tol": s.constr_viol_tol,
-            "max_iter": s.max_iter,
-            "mu_strategy": "adaptive",
-            "linear_solver": "mumps",
-            "print_level": 5 if s.ipopt_output_file else 0,
-            "sb": "yes",
-            **({"output_file": s.ipopt_output_file, "file_print_level": 5} if s.ipopt_output_file else {}),
-        },
-    }
-    nlp = {"x": x, "p": ca.vertcat(w_res, rate_on), "f": objective, "g": gg}
-    solver = ca.nlpsol("stride", "ipopt", nlp, opts)
-    f_terms = ca.Function("terms", [x, w_res, rate_on], [ca.vertcat(*[v / n for v in terms.values()])])
-    f_out = ca.Function("out", [x], [q, qd, qdd, tau, res, grf, defect])
-    build_s = time.perf_counter() - t_build
-
-    if initial is not None:
-        g_q, g_v, g_a, g_t, g_r = _guess_from(initial, n, speed, stride_time)
-    else:
-        g_q, g_v, g_a, g_t, g_r = _initial_guess(model, full, targets, speed, stride_time, s, law)
-    g_q = g_q.copy()
-    g_q[:, 0] -= g_q[0, 0]
-    g_q[:, 1] = np.clip(g_q[:, 1], lbq[1, 0] * s.scale_q + 1e-6, ubq[1, 0] * s.scale_q - 1e-6)
-    x0 = np.concatenate(
-        [
-            (g_q / s.scale_q).ravel(),
-            (g_v / s.scale_qd).ravel(),
-            (g_a / s.scale_qdd).ravel(),
-            (g_t / s.scale_tau).ravel(),
-            (g_r / s.scale_res).ravel(),
+            if t.track_apgrf:
+                j_grf += ca.sumsqr(
+                    (grf[ix, :] / self.bw - t.apgrf[:, side][None, :]) / t.apgrf_sd[:, side][None, :]
+                )
+                curves += 1
+        j_grf /= curves
+        tau_free = tau[self.free_joints, :]
+        h, mass = self.h, self.mass
+        j_eff = ca.sumsqr(tau_free / mass)
+        j_rate = ca.sumsqr((ca.horzcat(tau_free[:, 1:], tau_free[:, 0]) - tau_free) / (mass * h))
+        j_res = ca.sumsqr(res / self.bw)
+        j_acc = ca.sumsqr(qdd[segment("thighR") :, :] / 1000.0)  # the leg segments (all but the HAT)
+        parts = [
+            ("angles", s.w_angles, j_ang),
+            ("grf", s.w_grf, j_grf),
+            ("effort", s.w_effort, j_eff),
+            ("torque_rate", rate_on * s.w_torque_rate, j_rate),
+            ("residual", w_res, j_res),
+            ("acceleration", s.w_acceleration, j_acc),
         ]
-    )  # row-major (n, m) ravel == column-major vec of (m, n)
-    lam_g, lam_x = np.zeros(gg.numel()), np.zeros(nx)
-    stages = []
-    t_solve = time.perf_counter()
-    for si, wr in enumerate(s.w_residual):
-        t1 = time.perf_counter()
-        # by default the torque-rate term starts with the second stage: from the inverse-dynamics guess (torque
-        # spikes of ~1 kN.m) it otherwise drives IPOPT into a poor local minimum (feet loaded at the wrong time)
-        on = 1.0 if initial is not None or si >= len(s.rate_stages) else float(s.rate_stages[si])
-        out = solver(x0=x0, p=[wr, on], lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, lam_g0=lam_g, lam_x0=lam_x)
-        st = solver.stats()
-        stages.append(
-            {
-                "w_residual": wr,
-                "rate_factor": on,
-                "status": st["return_status"],
-                "success": bool(st["success"]),
-                "iterations": int(st["iter_count"]),
-                "wall_s": time.perf_counter() - t1,
-                "objective": float(out["f"]),
-            }
-        )
-        x0, lam_g, lam_x = (np.array(out[k]).ravel() for k in ("x", "lam_g", "lam_x"))
-    solve_s = time.perf_counter() - t_solve
-    vals = [np.array(v) for v in f_out(x0)]
-    qv, qdv, qddv, tauv, resv, grfv, defv = vals
-    term_vals = np.array(f_terms(x0, s.w_residual[-1], 1.0)).ravel()
-    success = all(stg["success"] for stg in stages[-1:])
-    diagnostics = {
-        "ipopt_stages": stages,
-        "iterations": sum(stg["iterations"] for stg in stages),
-        "solve_s": solve_s,
-        "build_s": build_s,
-        "objective_terms": dict(zip(terms, term_vals.tolist(), strict=True)),
-        "max_dynamics_defect_nlp": float(np.abs(defv).max()),
-        "n_variables": int(nx),
-        "n_constraints": int(gg.numel()),
-        "settings": asdict(s),
-        "notes": list(targets.notes) + list(cycle.notes) + ([warm_note] if warm_note else []),
-        "reference_source": cycle.source,
-    }
-    sol = StrideSolution(
-        t=np.arange(n) * h,
-        q=qv.T,
-        qd=qdv.T,
-        qdd=qddv.T,
-        tau=tauv.T,
-        res=resv.T,
-        grfR=grfv[:2].T,
-        grfL=grfv[2:].T,
-        contact=np.stack([grfv[1] > CONTACT_THRESHOLD_N, grfv[3] > CONTACT_THRESHOLD_N], axis=1),
-        stride_time=stride_time,
-        speed=speed,
-        body=full,
-        amputation=amputation,
-        prosthesis=dict(prosthesis or {}),
-        foot=foot,
-        success=bool(success),
-        status=stages[-1]["status"],
-        diagnostics=diagnostics,
-        targets=targets.as_arrays(),
-    )
-    problems = stride_problems(sol) if success else []
-    if problems:
-        sol.success = False
-        sol.status = "implausible stride: " + "; ".join(problems)
-    attempt = {
-        "guess_harmonics": s.guess_harmonics,
-        "status": sol.status,
-        "iterations": diagnostics["iterations"],
-        "solve_s": solve_s,
-    }
-    if not sol.success and user_initial is None and s.guess_retries:
-        retry = replace(s, guess_harmonics=s.guess_retries[0], guess_retries=s.guess_retries[1:])
-        sol = solve_stride(
-            body,
-            cycle,
-            speed=speed,
-            stride_time=stride_time,
-            n=n,
-            amputation=amputation,
-            prosthesis=prosthesis,
-            foot=foot,
-            ankle_law=ankle_law,
-            settings=retry,
-            raise_on_failure=False,
-            strike_fallback=False,
-        )
-        sol.diagnostics["attempts"] = [attempt, *sol.diagnostics.get("attempts", [])]
-    else:
-        sol.diagnostics["attempts"] = [attempt]
-    if not sol.success and s.strike_at_data and strike_fallback:
-        # the strike timing is a wish, not physics: without it the stride may still be found (said in the notes)
-        free = replace(s, strike_at_data=False)
-        again = solve_stride(body, cycle, speed=speed, stride_time=stride_time, n=n, amputation=amputation,
-                             prosthesis=prosthesis, foot=foot, ankle_law=ankle_law, settings=free,
-                             raise_on_failure=False)  # fmt: skip
-        again.diagnostics["attempts"] = [*sol.diagnostics["attempts"], *again.diagnostics.get("attempts", [])]
-        again.diagnostics.setdefault("notes", []).append(
-            "no stride with the feet landing at the data's strikes: solved with free strike timing"
-        )
-        sol = again
-    if not sol.success and raise_on_failure:
-        raise OcpSolveError(
-            f"stride OCP failed: {sol.status} after {sol.diagnostics['iterations']} IPOPT iterations "
-            f"(speed {speed:g} m/s, T {stride_time:.3f} s, N {n}; {len(sol.diagnostics['attempts'])} guess(es))",
-            sol,
-        )
-    return sol
+        return [ObjectiveTerm(name, w, v, w * v) for name, w, v in parts]
 
+    # ------------------------------------------------------------------------------------------ guesses
+    def data_guess(self, harmonics: int) -> guesses.Guess:
+        """The data's motion (Fourier fit with `harmonics`) with inverse-dynamics torques (guess.data_guess)."""
+        return guesses.data_guess(
+            self.model, self.full, self.targets, self.speed, self.stride_time, harmonics, self.law
+        )
 
-def default_settings(**changes: float | str | Sequence[float] | None) -> OcpSettings:
-    """OcpSettings with some fields changed (e.g. `default_settings(w_torque_rate=0)`)."""
-    base = asdict(OcpSettings())
-    unknown = sorted(set(changes) - set(base))
-    if unknown:
-        raise UserError(f"OCP settings: unknown name(s) {', '.join(unknown)}")
-    base.update(changes)
-    for key in ("w_residual", "rate_stages", "guess_retries"):
-        base[key] = tuple(base[key])
-    return OcpSettings(**base)
+    def guess_from(self, previous: StrideSolution) -> guesses.Guess:
+        """A previous solution resampled onto this grid (guess.guess_from)."""
+        return guesses.guess_from(previous, self.n, self.speed, self.stride_time)
+
+    def initial_point(self, guess: guesses.Guess) -> np.ndarray:
+        """The scaled NLP vector of a guess: x re-based to 0 at node 0, the hip inside its bounds."""
+        s = self.settings
+        g_q, g_v, g_a, g_t, g_r = guess
+        g_q = g_q.copy()
+        ix, iy = coordinate("x"), coordinate("y")
+        g_q[:, ix] -= g_q[0, ix]
+        g_q[:, iy] = np.clip(g_q[:, iy], self.hip_height[0] + 1e-6, self.hip_height[1] - 1e-6)
+        return np.concatenate(
+            [
+                (g_q / s.scale_q).ravel(),
+                (g_v / s.scale_qd).ravel(),
+                (g_a / s.scale_qdd).ravel(),
+                (g_t / s.scale_tau).ravel(),
+                (g_r / s.scale_res).ravel(),
+            ]
+        )  # row-major (n, m) ravel == column-major vec of (m, n)
+
+    # ------------------------------------------------------------------------------------------ solving
+    def solve(
+        self,
+        x0: np.ndarray,
+        lam_g: np.ndarray,
+        lam_x: np.ndarray,
+        w_residual: float,
+        rate_factor: float,
+        *,
+        strikes: bool = True,
+        listener: Callable[[int, float], bool] | None = None,
+    ) -> tuple[dict[str, np.ndarray], dict]:
+        """One IPOPT solve at these parameter values from (x0, multipliers); `strikes=False` frees the strike
+        rows. Returns (x, f, lam_g, lam_x as arrays) and IPOPT's stats."""
+        lbg = self.lbg.copy()
+        if not strikes:
+            lbg[self.strike_rows] = -np.inf
+        self.hook.listener, self.hook.iteration, self.hook.stopped_by = listener, 0, None
+        try:
+            out = self.solver(
+                x0=x0, p=[w_residual, rate_factor], lbx=self.lbx, ubx=self.ubx, lbg=lbg, ubg=self.ubg,
+                lam_g0=lam_g, lam_x0=lam_x,
+            )  # fmt: skip
+        finally:
+            self.hook.listener = None
+        return {k: np.array(out[k]).ravel() for k in ("x", "f", "lam_g", "lam_x")}, self.solver.stats()
+
+    def objective_terms(self, x: np.ndarray) -> dict[str, float]:
+        """Each named term's value at x with the final continuation weights."""
+        vals = np.array(self.f_terms(x, self.settings.w_residual[-1], 1.0)).ravel()
+        return dict(zip([t.name for t in self.terms], vals.tolist(), strict=True))
+
+    def solution(self, x: np.ndarray, success: bool, status: str, diagnostics: dict) -> StrideSolution:
+        """The StrideSolution at x (SI units, node arrays)."""
+        qv, qdv, qddv, tauv, resv, grfv, defv = (np.array(v) for v in self.f_out(x))
+        r, left = GRF_ROWS["right"], GRF_ROWS["left"]
+        diagnostics = {
+            **diagnostics,
+            "max_dynamics_defect_nlp": float(np.abs(defv).max()),
+            "n_variables": self.nx,
+            "n_constraints": self.ng,
+            "build_s": self.build_s,
+            "settings": asdict(self.settings),
+            "reference_source": self.cycle.source,
+        }
+        return StrideSolution(
+            t=np.arange(self.n) * self.h,
+            q=qv.T,
+            qd=qdv.T,
+            qdd=qddv.T,
+            tau=tauv.T,
+            res=resv.T,
+            grfR=grfv[list(r)].T,
+            grfL=grfv[list(left)].T,
+            contact=np.stack([grfv[r[1]] > CONTACT_THRESHOLD_N, grfv[left[1]] > CONTACT_THRESHOLD_N], axis=1),
+            stride_time=self.stride_time,
+            speed=self.speed,
+            body=self.full,
+            amputation=self.amputation,
+            prosthesis=self.prosthesis,
+            foot=self.foot,
+            success=bool(success),
+            status=status,
+            diagnostics=diagnostics,
+            targets=self.targets.as_arrays(),
+        )
