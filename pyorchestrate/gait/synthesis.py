@@ -28,9 +28,20 @@ from typing import Any
 import numpy as np
 
 from pyorchestrate import outdir, progress, resources
+from pyorchestrate.data.reference import stride_time_at
 from pyorchestrate.errors import UserError
+from pyorchestrate.gait.closedloop import (
+    PHASE_GAINS,
+    TRUNK_SCALES,
+    CheckGates,
+    Ticker,
+    align_strikes,
+    check_workers,
+    choose_controller,
+    ocp_gates,
+)
 from pyorchestrate.gait.system import DEFAULT_PROSTHESIS
-from pyorchestrate.running.gates import Gate, all_gates
+from pyorchestrate.running.gates import Gate
 
 #: PD gains of the controller for a 70 kg, 1.75 m runner (hip, knee, ankle; both legs), scaled by
 #: mass × height for other subjects; the trunk law's gains and the gait clock's phase-locking gain
@@ -38,22 +49,9 @@ K_REF = (750.0, 750.0, 400.0)
 C_REF = (42.0, 42.0, 21.0)
 K_TRUNK_REF, D_TRUNK_REF = 450.0, 40.0
 K_PHASE = 0.05
-#: the controller settings tried in closed loop, around the gains above: the phase-locking gain, then a
-#: factor on the trunk gains, then a factor on the PD gains (the best is kept: fewest failed gates, then
-#: the closest tracking); measured: no one setting runs every subject (the 70 kg male needs a weak phase
-#: lock, the 55 kg female a strong one: docs/gait.md)
-PHASE_GAINS = (0.05, 0.1, 0.2, 0.4)
-TRUNK_SCALES = (0.7, 1.0, 1.4)
-PD_SCALES = (0.7, 1.4)
-#: gates whose failure is not a matter of degree: each counts as this many failed gates in the choice
-CRITICAL = {"fall": 100, "contacts": 100, "external help": 100}
 #: foot load (BW) at which the controller counts a foot fully in stance
 LOAD_FULL_BW = 0.15
 REF_MASS_HEIGHT = 70.0 * 1.75
-#: gates of the optimal-control solution itself
-OCP_RESIDUAL_BW = 0.01
-OCP_RESIDUAL_NM = 2.0
-OCP_DEFECT = 1e-6
 #: vertical force (BW) below which the data's foot is off the ground (the 20 N of the data processing)
 STANCE_BW = 20.0 / 686.7
 
@@ -77,6 +75,8 @@ class GaitSpec:
     #: the amputee's foot unit, in the optimal control's dynamics and in the system (ocp.PASSIVE_FEET);
     #: `prosthesis` holds its sach.* parameters (and the lock's)
     foot: str = "SACHSpring"
+    #: worker processes for the independent check runs (None: the free cores; 1: in this process)
+    workers: int | None = None
 
     def system_name(self) -> str:
         return self.name or ("amputee_right" if self.amputation else "normal")
@@ -292,143 +292,6 @@ def data_targets(cycle, speed: float, stature: float = 1.77) -> tuple[dict[str, 
     return out, notes
 
 
-def angles_within_sd(result, cycle, strikes: list[float], side: str = "right") -> tuple[float, dict] | None:
-    """Fraction of the cycle (over the curves the data give an SD for) in which the check run's mean
-    strike-aligned trunk and `side` leg angles (folded on that foot's strikes) lie within the data's mean
-    ± 1 SD (the data are one leg's cycle from its strike); also the fraction per curve."""
-    from pyorchestrate.data import conventions as cv
-    from pyorchestrate.running.grf import fold
-
-    t = np.asarray(result.time)
-    s = [x for x in strikes if x >= t[0]][1:]  # strides after the first
-    if len(s) < 2:
-        return None
-    q0, j0 = (4, 1) if side == "right" else (7, 4)
-    curves = {
-        "trunk_lean": -np.degrees(result["body.q[3]"]),
-        "thigh_angle": np.degrees(result[f"body.q[{q0}]"]),
-        "shank_angle": np.degrees(result[f"body.q[{q0 + 1}]"]),
-        "foot_angle": np.degrees(result[f"body.q[{q0 + 2}]"]),
-    }
-    if not cycle.uses_segments:  # the data give joint angles: compare those
-        th = cv.joints_model_to_anatomical(
-            result[f"body.theta[{j0}]"], result[f"body.theta[{j0 + 1}]"], result[f"body.theta[{j0 + 2}]"]
-        )
-        curves = {
-            "trunk_lean": curves["trunk_lean"],
-            **dict(zip(("hip_flex", "knee_flex", "ankle_dorsi"), (np.degrees(x) for x in th), strict=True)),
-        }
-    inside, total = 0, 0
-    per: dict[str, float] = {}
-    pct = np.asarray(cycle.pct, dtype=float)
-    for k, y in curves.items():
-        if k not in cycle.sd or k not in cycle.mean:
-            continue
-        folded = np.mean([fold(t, y, a, b, pct.size) for a, b in zip(s[:-1], s[1:], strict=True)], axis=0)
-        n_in = int(np.sum(np.abs(folded - cycle.mean[k]) <= cycle.sd[k]))
-        per[k] = n_in / pct.size
-        inside += n_in
-        total += pct.size
-    return (inside / total, per) if total else None
-
-
-def ocp_gates(v) -> list[Gate]:
-    """The optimal-control solution's own gates: residuals, dynamics defects, IPOPT."""
-    res_bw = max(v.residual_peak_pct_bw) / 100.0
-    return [
-        Gate("optimal control: IPOPT converged", None, v.status, bool(v.ok), "optimal control"),
-        Gate("optimal control: residual force peak [BW]", res_bw, OCP_RESIDUAL_BW, res_bw <= OCP_RESIDUAL_BW, "optimal control"),
-        Gate("optimal control: residual moment peak [N.m]", v.residual_peak_moment_Nm, OCP_RESIDUAL_NM, v.residual_peak_moment_Nm <= OCP_RESIDUAL_NM, "optimal control"),
-        Gate("optimal control: dynamics defect [N, N.m]", max(v.max_defect_force_N, v.max_defect_moment_Nm), OCP_DEFECT, max(v.max_defect_force_N, v.max_defect_moment_Nm) <= OCP_DEFECT, "optimal control"),
-    ]  # fmt: skip
-
-
-def _candidate(base: Mapping[str, float], k_phase: float, trunk: float, pd: float) -> dict[str, float]:
-    """Controller overrides for one closed-loop setting."""
-    over = {"controller.kPhase": k_phase}
-    for k in ("kTrunk", "dTrunk"):
-        over[f"controller.{k}"] = base[f"controller.{k}"] * trunk
-    for j in range(1, 7):
-        for k in ("K", "C"):
-            over[f"controller.{k}[{j}]"] = base[f"controller.{k}[{j}]"] * pd
-    return over
-
-
-def _score(gates: list[Gate], summary: Mapping[str, Any]) -> tuple[float, float]:
-    """Lower is better: weighted failed gates, then clock- plus strike-aligned tracking RMS."""
-    failed = sum(CRITICAL.get(g.group, 1) for g in gates if not g.ok)
-    rms = [(summary.get(k) or {}).get("overall") for k in ("tracking_rms_deg", "tracking_rms_strike_deg")]
-    return float(failed), float(sum(r if r is not None else 1e3 for r in rms))
-
-
-def choose_controller(
-    sim, base: Mapping[str, float], spec: GaitSpec, gates_of, log
-) -> tuple[dict, list[dict]]:
-    """Try the closed-loop settings (PHASE_GAINS × TRUNK_SCALES, then PD_SCALES at the best) on the written
-    system; returns the best overrides and the record of every try."""
-    tried: list[dict] = []
-
-    def trial(k_phase: float, trunk: float, pd: float):
-        over = _candidate(base, k_phase, trunk, pd)
-        res = sim.run(spec.check_time, spec.step, overrides=over)
-        gates = gates_of(res)
-        sc = _score(gates, res.summary)
-        tried.append({"kPhase": k_phase, "trunk_scale": trunk, "pd_scale": pd, "failed_gates": [g.name for g in gates if not g.ok],
-                      "score": sc, "strides": res.summary.get("strides"), "fell": res.summary.get("fell")})  # fmt: skip
-        return sc, over
-
-    best = min(
-        (trial(kp, tr, 1.0) + ((kp, tr),) for kp in PHASE_GAINS for tr in TRUNK_SCALES), key=lambda x: x[0]
-    )
-    kp, tr = best[2]
-    for pd in PD_SCALES:
-        cand = trial(kp, tr, pd)
-        if cand[0] < best[0]:
-            best = (*cand, (kp, tr))
-    log(f"controller: {len(tried)} closed-loop settings tried; kept kPhase {best[1]['controller.kPhase']:g}, "
-        f"failed gates {int(best[0][0])}")  # fmt: skip
-    return best[1], tried
-
-
-#: strike-phase calibration: at most this many corrections of the clock's stance phases
-STRIKE_CALIBRATIONS = 2
-
-
-def align_strikes(
-    sim, params: Mapping[str, float], chosen: dict, spec: GaitSpec, gates_of, tried: list, log
-) -> dict:
-    """Move the gait clock's stance phases (psiStanceR/L) by the strike-phase error of the check run, so that
-    the feet land where the references put their strikes (the phase lock holds the load-weighted stance
-    centre, which moves when the closed loop's stance is shorter than the stride's); kept while it does
-    not make the chosen setting worse."""
-    best = dict(chosen)
-    res = sim.run(spec.check_time, spec.step, overrides=best)
-    best_score = _score(gates_of(res), res.summary)
-    for _ in range(STRIKE_CALIBRATIONS):
-        e_r, e_l = (res.summary.get(k) for k in ("foot_strike_phase_pct", "foot_strike_phase_pct_left"))
-        if e_r is None or e_l is None or max(abs(e_r), abs(e_l)) < 0.3:
-            break
-        trial = dict(best)
-        for key, e in (("controller.psiStanceR", e_r), ("controller.psiStanceL", e_l)):
-            trial[key] = float(trial.get(key, params[key]) - 2 * math.pi * e / 100.0)
-        res = sim.run(spec.check_time, spec.step, overrides=trial)
-        gates = gates_of(res)
-        score = _score(gates, res.summary)
-        tried.append({"strike_calibration": [trial["controller.psiStanceR"], trial["controller.psiStanceL"]],
-                      "strike_phase_pct": [res.summary.get("foot_strike_phase_pct"), res.summary.get("foot_strike_phase_pct_left")],
-                      "failed_gates": [g.name for g in gates if not g.ok], "score": score})  # fmt: skip
-        if score > best_score:
-            break
-        best, best_score = trial, score
-    e = [res.summary.get(k) for k in ("foot_strike_phase_pct", "foot_strike_phase_pct_left")]
-    log(
-        "strikes: "
-        + " / ".join("n/a" if v is None else f"{v:+.2f}" for v in e)
-        + " % of the cycle from the references'"
-    )
-    return best
-
-
 def _claim(out: Path, force: bool) -> Path:
     """A fresh staging folder beside `out` (moved into place at the end); `out` must be new, empty, or
     given with force (then the old `out` is moved aside at the end: outdir.move_aside)."""
@@ -468,6 +331,7 @@ def synthesize(
     subj = subject(spec)
     cycle = reference_cycle(spec, subj.height)
     speed = float(spec.speed if spec.speed is not None else cycle.speed)
+    stride_time_at(speed)  # the running speeds the data and their table cover (the rule of `reference`)
     stage = _claim(out, force)
     t_all = time.perf_counter()
     try:
@@ -478,12 +342,19 @@ def synthesize(
         if spec.amputation:
             # the same body with a free right ankle: the normal ankle the prosthesis is measured against
             # (Eq. 7) and the start of the amputee's solve
-            normal_sol = ocp.solve_stride(body, cycle, speed=speed, n=spec.nodes, raise_on_failure=False)
+            normal_sol = ocp.solve_stride(
+                body, cycle, speed=speed, n=spec.nodes, raise_on_failure=False, say=log
+            )
         sol = ocp.solve_stride(
             body, cycle, speed=speed, n=spec.nodes, amputation=spec.amputation,
             prosthesis=dict(spec.prosthesis) if spec.amputation else None, initial=normal_sol,
-            foot=spec.foot, raise_on_failure=False,
+            foot=spec.foot, raise_on_failure=False, say=log,
         )  # fmt: skip
+        attempts = (
+            [{**a, "free_ankle": True} for a in normal_sol.diagnostics["attempts"]] if normal_sol else []
+        )
+        attempts += sol.diagnostics["attempts"]
+        solve_s = sum(a["solve_s"] for a in attempts)  # every attempt of every solve
         val = ocp.validate(sol)
         log(val.summary().splitlines()[0])
         sol.to_npz(stage / "stride.npz")
@@ -509,31 +380,25 @@ def synthesize(
         )
         data, notes = data_targets(cycle, speed, subj.height)
 
-        side = "left" if spec.amputation == "right" else "right"
-        per_curve: list[dict] = []  # the last check's fraction inside ±1 SD per curve
-        strikes_key = "foot_strikes_s_left" if side == "left" else "right_foot_strikes_s"
-
-        def gates_of(res) -> list[Gate]:
-            d = dict(data)
-            within = angles_within_sd(res, cycle, res.summary.get(strikes_key) or [], side)
-            if within is not None:
-                d["angles_within_1sd"], per_curve[:] = within[0], [within[1]]
-            return ocp_gates(val) + all_gates(res.summary, d, prosthetic_side=spec.amputation)
-
-        log(f"checking: {spec.check_time:g} s closed loop through the co-simulation master")
+        check = CheckGates(ocp_gates(val), data, cycle, spec.amputation, spec.check_time, spec.step)
+        workers = check_workers(spec.workers, len(PHASE_GAINS) * len(TRUNK_SCALES))
+        log(f"checking: {spec.check_time:g} s closed loop through the co-simulation master"
+            + (f", {workers} workers" if workers > 1 else ""))  # fmt: skip
+        tick = Ticker(log)
         t_check = time.perf_counter()
         with Simulation(ssd) as sim:
-            chosen, tried = choose_controller(sim, params, spec, gates_of, log)
-            chosen = align_strikes(sim, {**params, **chosen}, chosen, spec, gates_of, tried, log)
+            chosen, tried = choose_controller(sim, ssd, params, check, log, workers, tick)
+            chosen = align_strikes(sim, {**params, **chosen}, chosen, check, tried, log)
         params.update(chosen)
         ssd = write_runner_system(
             stage, name, params, fmus, spec.amputation, stop_time=spec.check_time, foot=spec.foot
         )
+        check.per_curve = None  # the final run's own
         with Simulation(ssd) as sim:
             res = sim.run(spec.check_time, spec.step)
         check_wall = time.perf_counter() - t_check
         summary = res.summary
-        gates = gates_of(res)
+        gates = check(res)
         write_run_dir(res, stage / "check", figures=figures, gif=False, extra={"gait": True})
         report = {
             "system": f"{name}.ssd",
@@ -543,17 +408,19 @@ def synthesize(
             "stride_time_s": sol.stride_time,
             "data": {"source": cycle.source, "file": str(Path(spec.data).resolve()) if spec.data else None,
                      "notes": list(cycle.notes) + notes},
-            "optimal_control": {**val.to_dict(), "nodes": spec.nodes, "fit_rms": export.fit_rms},
+            "optimal_control": {**val.to_dict(), "nodes": spec.nodes, "fit_rms": export.fit_rms, "attempts": attempts,
+                                "iterations_all_solves": sum(a["iterations"] for a in attempts)},
             "check_run": {k: summary.get(k) for k in (
                 "status", "gait_verdict", "gait_failures", "strides", "strides_left", "double_contacts",
                 "contacts_per_stride", "fell", "fall_reason", "tracking_rms_deg", "tracking_rms_strike_deg",
                 "ankle_rms_deg", "residual", "grf_peak_bw", "stance_right", "stance_left", "impulse_error_bw",
                 "mean_speed_ms", "foot_strike_phase_pct", "foot_strike_phase_pct_left", "wall_time_s")},
             "gates": [g.as_dict() for g in gates],
-            "angles_within_1sd_per_curve": per_curve[0] if per_curve else None,
+            "angles_within_1sd_per_curve": check.per_curve,
             "controller_search": tried,
             "passed": all(g.ok for g in gates),
-            "timing_s": {"solve": val.solve_s, "check_runs": check_wall, "total": time.perf_counter() - t_all},
+            "timing_s": {"solve": solve_s, "check_runs": check_wall, "check_workers": workers,
+                         "total": time.perf_counter() - t_all},
         }  # fmt: skip
         for st in ("stance_right", "stance_left"):
             if isinstance(report["check_run"].get(st), dict):

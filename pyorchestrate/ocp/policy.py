@@ -60,6 +60,7 @@ class SolverPolicy:
     strike_fallback: bool = True
     #: progress lines (e.g. `progress.say`): every PROGRESS_EVERY_S s during IPOPT; None: silent
     say: Callable[[str], None] | None = None
+    _last_line: float = field(default_factory=time.monotonic, repr=False)
 
     def attempts(
         self, problem: StrideProblem, initial: StrideSolution | None, retries: bool
@@ -125,6 +126,9 @@ class SolverPolicy:
             guess = problem.data_guess(int(attempt.harmonics or s.guess_harmonics))
         x = problem.initial_point(guess)
         lam_g, lam_x = np.zeros(problem.ng), np.zeros(problem.nx)
+        if self.say is not None:
+            self.say(f"stride: attempt {which} ({attempt.label}), IPOPT started")
+            self._last_line = time.monotonic()
         stages = []
         t_solve = time.perf_counter()
         for si, wr in enumerate(s.w_residual):
@@ -175,15 +179,15 @@ class SolverPolicy:
         return sol, record
 
     def _listener(self, where: str) -> Callable[[int, float], bool]:
-        """IPOPT's per-iteration hook: True (stop) once a signal arrived; a progress line every 10 s."""
-        last = [time.monotonic()]
+        """IPOPT's per-iteration hook: True (stop) once a signal arrived; a progress line every 10 s (the
+        clock runs over every stage and attempt of the solve)."""
 
         def on_iteration(k: int, objective: float) -> bool:
             if outdir.interrupted():
                 return True
             now = time.monotonic()
-            if self.say is not None and now - last[0] >= PROGRESS_EVERY_S:
-                last[0] = now
+            if self.say is not None and now - self._last_line >= PROGRESS_EVERY_S:
+                self._last_line = now
                 self.say(f"stride: {where}, IPOPT iteration {k}, objective {objective:.4g}")
             return False
 
@@ -228,11 +232,12 @@ def solve_stride(
     the amputee) instead of the data guesses. Raises OcpSolveError when no attempt converges (unless
     raise_on_failure=False: then success is False); `say` gets a progress line every 10 s of IPOPT.
     """
+    policy = SolverPolicy(settings or OcpSettings(), strike_fallback=strike_fallback, say=say)
     problem = StrideProblem(
         body, reference, speed=speed, stride_time=stride_time, n=n, amputation=amputation, prosthesis=prosthesis,
-        foot=foot, ankle_law=ankle_law, settings=settings,
+        foot=foot, ankle_law=ankle_law, settings=policy.settings,
     )  # fmt: skip
-    sol = SolverPolicy(problem.settings, strike_fallback=strike_fallback, say=say).solve(problem, initial)
+    sol = policy.solve(problem, initial)
     if not sol.success and raise_on_failure:
         d = sol.diagnostics
         raise OcpSolveError(

@@ -1,0 +1,293 @@
+"""The closed-loop check of a written runner: the gates of a check run, and the search for the controller
+settings that pass them (phase lock x trunk gains, then PD gains, then the strike phases).
+
+The first 12 settings are independent runs: on the optimiser's worker pool (`optimize.runners.PoolRunner`)
+when more than one core is free, in this process otherwise; both give the same runs in the same order.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pyorchestrate.running.gates import Gate, all_gates
+
+#: the controller settings tried in closed loop, around the gains above: the phase-locking gain, then a
+#: factor on the trunk gains, then a factor on the PD gains (the best is kept: fewest failed gates, then
+#: the closest tracking); measured: no one setting runs every subject (the 70 kg male needs a weak phase
+#: lock, the 55 kg female a strong one: docs/gait.md)
+PHASE_GAINS = (0.05, 0.1, 0.2, 0.4)
+TRUNK_SCALES = (0.7, 1.0, 1.4)
+PD_SCALES = (0.7, 1.4)
+#: gates whose failure is not a matter of degree: each counts as this many failed gates in the choice
+CRITICAL = {"fall": 100, "contacts": 100, "external help": 100}
+#: gates of the optimal-control solution itself
+OCP_RESIDUAL_BW = 0.01
+OCP_RESIDUAL_NM = 2.0
+OCP_DEFECT = 1e-6
+
+
+def angles_within_sd(result, cycle, strikes: list[float], side: str = "right") -> tuple[float, dict] | None:
+    """Fraction of the cycle (over the curves the data give an SD for) in which the check run's mean
+    strike-aligned trunk and `side` leg angles (folded on that foot's strikes) lie within the data's mean
+    ± 1 SD (the data are one leg's cycle from its strike); also the fraction per curve."""
+    from pyorchestrate.data import conventions as cv
+    from pyorchestrate.running.grf import fold
+
+    t = np.asarray(result.time)
+    s = [x for x in strikes if x >= t[0]][1:]  # strides after the first
+    if len(s) < 2:
+        return None
+    q0, j0 = (4, 1) if side == "right" else (7, 4)
+    curves = {
+        "trunk_lean": -np.degrees(result["body.q[3]"]),
+        "thigh_angle": np.degrees(result[f"body.q[{q0}]"]),
+        "shank_angle": np.degrees(result[f"body.q[{q0 + 1}]"]),
+        "foot_angle": np.degrees(result[f"body.q[{q0 + 2}]"]),
+    }
+    if not cycle.uses_segments:  # the data give joint angles: compare those
+        th = cv.joints_model_to_anatomical(
+            result[f"body.theta[{j0}]"], result[f"body.theta[{j0 + 1}]"], result[f"body.theta[{j0 + 2}]"]
+        )
+        curves = {
+            "trunk_lean": curves["trunk_lean"],
+            **dict(zip(("hip_flex", "knee_flex", "ankle_dorsi"), (np.degrees(x) for x in th), strict=True)),
+        }
+    inside, total = 0, 0
+    per: dict[str, float] = {}
+    pct = np.asarray(cycle.pct, dtype=float)
+    for k, y in curves.items():
+        if k not in cycle.sd or k not in cycle.mean:
+            continue
+        folded = np.mean([fold(t, y, a, b, pct.size) for a, b in zip(s[:-1], s[1:], strict=True)], axis=0)
+        n_in = int(np.sum(np.abs(folded - cycle.mean[k]) <= cycle.sd[k]))
+        per[k] = n_in / pct.size
+        inside += n_in
+        total += pct.size
+    return (inside / total, per) if total else None
+
+
+def ocp_gates(v) -> list[Gate]:
+    """The optimal-control solution's own gates: residuals, dynamics defects, IPOPT."""
+    res_bw = max(v.residual_peak_pct_bw) / 100.0
+    return [
+        Gate("optimal control: IPOPT converged", None, v.status, bool(v.ok), "optimal control"),
+        Gate("optimal control: residual force peak [BW]", res_bw, OCP_RESIDUAL_BW, res_bw <= OCP_RESIDUAL_BW, "optimal control"),
+        Gate("optimal control: residual moment peak [N.m]", v.residual_peak_moment_Nm, OCP_RESIDUAL_NM, v.residual_peak_moment_Nm <= OCP_RESIDUAL_NM, "optimal control"),
+        Gate("optimal control: dynamics defect [N, N.m]", max(v.max_defect_force_N, v.max_defect_moment_Nm), OCP_DEFECT, max(v.max_defect_force_N, v.max_defect_moment_Nm) <= OCP_DEFECT, "optimal control"),
+    ]  # fmt: skip
+
+
+def _candidate(base: Mapping[str, float], k_phase: float, trunk: float, pd: float) -> dict[str, float]:
+    """Controller overrides for one closed-loop setting."""
+    over = {"controller.kPhase": k_phase}
+    for k in ("kTrunk", "dTrunk"):
+        over[f"controller.{k}"] = base[f"controller.{k}"] * trunk
+    for j in range(1, 7):
+        for k in ("K", "C"):
+            over[f"controller.{k}[{j}]"] = base[f"controller.{k}[{j}]"] * pd
+    return over
+
+
+def _score(gates: list[Gate], summary: Mapping[str, Any]) -> tuple[float, float]:
+    """Lower is better: weighted failed gates, then clock- plus strike-aligned tracking RMS."""
+    failed = sum(CRITICAL.get(g.group, 1) for g in gates if not g.ok)
+    rms = [(summary.get(k) or {}).get("overall") for k in ("tracking_rms_deg", "tracking_rms_strike_deg")]
+    return float(failed), float(sum(r if r is not None else 1e3 for r in rms))
+
+
+@dataclass
+class CheckGates:
+    """Every gate of one check run: the optimal control's own, then the running layer's against the data
+    (picklable: the pool's workers score their runs with it). `per_curve` keeps the last run's fraction of
+    the cycle inside +-1 SD per curve."""
+
+    ocp: list[Gate]
+    data: dict[str, Any]
+    cycle: Any
+    amputation: str | None
+    stop: float
+    step: float
+    per_curve: dict | None = None
+
+    @property
+    def side(self) -> str:
+        """The leg whose angles are gated (the intact one of an amputee)."""
+        return "left" if self.amputation == "right" else "right"
+
+    def __call__(self, res) -> list[Gate]:
+        d = dict(self.data)
+        key = "foot_strikes_s_left" if self.side == "left" else "right_foot_strikes_s"
+        within = angles_within_sd(res, self.cycle, res.summary.get(key) or [], self.side)
+        if within is not None:
+            d["angles_within_1sd"], self.per_curve = within
+        return self.ocp + all_gates(res.summary, d, prosthetic_side=self.amputation)
+
+
+def _record(gates: list[Gate], summary: Mapping[str, Any]) -> dict[str, Any]:
+    """What the search keeps of one run: its score, failed gates, strides and fall."""
+    return {"score": list(_score(gates, summary)), "failed_gates": [g.name for g in gates if not g.ok],
+            "strides": summary.get("strides"), "fell": summary.get("fell")}  # fmt: skip
+
+
+class CheckTask:
+    """Pool task: overrides -> one check run of the written system, scored (`_record`)."""
+
+    takes_jobs = True
+
+    def __init__(self, system: str | os.PathLike, check: CheckGates) -> None:
+        self.system, self.check, self._sim = str(system), check, None
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {"system": self.system, "check": self.check}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__init__(state["system"], state["check"])
+
+    def setup(self) -> None:
+        from pyorchestrate.running import Simulation
+
+        self._sim = Simulation(self.system)
+
+    def __call__(self, overrides: dict[str, float]) -> tuple[float, dict[str, Any]]:
+        res = self._sim.run(self.check.stop, self.check.step, overrides=overrides)
+        return 0.0, _record(self.check(res), res.summary)
+
+    def close(self) -> None:
+        if self._sim is not None:
+            self._sim.close()
+            self._sim = None
+
+
+class Ticker:
+    """A progress line through `say` at most every `every_s` seconds (long stages without their own)."""
+
+    def __init__(self, say: Callable[[str], None], every_s: float = 8.0) -> None:
+        self.say, self.every_s, self.last = say, every_s, time.monotonic()
+
+    def __call__(self, msg: str) -> None:
+        now = time.monotonic()
+        if now - self.last >= self.every_s:
+            self.last = now
+            self.say(msg)
+
+
+def free_cores() -> int:
+    """Cores of this process's CPU set not taken by the load average (at least 0)."""
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        cores = os.cpu_count() or 1
+    return max(0, int(cores - os.getloadavg()[0]))
+
+
+def check_workers(requested: int | None, runs: int) -> int:
+    """Worker processes for `runs` independent check runs: `requested`, or the free cores; 1 = this process."""
+    n = free_cores() if requested is None else requested
+    return max(1, min(n, runs))
+
+
+def run_settings(
+    sim, system: Path, check: CheckGates, settings: Sequence[dict], workers: int, tick: Callable[[str], None]
+) -> list[dict[str, Any]]:
+    """The records of one check run per override set, in order: in `sim` (workers 1) or on a pool."""
+    if workers <= 1:
+        out = []
+        for i, over in enumerate(settings):
+            res = sim.run(check.stop, check.step, overrides=over)
+            out.append(_record(check(res), res.summary))
+            tick(f"check run {i + 1}/{len(settings)}")
+        return out
+    from pyorchestrate.optimize.runners import PoolRunner
+
+    done = [0]
+
+    def finished(i: int, r: Any) -> None:
+        done[0] += 1
+        tick(f"check run {done[0]}/{len(settings)} ({workers} workers)")
+
+    with PoolRunner(CheckTask(system, check), workers=workers) as pool:
+        results = pool.map(list(settings), on_result=finished)
+    bad = [r for r in results if not r.ok]
+    if bad:
+        raise RuntimeError(
+            f"a check run failed on the worker pool: {bad[0].info.get('error', bad[0].status)}"
+        )
+    return [r.info for r in results]
+
+
+def choose_controller(
+    sim, system: Path, base: Mapping[str, float], check: CheckGates, log, workers: int = 1,
+    tick: Callable[[str], None] = lambda msg: None,
+) -> tuple[dict, list[dict]]:  # fmt: skip
+    """Try the closed-loop settings (PHASE_GAINS x TRUNK_SCALES, then PD_SCALES at the best) on the written
+    system; returns the best overrides and the record of every try."""
+    tried: list[dict] = []
+
+    def record(k_phase: float, trunk: float, pd: float, rec: dict) -> tuple:
+        tried.append({"kPhase": k_phase, "trunk_scale": trunk, "pd_scale": pd, "failed_gates": rec["failed_gates"],
+                      "score": tuple(rec["score"]), "strides": rec["strides"], "fell": rec["fell"]})  # fmt: skip
+        return tuple(rec["score"]), _candidate(base, k_phase, trunk, pd)
+
+    grid = [(kp, tr) for kp in PHASE_GAINS for tr in TRUNK_SCALES]
+    recs = run_settings(sim, system, check, [_candidate(base, kp, tr, 1.0) for kp, tr in grid], workers, tick)
+    best = min(
+        (record(kp, tr, 1.0, rec) + ((kp, tr),) for (kp, tr), rec in zip(grid, recs, strict=True)),
+        key=lambda x: x[0],
+    )
+    kp, tr = best[2]
+    for pd in PD_SCALES:
+        res = sim.run(check.stop, check.step, overrides=_candidate(base, kp, tr, pd))
+        cand = record(kp, tr, pd, _record(check(res), res.summary))
+        tick(f"check run {len(tried)}: PD gains x {pd:g}")
+        if cand[0] < best[0]:
+            best = (*cand, (kp, tr))
+    log(f"controller: {len(tried)} closed-loop settings tried; kept kPhase {best[1]['controller.kPhase']:g}, "
+        f"failed gates {int(best[0][0])}")  # fmt: skip
+    return best[1], tried
+
+
+#: strike-phase calibration: at most this many corrections of the clock's stance phases
+STRIKE_CALIBRATIONS = 2
+
+
+def align_strikes(
+    sim, params: Mapping[str, float], chosen: dict, check: CheckGates, tried: list, log
+) -> dict:
+    """Move the gait clock's stance phases (psiStanceR/L) by the strike-phase error of the check run, so that
+    the feet land where the references put their strikes (the phase lock holds the load-weighted stance
+    centre, which moves when the closed loop's stance is shorter than the stride's); kept while it does
+    not make the chosen setting worse."""
+    best = dict(chosen)
+    res = sim.run(check.stop, check.step, overrides=best)
+    best_score = _score(check(res), res.summary)
+    for _ in range(STRIKE_CALIBRATIONS):
+        e_r, e_l = (res.summary.get(k) for k in ("foot_strike_phase_pct", "foot_strike_phase_pct_left"))
+        if e_r is None or e_l is None or max(abs(e_r), abs(e_l)) < 0.3:
+            break
+        trial = dict(best)
+        for key, e in (("controller.psiStanceR", e_r), ("controller.psiStanceL", e_l)):
+            trial[key] = float(trial.get(key, params[key]) - 2 * math.pi * e / 100.0)
+        res = sim.run(check.stop, check.step, overrides=trial)
+        gates = check(res)
+        score = _score(gates, res.summary)
+        tried.append({"strike_calibration": [trial["controller.psiStanceR"], trial["controller.psiStanceL"]],
+                      "strike_phase_pct": [res.summary.get("foot_strike_phase_pct"), res.summary.get("foot_strike_phase_pct_left")],
+                      "failed_gates": [g.name for g in gates if not g.ok], "score": score})  # fmt: skip
+        if score > best_score:
+            break
+        best, best_score = trial, score
+    e = [res.summary.get(k) for k in ("foot_strike_phase_pct", "foot_strike_phase_pct_left")]
+    log(
+        "strikes: "
+        + " / ".join("n/a" if v is None else f"{v:+.2f}" for v in e)
+        + " % of the cycle from the references'"
+    )
+    return best
