@@ -5,13 +5,22 @@
 Cases are speed:mass:height:sex[:amputee|:amputee-cold] (amputee: first the same body's free-ankle stride,
 included in wall_s; cold: from the data guess directly). wall_s also includes retried guesses.
 Writes one JSON line per case to --out (default: stdout only).
+
+    .venv/bin/python bench/ocp_bench.py --gait-ab /work/main --repeat 2   # `gait --speed 3` A/B
+runs `pyorchestrate gait --speed 3 --out DIR` with another checkout's code (A) and this one's (B),
+interleaved A B A B (on a loaded machine only the ratio holds), and prints each wall time, the IPOPT
+attempts and iterations from gait.json, and the ratio of the medians.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import statistics
+import subprocess
 import sys
+import tempfile
 import time
 import warnings
 from pathlib import Path
@@ -88,6 +97,48 @@ def run_case(case: str, n: int) -> dict:
     }
 
 
+def gait_once(root: Path, args: list[str], keep: Path | None = None) -> dict:
+    """One `pyorchestrate gait` with the code of checkout `root`; wall time and gait.json's solve record."""
+    with tempfile.TemporaryDirectory(prefix="pyorch_gait_ab_") as tmp:
+        out = Path(tmp) / "g3"
+        env = dict(os.environ, PYTHONPATH=str(root))
+        t0 = time.perf_counter()
+        proc = subprocess.run(
+            [sys.executable, "-m", "pyorchestrate", "gait", *args, "--out", str(out), "-q"],
+            env=env, cwd=tmp, capture_output=True, text=True, check=False,
+        )  # fmt: skip
+        wall = time.perf_counter() - t0
+        doc = json.loads((out / "gait.json").read_text()) if (out / "gait.json").exists() else {}
+        if keep is not None and doc:
+            keep.mkdir(parents=True, exist_ok=True)
+            (keep / f"gait_{root.name}_{time.strftime('%H%M%S')}.json").write_text(json.dumps(doc, indent=1))
+    oc = doc.get("optimal_control", {})
+    return {
+        "code": str(root),
+        "rc": proc.returncode,
+        "wall_s": round(wall, 1),
+        "iterations": oc.get("iterations"),
+        "attempts": [
+            (a.get("guess", a.get("guess_harmonics")), a["status"], a["iterations"])
+            for a in oc.get("attempts", [])
+        ],
+        "timing_s": {k: round(v, 1) for k, v in doc.get("timing_s", {}).items()},
+    }
+
+
+def gait_ab(baseline: Path, repeat: int, args: list[str], keep: Path | None = None) -> int:
+    """Interleaved A/B wall times of `gait` (module docstring)."""
+    walls: dict[str, list[float]] = {"A": [], "B": []}
+    for _ in range(repeat):
+        for label, root in (("A", baseline), ("B", ROOT)):
+            row = gait_once(root, args, keep)
+            walls[label].append(row["wall_s"])
+            print(json.dumps({"run": label, **row}), flush=True)
+    a, b = statistics.median(walls["A"]), statistics.median(walls["B"])
+    print(f"gait {' '.join(args)}: A {a:.1f} s, B {b:.1f} s (medians of {repeat}); B / A = {b / a:.2f}")
+    return 0
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument(
@@ -95,7 +146,15 @@ def main() -> int:
     )
     ap.add_argument("--n", type=int, default=100)
     ap.add_argument("--out", type=Path)
+    ap.add_argument(
+        "--gait-ab", type=Path, metavar="CHECKOUT", help="A/B `gait` against that checkout's code"
+    )
+    ap.add_argument("--repeat", type=int, default=2, help="A/B pairs (--gait-ab)")
+    ap.add_argument("--gait-args", default="--speed 3", help="the gait command's arguments (--gait-ab)")
+    ap.add_argument("--keep", type=Path, help="a folder for each A/B run's gait.json")
     args = ap.parse_args()
+    if args.gait_ab:
+        return gait_ab(args.gait_ab.resolve(), args.repeat, args.gait_args.split(), args.keep)
     rows = []
     for case in args.case or DEFAULT_CASES:
         row = run_case(case, args.n)

@@ -84,10 +84,13 @@ class OcpSettings:
     row_dynamics: float = 100.0  # N, N.m
     row_velocity: float = 10.0  # m/s^2, rad/s^2
     hip_height_bounds: tuple[float, float] = (0.45, 1.3)  # fraction of the leg length (thigh + shank + ankle)
-    guess_harmonics: int = 16  # Fourier harmonics of the data guess (12: N = 200 stalled in stage 3)
+    #: Fourier harmonics of the data guess. 12 converges on the first attempt for the 70 kg male at 2.5, 3 and
+    #: 4 m/s (N = 100); 16 (the earlier first guess) ended Infeasible_Problem_Detected after 98 iterations at
+    #: 3 m/s, but was needed once at N = 200 (12 stalled in stage 3 there)
+    guess_harmonics: int = 12
     #: harmonics of further data guesses, tried in turn when IPOPT fails or the stride is implausible
     #: (check.stride_problems), only without `initial`
-    guess_retries: tuple[int, ...] = (12, 8)
+    guess_retries: tuple[int, ...] = (16, 8)
     tol: float = 1e-6
     constr_viol_tol: float = 1e-8  # on the scaled rows: dynamics defects <= 1e-6 N / N.m
     max_iter: int = 1000
