@@ -28,7 +28,6 @@ from typing import Any
 import numpy as np
 
 from pyorchestrate import outdir, progress, resources
-from pyorchestrate.data.reference import stride_time_at
 from pyorchestrate.errors import UserError
 from pyorchestrate.gait.closedloop import (
     PHASE_GAINS,
@@ -304,6 +303,72 @@ def _claim(out: Path, force: bool) -> Path:
         raise UserError(f"--out {out}: cannot write there ({exc.strerror})") from None
 
 
+def solve_strides(spec: GaitSpec, body: Mapping[str, float], cycle, speed: float, log: Callable[[str], None]):
+    """The stride of the spec (for an amputee first the same body with a free right ankle: the normal ankle
+    the prosthesis is measured against, Eq. 7, and the start of the amputee's solve); returns the free-ankle
+    stride (or None), the stride, and every IPOPT attempt of both."""
+    from pyorchestrate import ocp
+
+    normal_sol = None
+    if spec.amputation:
+        normal_sol = ocp.solve_stride(body, cycle, speed=speed, n=spec.nodes, raise_on_failure=False, say=log)
+    sol = ocp.solve_stride(
+        body, cycle, speed=speed, n=spec.nodes, amputation=spec.amputation,
+        prosthesis=dict(spec.prosthesis) if spec.amputation else None, initial=normal_sol,
+        foot=spec.foot, raise_on_failure=False, say=log,
+    )  # fmt: skip
+    attempts = [{**a, "free_ankle": True} for a in normal_sol.diagnostics["attempts"]] if normal_sol else []
+    return normal_sol, sol, attempts + sol.diagnostics["attempts"]
+
+
+def stride_export(sol, normal_sol):
+    """The controller export of the stride, its clock starting at the right foot strike (the references' 0 %),
+    with the Body's start state there, the strike phases of both feet and, for an amputee, the normal
+    ankle as the (undriven) right ankle's reference."""
+    from pyorchestrate import ocp
+
+    t_strike = strike_time(sol)
+    export = ocp.controller_export(retimed(sol, t_strike))
+    export.parameters.update(start_state(sol, t_strike))
+    # where the references put each foot's strike (the running metrics' strike alignment)
+    export.parameters["controller.psiStrikeR"] = 0.0
+    export.parameters["controller.psiStrikeL"] = float(
+        2 * math.pi * ((strike_time(sol, 1) - t_strike) % sol.stride_time) / sol.stride_time
+    )
+    if normal_sol is not None and normal_sol.success:
+        normal = ocp.controller_export(retimed(normal_sol, strike_time(normal_sol))).parameters
+        export.parameters.update({k: v for k, v in normal.items() if _is_joint(k, 3, ("a0", "a", "bcoef"))})
+    return export
+
+
+def closed_loop_check(
+    ssd: Path, stage: Path, name: str, params: dict, fmus: Path, spec: GaitSpec, check: CheckGates, log
+):
+    """Choose the controller settings by closed-loop runs of the written system (`closedloop`), write the
+    system with them (`params` updated) and run the final check; returns that run, every try, the wall
+    time of all runs and the number of worker processes used."""
+    from pyorchestrate.gait.system import write_runner_system
+    from pyorchestrate.running import Simulation
+
+    workers = check_workers(spec.workers, len(PHASE_GAINS) * len(TRUNK_SCALES))
+    log(f"checking: {spec.check_time:g} s closed loop through the co-simulation master"
+        + (f", {workers} workers" if workers > 1 else ""))  # fmt: skip
+    tick = Ticker(log)
+    t_check = time.perf_counter()
+    with Simulation(ssd) as sim:
+        chosen, tried = choose_controller(sim, ssd, params, check, log, workers, tick)
+        chosen = align_strikes(sim, {**params, **chosen}, chosen, check, tried, log)
+    params.update(chosen)
+    ssd = write_runner_system(
+        stage, name, params, fmus, spec.amputation, stop_time=spec.check_time, foot=spec.foot
+    )
+    check.per_curve = None  # the final run's own
+    with Simulation(ssd) as sim:
+        res = sim.run(spec.check_time, spec.step)
+    check_wall = time.perf_counter() - t_check
+    return res, tried, check_wall, workers
+
+
 def synthesize(
     spec: GaitSpec,
     out: str | os.PathLike,
@@ -315,9 +380,9 @@ def synthesize(
 ) -> GaitResult:
     """Solve, write, check (module docstring); returns the system path, gait.json's content and the gates."""
     from pyorchestrate import ocp
+    from pyorchestrate.data.reference import stride_time_at
     from pyorchestrate.gait.system import write_runner_system
     from pyorchestrate.report.rundir import finite, write_run_dir
-    from pyorchestrate.running import Simulation
 
     out = Path(out)
     if spec.amputation not in (None, "right"):
@@ -338,42 +403,13 @@ def synthesize(
         body = dict(subj.parameters, **ocp.DEFAULT_CONTACT)
         log(f"solving the stride: {subj.mass:g} kg, {subj.height:g} m {subj.sex}, {speed:g} m/s, "
             f"{cycle.source}{', right below-knee amputee' if spec.amputation else ''}, N = {spec.nodes}")  # fmt: skip
-        normal_sol = None
-        if spec.amputation:
-            # the same body with a free right ankle: the normal ankle the prosthesis is measured against
-            # (Eq. 7) and the start of the amputee's solve
-            normal_sol = ocp.solve_stride(
-                body, cycle, speed=speed, n=spec.nodes, raise_on_failure=False, say=log
-            )
-        sol = ocp.solve_stride(
-            body, cycle, speed=speed, n=spec.nodes, amputation=spec.amputation,
-            prosthesis=dict(spec.prosthesis) if spec.amputation else None, initial=normal_sol,
-            foot=spec.foot, raise_on_failure=False, say=log,
-        )  # fmt: skip
-        attempts = (
-            [{**a, "free_ankle": True} for a in normal_sol.diagnostics["attempts"]] if normal_sol else []
-        )
-        attempts += sol.diagnostics["attempts"]
+        normal_sol, sol, attempts = solve_strides(spec, body, cycle, speed, log)
         solve_s = sum(a["solve_s"] for a in attempts)  # every attempt of every solve
         val = ocp.validate(sol)
         log(val.summary().splitlines()[0])
         sol.to_npz(stage / "stride.npz")
-        # the controller's clock starts at the stride's right foot strike (its references' 0 %)
-        t_strike = strike_time(sol)
-        export = ocp.controller_export(retimed(sol, t_strike))
-        export.parameters.update(start_state(sol, t_strike))
-        # where the references put each foot's strike (the running metrics' strike alignment)
-        export.parameters["controller.psiStrikeR"] = 0.0
-        export.parameters["controller.psiStrikeL"] = float(
-            2 * math.pi * ((strike_time(sol, 1) - t_strike) % sol.stride_time) / sol.stride_time
-        )
-        if normal_sol is not None and normal_sol.success:
-            # the disabled right ankle's reference is the normal ankle (the controller does not drive it)
-            normal = ocp.controller_export(retimed(normal_sol, strike_time(normal_sol))).parameters
-            export.parameters.update(
-                {k: v for k, v in normal.items() if _is_joint(k, 3, ("a0", "a", "bcoef"))}
-            )
-        params = system_parameters(spec, retimed(sol, t_strike), export.parameters, subj)
+        export = stride_export(sol, normal_sol)
+        params = system_parameters(spec, retimed(sol, strike_time(sol)), export.parameters, subj)
         name = spec.system_name()
         ssd = write_runner_system(
             stage, name, params, fmus, spec.amputation, stop_time=spec.check_time, foot=spec.foot
@@ -381,22 +417,7 @@ def synthesize(
         data, notes = data_targets(cycle, speed, subj.height)
 
         check = CheckGates(ocp_gates(val), data, cycle, spec.amputation, spec.check_time, spec.step)
-        workers = check_workers(spec.workers, len(PHASE_GAINS) * len(TRUNK_SCALES))
-        log(f"checking: {spec.check_time:g} s closed loop through the co-simulation master"
-            + (f", {workers} workers" if workers > 1 else ""))  # fmt: skip
-        tick = Ticker(log)
-        t_check = time.perf_counter()
-        with Simulation(ssd) as sim:
-            chosen, tried = choose_controller(sim, ssd, params, check, log, workers, tick)
-            chosen = align_strikes(sim, {**params, **chosen}, chosen, check, tried, log)
-        params.update(chosen)
-        ssd = write_runner_system(
-            stage, name, params, fmus, spec.amputation, stop_time=spec.check_time, foot=spec.foot
-        )
-        check.per_curve = None  # the final run's own
-        with Simulation(ssd) as sim:
-            res = sim.run(spec.check_time, spec.step)
-        check_wall = time.perf_counter() - t_check
+        res, tried, check_wall, workers = closed_loop_check(ssd, stage, name, params, fmus, spec, check, log)
         summary = res.summary
         gates = check(res)
         write_run_dir(res, stage / "check", figures=figures, gif=False, extra={"gait": True})

@@ -216,8 +216,8 @@ class StrideProblem:
         )
         self.model = load_body()
         full = self.full = self.model.full_parameters(body)
-        mass = self.mass = body_mass(full, self.model)
-        bw = self.bw = mass * full["g"]
+        self.mass = body_mass(full, self.model)
+        self.bw = self.mass * full["g"]
         law = None
         if amputation == "right":
             law = ankle_law if ankle_law is not None else passive_ankle_law(prosthesis or {}, foot=foot)
@@ -226,19 +226,52 @@ class StrideProblem:
                 law = ca.Function("ankle_law", [th_s, om_s], [law(th_s, om_s)])
         self.law = law
         self.targets = tracking_targets(cycle, n)
-        h = self.h = stride_time / n
+        self.h = stride_time / n
+        self.strike_feet: tuple[str, ...] = ()
+        if s.strike_at_data and n >= STRIKE_MIN_NODES:
+            self.strike_feet = ("right", "left") if law is None else ("left",)  # not a prosthesis
         t_build = time.perf_counter()
+        self._build()
+        self.build_s = time.perf_counter() - t_build
 
+    def _build(self) -> None:
+        """Variables (scaled), rows, objective, bounds and the IPOPT instance."""
+        s, n = self.settings, self.n
         xq, xv, xa = ca.MX.sym("q", NQ, n), ca.MX.sym("qd", NQ, n), ca.MX.sym("qdd", NQ, n)
         ut, ur = ca.MX.sym("tau", NTAU, n), ca.MX.sym("res", NRES, n)
         w_res, rate_on = ca.MX.sym("w_res"), ca.MX.sym("rate_on")
         q, qd, qdd = xq * s.scale_q, xv * s.scale_qd, xa * s.scale_qdd
         tau, res = ut * s.scale_tau, ur * s.scale_res
-        dyn = self.model.node_function(full).map(n)
-        defect, grf = dyn(q, qd, qdd, tau, res)
-        ix, iy = coordinate("x"), coordinate("y")
+        defect, grf = self.model.node_function(self.full).map(n)(q, qd, qdd, tau, res)
+        g = self._equality_rows(q, qd, qdd, tau, defect)
+        self.terms = self._objective(q, qdd, tau, res, grf, w_res, rate_on)
+        objective = sum(t.weighted for t in self.terms) / n
+        x = ca.vertcat(*[ca.vec(v) for v in (xq, xv, xa, ut, ur)])
+        n_eq = sum(int(v.numel()) for v in g)
+        # each listed foot in contact at the data's strike (right 0 %, left 50 %), not later: vGRF >= threshold
+        for side in self.strike_feet:
+            g.append(grf[GRF_ROWS[side][1], 0 if side == "right" else n // 2] / self.bw)
+        lbg_extra = [CONTACT_THRESHOLD_N / self.bw] * len(self.strike_feet)
+        gg = ca.vertcat(*g)
+        self.lbg = np.r_[np.zeros(n_eq), lbg_extra]
+        self.ubg = np.r_[np.zeros(n_eq), np.inf * np.ones(len(lbg_extra))]
+        self.strike_rows = slice(n_eq, n_eq + len(lbg_extra))
+        self.nx, self.ng = int(x.numel()), int(gg.numel())
+        self._bounds()
+        self.hook = IterationHook(self.nx, self.ng, 2)
+        nlp = {"x": x, "p": ca.vertcat(w_res, rate_on), "f": objective, "g": gg}
+        self.solver = ca.nlpsol("stride", "ipopt", nlp, self._options())
+        self.f_terms = ca.Function(
+            "terms", [x, w_res, rate_on], [ca.vertcat(*[t.weighted / n for t in self.terms])]
+        )
+        self.f_out = ca.Function("out", [x], [q, qd, qdd, tau, res, grf, defect])
+
+    def _equality_rows(self, q, qd, qdd, tau, defect) -> list[ca.MX]:
+        """The dynamics defects, the trapezoidal rows of q and qd (cyclic grid) and, for an amputee, the
+        right ankle torque = its passive law (each row group scaled)."""
+        s, n, h = self.settings, self.n, self.h
         shift = ca.DM.zeros(NQ, 1)
-        shift[ix] = speed * stride_time
+        shift[coordinate("x")] = self.speed * self.stride_time
         q_next = ca.horzcat(q[:, 1:], q[:, 0] + shift)
         qd_next = ca.horzcat(qd[:, 1:], qd[:, 0])
         qdd_next = ca.horzcat(qdd[:, 1:], qdd[:, 0])
@@ -248,30 +281,18 @@ class StrideProblem:
             ca.vec((qd_next - qd) / h - 0.5 * (qdd + qdd_next)) / s.row_velocity,
         ]
         ankle = joint("ankleR")
-        self.free_joints = [j for j in range(NTAU) if not (law is not None and j == ankle)]
-        if law is not None:
+        self.free_joints = [j for j in range(NTAU) if not (self.law is not None and j == ankle)]
+        if self.law is not None:
             child, parent = joint_segments("ankleR")
             theta_a = q[child, :] - q[parent, :]
             omega_a = qd[child, :] - qd[parent, :]
-            g.append((tau[ankle, :] - law.map(n)(theta_a, omega_a)).T / s.row_dynamics)
-        self.terms = self._objective(q, qdd, tau, res, grf, w_res, rate_on)
-        objective = sum(t.weighted for t in self.terms) / n
+            g.append((tau[ankle, :] - self.law.map(n)(theta_a, omega_a)).T / s.row_dynamics)
+        return g
 
-        x = ca.vertcat(*[ca.vec(v) for v in (xq, xv, xa, ut, ur)])
-        n_eq = sum(int(v.numel()) for v in g)
-        lbg_extra: list[float] = []
-        self.strike_feet: tuple[str, ...] = ()
-        if s.strike_at_data and n >= STRIKE_MIN_NODES:
-            # right at 0 %, left at 50 %; not a prosthesis
-            self.strike_feet = ("right", "left") if law is None else ("left",)
-            for side in self.strike_feet:
-                k = 0 if side == "right" else n // 2
-                g.append(grf[GRF_ROWS[side][1], k] / bw)  # >= the threshold: in contact at the data's strike
-                lbg_extra.append(CONTACT_THRESHOLD_N / bw)
-        gg = ca.vertcat(*g)
-        self.lbg = np.r_[np.zeros(n_eq), lbg_extra]
-        self.ubg = np.r_[np.zeros(n_eq), np.inf * np.ones(len(lbg_extra))]
-        self.strike_rows = slice(n_eq, n_eq + len(lbg_extra))
+    def _bounds(self) -> None:
+        """Variable bounds: the hip height within OcpSettings.hip_height_bounds leg lengths, x_hip(0) = 0."""
+        s, n, full = self.settings, self.n, self.full
+        ix, iy = coordinate("x"), coordinate("y")
         leg = full["lThigh[1]"] + full["lShank[1]"] - full["heelY[1]"]
         lbq = -np.inf * np.ones((NQ, n))
         ubq = np.inf * np.ones((NQ, n))
@@ -280,12 +301,13 @@ class StrideProblem:
         # direction of the KKT system (IPOPT then takes 1e13-long steps and can stall in restoration)
         lbq[ix, 0] = ubq[ix, 0] = 0.0
         self.hip_height = (lbq[iy, 0] * s.scale_q, ubq[iy, 0] * s.scale_q)
-        nx = self.nx = int(x.numel())
-        self.ng = int(gg.numel())
-        self.lbx, self.ubx = -np.inf * np.ones(nx), np.inf * np.ones(nx)
+        self.lbx, self.ubx = -np.inf * np.ones(self.nx), np.inf * np.ones(self.nx)
         self.lbx[: NQ * n], self.ubx[: NQ * n] = lbq.ravel(order="F"), ubq.ravel(order="F")
-        self.hook = IterationHook(nx, self.ng, 2)
-        opts = {
+
+    def _options(self) -> dict:
+        """nlpsol options: IPOPT settings of OcpSettings and the iteration hook."""
+        s = self.settings
+        return {
             "print_time": False,
             "expand": s.expand,
             "iteration_callback": self.hook,
@@ -302,13 +324,6 @@ class StrideProblem:
                 ),
             },
         }
-        nlp = {"x": x, "p": ca.vertcat(w_res, rate_on), "f": objective, "g": gg}
-        self.solver = ca.nlpsol("stride", "ipopt", nlp, opts)
-        self.f_terms = ca.Function(
-            "terms", [x, w_res, rate_on], [ca.vertcat(*[t.weighted / n for t in self.terms])]
-        )
-        self.f_out = ca.Function("out", [x], [q, qd, qdd, tau, res, grf, defect])
-        self.build_s = time.perf_counter() - t_build
 
     def _objective(self, q, qdd, tau, res, grf, w_res, rate_on) -> list[ObjectiveTerm]:
         """The named objective terms (OcpSettings for the weights)."""
