@@ -420,6 +420,7 @@ def synthesize(
         res, tried, check_wall, workers = closed_loop_check(ssd, stage, name, params, fmus, spec, check, log)
         summary = res.summary
         gates = check(res)
+        log("writing the check run" + (" and its figures" if figures else ""))
         write_run_dir(res, stage / "check", figures=figures, gif=False, extra={"gait": True})
         report = {
             "system": f"{name}.ssd",
@@ -451,6 +452,7 @@ def synthesize(
         if figures:
             from pyorchestrate.gait.figures import gait_page
 
+            log("drawing gait.html")
             gait_page(stage, sol, cycle, data, report)
         report["timing_s"]["total"] = time.perf_counter() - t_all
         (stage / "gait.json").write_text(json.dumps(finite(report), indent=2) + "\n", encoding="utf-8")

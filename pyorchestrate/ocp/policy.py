@@ -30,8 +30,8 @@ from pyorchestrate.ocp.check import stride_problems
 from pyorchestrate.ocp.problem import OcpSettings, StrideProblem
 from pyorchestrate.ocp.solution import StrideSolution
 
-#: a progress line at most this often during a solve (s)
-PROGRESS_EVERY_S = 10.0
+#: a progress line at most this often during a solve (s): under 10 s between lines at an iteration of ~1 s
+PROGRESS_EVERY_S = 8.0
 
 
 class OcpSolveError(RuntimeError):
@@ -179,7 +179,7 @@ class SolverPolicy:
         return sol, record
 
     def _listener(self, where: str) -> Callable[[int, float], bool]:
-        """IPOPT's per-iteration hook: True (stop) once a signal arrived; a progress line every 10 s (the
+        """IPOPT's per-iteration hook: True (stop) once a signal arrived; a progress line every PROGRESS_EVERY_S (the
         clock runs over every stage and attempt of the solve)."""
 
         def on_iteration(k: int, objective: float) -> bool:
@@ -230,7 +230,7 @@ def solve_stride(
     `ankle_law(theta, omega)` (a CasADi-callable; default: the `foot` unit, SACHSpring or ESRFoot, + lock with
     `prosthesis` parameters). initial: warm start from a previous solution (any N; e.g. the normal stride for
     the amputee) instead of the data guesses. Raises OcpSolveError when no attempt converges (unless
-    raise_on_failure=False: then success is False); `say` gets a progress line every 10 s of IPOPT.
+    raise_on_failure=False: then success is False); `say` gets a progress line every 8 s of IPOPT.
     """
     policy = SolverPolicy(settings or OcpSettings(), strike_fallback=strike_fallback, say=say)
     problem = StrideProblem(
