@@ -40,6 +40,15 @@ def test_the_runner_runs_on_its_own_and_passes_every_gate(normal_gait: Path) -> 
     assert doc["optimal_control"]["max_defect_force_N"] <= 1e-6
 
 
+def test_gait_json_counts_every_ipopt_attempt(normal_gait: Path) -> None:
+    """The solve time and iteration count include every attempt, failed ones too, and the first converges."""
+    doc = json.loads((normal_gait / "gait.json").read_text())
+    attempts = doc["optimal_control"]["attempts"]
+    assert attempts[0]["status"] == "Solve_Succeeded" and len(attempts) == 1
+    assert doc["timing_s"]["solve"] == pytest.approx(sum(a["solve_s"] for a in attempts))
+    assert doc["optimal_control"]["iterations"] == sum(a["iterations"] for a in attempts) > 0
+
+
 def test_the_written_system_runs_like_any_system(normal_gait: Path, tmp_path: Path, capsys) -> None:
     rc = main(
         ["run", str(normal_gait / "normal.ssd"), "--stop", "4", "--out", str(tmp_path / "r"), "--no-figures"]
