@@ -1,8 +1,10 @@
 """Output directories and temporary folders that belong to one process.
 
-- `claim(out, ...)`: take `out` for this process alone. A lock file `.NAME.lock` beside it is created with
-  O_EXCL and holds the owner's pid; a second writer gets a one-line UserError. A lock whose process is
-  gone is taken over. Existing contents are refused unless the caller allows them (`--force`, `--resume`).
+- `claim(out, ...)`: take `out` for this process alone, before anything in it is moved, read or written.
+  The lock `.NAME.lock` beside it is held by flock (dropped by the kernel when its process ends, kill -9
+  included: no stale lock, no reused pid that blocks) and names its pid and start time for the message; a
+  second writer gets a one-line UserError. Existing contents are refused unless the caller allows them
+  (`--force`, `--resume`).
 - `--force` means one thing everywhere (FORCE_HELP): `Claim.make_way()` / `move_aside(out)` rename a non-empty
   `out` to `<out>.previous-<timestamp>` just before the first write; nothing is deleted.
 - `check_out_folder(out, writes)`: --out names a folder; a file-like name (report.html) is refused.
@@ -29,6 +31,11 @@ from collections.abc import Iterable, Iterator
 from pathlib import Path
 
 from pyorchestrate.errors import UserError
+
+try:
+    import fcntl
+except ImportError:  # pragma: no cover - not POSIX
+    fcntl = None  # type: ignore[assignment]
 from pyorchestrate.progress import note
 
 #: the one meaning of --force, shown in every command's --help (docs/orchestrator.md)
@@ -47,7 +54,7 @@ _OWNED_RE = re.compile(r"^pyorch_(\d+)_")
 _PUBLISH_RE = re.compile(r"^\..+\.(?:tmp|old)-(\d+)-")
 
 _owned: set[Path] = set()
-_locks: set[Path] = set()
+_locks: dict[Path, tuple[int, int]] = {}  # lock file -> (the descriptor holding its flock, our pid)
 _signal: list[int] = []
 
 
@@ -189,11 +196,93 @@ def _lock_path(out: Path) -> Path:
     return out.parent / f".{out.name}.lock"
 
 
+def start_time(pid: int) -> str:
+    """The process's start time as the kernel counts it (clock ticks since boot, /proc/PID/stat field 22);
+    "" where it cannot be read. A pid and its start time name one process: a reused pid has another."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return ""
+    return stat[stat.rindex(")") + 2 :].split()[19]
+
+
+def lock_owner(lock: Path) -> tuple[int, str]:
+    """(pid, start time) written in a lock file; (0, "") for a file that names no process."""
+    try:
+        fields = lock.read_text(encoding="ascii", errors="replace").split()
+        return int(fields[0]), fields[1] if len(fields) > 1 else ""
+    except (OSError, ValueError, IndexError):
+        return 0, ""
+
+
+def owner_alive(pid: int, started: str) -> bool:
+    """True when the process named by (pid, start time) still runs: a pid now used by a process that
+    started at another time, or a lock without a start time, names no live owner."""
+    if not pid_alive(pid):
+        return False
+    now = start_time(pid)
+    return bool(started) and (not now or now == started)
+
+
 def _release(lock: Path) -> None:
-    _locks.discard(lock)
+    held = _locks.pop(lock, None)
+    if held is None:
+        return
+    fd, pid = held
+    if pid != os.getpid():  # a forked child's copy: the lock is its parent's
+        return
     with contextlib.suppress(OSError):
-        if lock.read_text().strip() == str(os.getpid()):
+        if os.stat(lock).st_ino == os.fstat(fd).st_ino:  # still ours: removed while it is held
             lock.unlink()
+    with contextlib.suppress(OSError):
+        os.close(fd)
+
+
+def _busy(what: str, out: Path, lock: Path) -> UserError:
+    pid, _ = lock_owner(lock)
+    who = f" (pid {pid})" if pid else ""
+    return UserError(
+        f"{what} {out}: another pyorchestrate process{who} is writing it; wait for it or choose another directory"
+    )
+
+
+def _take_lock(lock: Path, out: Path, what: str) -> int:
+    """Hold `lock` for this process: an flock on the file (the kernel drops it when the process ends, even
+    by kill -9, so a lock is never stale and a reused pid never blocks), the file naming pid and start
+    time. Without flock (no fcntl) the file is made with O_EXCL and taken over when its owner is gone."""
+    for _ in range(20):
+        try:
+            fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as exc:
+            raise UserError(f"{what} {out}: cannot write in {lock.parent} ({exc.strerror or exc})") from None
+        if fcntl is not None:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                os.close(fd)
+                raise _busy(what, out, lock) from None
+            try:
+                same = os.stat(lock).st_ino == os.fstat(fd).st_ino
+            except OSError:
+                same = False
+            if not same:  # the holder removed it between our open and flock: take the new one
+                os.close(fd)
+                continue
+        else:  # pragma: no cover - platforms without fcntl
+            os.close(fd)
+            pid, started = lock_owner(lock)
+            if lock.stat().st_size and owner_alive(pid, started):
+                raise _busy(what, out, lock)
+            with contextlib.suppress(OSError):
+                lock.unlink()
+            try:
+                fd = os.open(lock, os.O_RDWR | os.O_CREAT | os.O_EXCL, 0o644)
+            except FileExistsError:
+                continue
+        os.ftruncate(fd, 0)
+        os.write(fd, f"{os.getpid()} {start_time(os.getpid())}\n".encode("ascii"))
+        return fd
+    raise UserError(f"{what} {out}: cannot take its lock file {lock}")
 
 
 def check_out_folder(out: str | os.PathLike, writes: str, command: str = "", what: str = "--out") -> None:
@@ -203,6 +292,25 @@ def check_out_folder(out: str | os.PathLike, writes: str, command: str = "", wha
     if p.suffix.lower() in FILE_SUFFIXES and not p.is_dir():
         who = f"{command} writes" if command else "it will hold"
         raise UserError(f"{what} {out}: expected a folder, not a file name ({who} {writes} in it)")
+
+
+def plain_name(name: str, what: str) -> str:
+    """A user string that becomes a file name inside --out must be one plain name: not empty, no folder
+    separator, not '.'/'..', not hidden, no control character, at most 200 characters; else a UserError."""
+    bad = (
+        not name
+        or name in (".", "..")
+        or name.startswith(".")
+        or any(c in name for c in "/\\")
+        or any(ord(c) < 32 for c in name)
+        or len(name) > 200
+    )
+    if bad:
+        raise UserError(
+            f"{what} {name!r}: expected a plain file name (no '/', '\\', leading '.', or control characters; "
+            "at most 200 characters): it names a file inside --out"
+        )
+    return name
 
 
 def is_nonempty(out: Path) -> bool:
@@ -226,6 +334,12 @@ def refuse_nonempty(out: Path, force: bool, allow: Iterable[str] = (), what: str
         f"{what} {out}: already exists and is not empty; choose another directory or pass --force "
         f"(moves it aside to {out.name}.previous-<timestamp>)"
     )
+
+
+def remove_if_empty(out: str | os.PathLike) -> None:
+    """Remove `out` if it is an empty folder (one this process made for a command that then failed)."""
+    with contextlib.suppress(OSError):
+        Path(out).rmdir()
 
 
 def move_aside(out: str | os.PathLike) -> Path | None:
@@ -286,31 +400,9 @@ def claim(
     parent = out.resolve().parent
     parent.mkdir(parents=True, exist_ok=True)
     lock = _lock_path(out)
-    for _ in range(3):
-        try:
-            fd = os.open(lock, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
-        except FileExistsError:
-            try:
-                owner = int(lock.read_text().strip() or "0")
-            except (OSError, ValueError):
-                owner = 0
-            mine = owner == os.getpid() and lock in _locks  # an earlier claim in this process
-            if mine or (owner and owner != os.getpid() and pid_alive(owner)):
-                raise UserError(
-                    f"{what} {out}: another pyorchestrate process (pid {owner}) is writing it; "
-                    "wait for it or choose another directory"
-                ) from None
-            with contextlib.suppress(OSError):
-                lock.unlink()  # stale: its owner is gone
-            continue
-        except OSError as exc:
-            raise UserError(f"{what} {out}: cannot write in {parent} ({exc.strerror or exc})") from None
-        with os.fdopen(fd, "w") as fh:
-            fh.write(f"{os.getpid()}\n")
-        break
-    else:
-        raise UserError(f"{what} {out}: cannot take its lock file {lock}")
-    _locks.add(lock)
+    if lock in _locks:  # an earlier claim of this process that is still held
+        raise _busy(what, out, lock)
+    _locks[lock] = (_take_lock(lock, out, what), os.getpid())
     sweep([parent])
     held = Claim(out, lock, force)
     try:

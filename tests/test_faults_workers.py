@@ -21,7 +21,7 @@ SCEN = """
 name = "faults"
 [objective]
 name = "{name}"
-module = "fault_objective"
+module = "{module}"
 penalty = 1000.0
 options = {{ optimum = {{ "p.a" = 0.3, "p.b" = -0.2 }}, {options} }}
 [variables]
@@ -35,6 +35,8 @@ seed = 2
 workers = 2
 eval_timeout = 20.0
 """
+
+MODULE = Path(__file__).with_name("fault_objective.py")
 
 
 @pytest.fixture(autouse=True)
@@ -55,7 +57,9 @@ def history(out: Path) -> list[tuple]:
 def test_worker_killed_mid_ga_ends_with_the_unbroken_best(tmp_path: Path) -> None:
     marker = tmp_path / "killed"
     path = tmp_path / "s.toml"
-    path.write_text(SCEN.format(name="killed_once", options=f'marker = "{marker}", above = 0.5'))
+    path.write_text(
+        SCEN.format(module=MODULE, name="killed_once", options=f'marker = "{marker}", above = 0.5')
+    )
     broken = optimize(path, tmp_path / "broken", progress=False, echo=None)
     assert marker.exists(), "the test must have killed a worker"
     marker.unlink()
@@ -69,7 +73,9 @@ def test_worker_killed_mid_ga_ends_with_the_unbroken_best(tmp_path: Path) -> Non
 
 
 def _holder(fault: str) -> PoolRunner:
-    scen = parse_scenario(SCEN.format(name="temp_holder", options=f'fault = "{fault}", above = 0.5'))
+    scen = parse_scenario(
+        SCEN.format(module=MODULE, name="temp_holder", options=f'fault = "{fault}", above = 0.5')
+    )
     return PoolRunner(make_task(scen), workers=2, timeout=1.0 if fault == "hang" else None, max_retries=1)
 
 
@@ -91,7 +97,9 @@ def test_lost_evaluation_is_not_cached(tmp_path: Path) -> None:
     from pyorchestrate.optimize.cache import EvaluationCache
     from pyorchestrate.optimize.problem import OptimizationProblem
 
-    scen = parse_scenario(SCEN.format(name="temp_holder", options='fault = "kill", above = 0.5'))
+    scen = parse_scenario(
+        SCEN.format(module=MODULE, name="temp_holder", options='fault = "kill", above = 0.5')
+    )
     cache = EvaluationCache(tmp_path / "c.sqlite")
     with PoolRunner(make_task(scen), workers=1, max_retries=1) as runner:
         problem = OptimizationProblem(scen, runner, cache, "fp")

@@ -66,7 +66,7 @@ def test_segfaulting_fmu_gets_the_penalty_and_the_ga_converges(tmp_path, monkeyp
 system = "none"
 [objective]
 name = "crashy_fmu"
-module = "crash_objective"
+module = "{Path(__file__).with_name("crash_objective.py")}"
 penalty = 1000.0
 options = {{ fmu = "{fmu}" }}
 [variables]

@@ -15,7 +15,7 @@ import math
 import sys
 from pathlib import Path
 
-from pyorchestrate import outdir, progress
+from pyorchestrate import progress
 from pyorchestrate.cli import add_force, add_out
 from pyorchestrate.errors import UserError
 
@@ -74,11 +74,8 @@ def batch(args: argparse.Namespace) -> int:
 
     if not (math.isfinite(args.timeout) and args.timeout > 0):
         raise UserError(f"--timeout {args.timeout}: expected a finite number of seconds > 0")
-    if args.force:
-        aside = outdir.move_aside(args.out)
-        if aside is not None:
-            progress.say(f"moved the previous {args.out} to {aside}")
-    check_out(args.out, "--out")
+    if not args.force:
+        check_out(args.out, "--out")  # early; with --force the old --out is moved aside once it is locked
     replace = dict(_pairs(args.replace, "--replace", "UNIT=path/to/unit.fmu"))
     system = System.load(args.system)
     for unit, path in replace.items():
@@ -104,6 +101,7 @@ def batch(args: argparse.Namespace) -> int:
         dask_address=args.dask,
         figures=args.figures,
         progress=report,
+        force=args.force,
     )
     bad = [r for r in results if not r.ok]
     progress.result(f"{len(results) - len(bad)} of {len(results)} runs ran -> {args.out}/batch.csv")

@@ -121,6 +121,7 @@ def run_batch(
     figures: bool = False,
     metrics: Mapping[str, Any] | None = None,
     progress: Progress | None = None,
+    force: bool = False,
 ) -> list[BatchResult]:
     """Run `system` (an .ssd, an .ssp or a shipped name; `replace` swaps units' FMUs) once per parameter
     set ({unit.parameter: value} on top of the system's own values) for `stop` s at `step` s.
@@ -132,7 +133,8 @@ def run_batch(
     on. Results come back in the order of the sets; `progress(done, total, result)` as each run ends.
     With `out`, a new or empty folder, each run is written to out/run_NNN (result.csv, summary.json and,
     with `figures`, the figures) and out/batch.csv gets one row per set. Names the system does not have
-    stop the batch before it starts (UserError)."""
+    stop the batch before it starts (UserError). With `force` a non-empty `out` is moved aside
+    (outdir.move_aside) once `out` is locked and the sets are accepted."""
     from pyorchestrate.cosim.execution import step_count
     from pyorchestrate.cosim.system import System
 
@@ -147,10 +149,16 @@ def run_batch(
             for s in sets]  # fmt: skip
     if not jobs:
         return []
-    if out is not None:
-        check_out(out)
-    the_runner, own = _make_runner(runner, RunTask(), workers, timeout, dask_address, allow_in_process)
-    claim = outdir.claim(out, what="out") if out is not None else None
+    claim = outdir.claim(out, force=force, what="out") if out is not None else None
+    try:
+        if claim is not None:
+            claim.make_way()  # only now: out is ours and the input was accepted
+            check_out(out)
+        the_runner, own = _make_runner(runner, RunTask(), workers, timeout, dask_address, allow_in_process)
+    except BaseException:
+        if claim is not None:
+            claim.release()
+        raise
     created = out is not None and not Path(out).exists()
     results: list[BatchResult | None] = [None] * len(sets)
     width = max(3, len(str(len(sets))))

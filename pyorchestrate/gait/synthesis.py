@@ -17,8 +17,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import shutil
-import tempfile
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -429,15 +427,14 @@ def align_strikes(
     return best
 
 
-def _claim(out: Path, force: bool) -> Path:
-    """A fresh staging folder beside `out` (moved into place at the end); `out` must be new, empty, or
-    given with force (then the old `out` is moved aside at the end: outdir.move_aside)."""
-    outdir.refuse_nonempty(out, force)
-    parent = out.resolve().parent
+def _claim(out: Path, force: bool) -> tuple[outdir.Claim, Path]:
+    """Lock `out` (outdir.claim: new, empty, or given with force) and make the staging folder beside it
+    (`.NAME.tmp-PID-*`, swept once its process is gone), moved into place at the end."""
+    held = outdir.claim(out, force=force)
     try:
-        parent.mkdir(parents=True, exist_ok=True)
-        return Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=parent))
+        return held, outdir.publish_tempdir(out)
     except OSError as exc:
+        held.release()
         raise UserError(f"--out {out}: cannot write there ({exc.strerror})") from None
 
 
@@ -468,7 +465,8 @@ def synthesize(
     subj = subject(spec)
     cycle = reference_cycle(spec, subj.height)
     speed = float(spec.speed if spec.speed is not None else cycle.speed)
-    stage = _claim(out, force)
+    name = outdir.plain_name(spec.system_name(), "gait: --name")
+    held, stage = _claim(out, force)
     t_all = time.perf_counter()
     try:
         body = dict(subj.parameters, **ocp.DEFAULT_CONTACT)
@@ -503,7 +501,6 @@ def synthesize(
                 {k: v for k, v in normal.items() if _is_joint(k, 3, ("a0", "a", "bcoef"))}
             )
         params = system_parameters(spec, retimed(sol, t_strike), export.parameters, subj)
-        name = spec.system_name()
         ssd = write_runner_system(
             stage, name, params, fmus, spec.amputation, stop_time=spec.check_time, foot=spec.foot
         )
@@ -566,11 +563,15 @@ def synthesize(
             gait_page(stage, sol, cycle, data, report)
         report["timing_s"]["total"] = time.perf_counter() - t_all
         (stage / "gait.json").write_text(json.dumps(finite(report), indent=2) + "\n", encoding="utf-8")
-        outdir.move_aside(out)  # only a non-empty out (with force: _claim refused it otherwise)
+        outdir.raise_if_interrupted()
+        held.make_way()  # only a non-empty out (with force: claim refused it otherwise)
+        outdir.apply_umask(stage)  # mkdtemp makes 0700; the published folder gets a plain mkdir's mode
         os.replace(stage, out)
     except BaseException:
-        shutil.rmtree(stage, ignore_errors=True)
+        outdir.remove_tempdir(stage)
         raise
+    finally:
+        held.release()
     return GaitResult(out / f"{name}.ssd", report, gates)
 
 

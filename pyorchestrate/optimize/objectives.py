@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import hashlib
 import importlib
+import importlib.util
+import sys
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -141,6 +143,36 @@ def _load_modules(extra: str | None = None) -> None:
         _loaded_modules.add(mod)
 
 
+def objective_module(module: str, scenario_path: str | Path | None) -> str:
+    """The importable name of a scenario's `[objective] module`, which is either a module of this package
+    (`pyorchestrate.…`) or a `.py` file the scenario names (relative to its folder, or absolute): never just
+    any installed module. The file's folder goes first on sys.path, so spawned workers import it too."""
+    where = scenario_path or "<scenario>"
+    if module.startswith("pyorchestrate."):
+        return module
+    if not module.endswith(".py"):
+        raise UserError(
+            f"{where}: objective.module: {module!r}: expected a .py file (beside the scenario or an absolute "
+            "path) or a module of pyorchestrate (pyorchestrate.…)"
+        )
+    base = Path(scenario_path).resolve().parent if scenario_path else Path.cwd()
+    file = (base / module).resolve()
+    if not file.is_file():
+        raise UserError(f"{where}: objective.module: {module!r}: no such file ({file})")
+    name = file.stem
+    if not name.isidentifier():
+        raise UserError(
+            f"{where}: objective.module: {file.name}: expected a Python module name (letters, digits, _)"
+        )
+    if str(file.parent) not in sys.path:
+        sys.path.insert(0, str(file.parent))
+    spec = importlib.util.find_spec(name)
+    if spec is None or spec.origin is None or Path(spec.origin).resolve() != file:
+        found = spec.origin if spec is not None else None
+        raise UserError(f"{where}: objective.module: {file}: the name {name!r} is another module ({found})")
+    return name
+
+
 def available_objectives() -> dict[str, ObjectiveEntry]:
     """All registered objectives by name (imports the plugin modules first)."""
     _load_modules()
@@ -149,7 +181,8 @@ def available_objectives() -> dict[str, ObjectiveEntry]:
 
 def make_task(scenario: Scenario) -> TaskSpec:
     """The task spec for a scenario, from its `[objective] name` (and optional `module` to import)."""
-    _load_modules(scenario.objective_module)
+    extra = scenario.objective_module
+    _load_modules(objective_module(extra, scenario.path) if extra else None)
     entry = _REGISTRY.get(scenario.objective)
     if entry is None:
         where = scenario.path or "<scenario>"

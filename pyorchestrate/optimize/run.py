@@ -246,10 +246,16 @@ def optimize(
     settings = scenario.algorithm
     out = Path(out_dir)
     held = outdir.claim(out, force=force, allow=() if force else (CHECKPOINT,))
+    created = not out.exists()
     try:
-        if force and not resume:
-            held.make_way()  # a new run: nothing of the old one is mixed in, and nothing is lost
+        if force and not (resume and (out / CHECKPOINT).is_file()):
+            held.make_way()  # a new run (also --resume without a checkpoint): nothing old is overwritten
+            created = True
         return _optimize(scenario, out, resume, force, dask, runner, progress, echo, on_generation, settings)
+    except BaseException:
+        if created:
+            outdir.remove_if_empty(out)  # refused input (e.g. the objective module): no empty --out left
+        raise
     finally:
         held.release()
 
@@ -726,6 +732,9 @@ def sweep(
         )
     if mode not in ("together", "each"):
         raise UserError(f"{where}: sweep.mode: expected 'together' or 'each', got {mode!r}")
+    bad = [f for f in factors if not math.isfinite(f)]
+    if bad:
+        raise UserError(f"{where}: sweep.factors: expected finite numbers, got {bad[0]!r}")
     values = sweep_base(scenario, base_path)
     for p in params:
         if p not in values:

@@ -491,7 +491,10 @@ def _dask_evaluate(
         task = pickle.loads(task_bytes)
         if _worker_is_daemonic():
             if not allow_in_process:
-                return ("setup_error", DAEMONIC_WORKERS.format(where=""), "UserError", "")
+                where = (
+                    f" ({threading.current_thread().name}, started after the run began: a restarted worker?)"
+                )
+                return ("setup_error", DAEMONIC_WORKERS.format(where=where), "UserError", "")
             runner = SerialRunner(task, recycle_after)
         else:
             runner = PoolRunner(task, 1, timeout, recycle_after)
@@ -544,6 +547,8 @@ class DaskRunner(Runner):
         self._token = os.urandom(8).hex()
         self._client: Any = None
         self._cluster: Any = None
+        self._config: Any = None
+        self.max_retries = 2
 
     def bind(self, task: Any) -> None:
         """A new task gets a new token: the workers' evaluation processes of the old one are not reused."""
@@ -564,14 +569,16 @@ class DaskRunner(Runner):
             except OSError as exc:
                 raise UserError(f"--dask {self.address}: cannot connect to the scheduler ({exc})") from None
         else:
-            with dask.config.set({"distributed.worker.daemon": False}):
-                self._cluster = LocalCluster(
-                    n_workers=self.workers,
-                    threads_per_worker=1,
-                    processes=True,
-                    dashboard_address=None,
-                    silence_logs=logging.CRITICAL,  # failures are reported per evaluation, not as log noise
-                )
+            # kept set while the cluster lives: a nanny reads it again when it restarts a worker that died
+            # (kill -9, out of memory), and a restarted daemonic worker could not run its evaluations
+            self._config = dask.config.set({"distributed.worker.daemon": False})
+            self._cluster = LocalCluster(
+                n_workers=self.workers,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+                silence_logs=logging.CRITICAL,  # failures are reported per evaluation, not as log noise
+            )
             self._client = Client(self._cluster)
         if not self.allow_in_process:
             daemonic = sorted(a for a, d in self._client.run(_worker_is_daemonic).items() if d)
@@ -590,27 +597,37 @@ class DaskRunner(Runner):
         if self._client is None:
             self._start()
         X = [as_job(self.task, x) for x in X]
-        futures = [
-            self._client.submit(
-                _dask_evaluate,
-                self._task_bytes,
-                self._token,
-                x,
-                self.timeout,
-                self.recycle_after,
-                self.allow_in_process,
-                pure=False,
-            )
-            for x in X
-        ]
+
+        def submit(x: Any) -> Any:
+            return self._client.submit(
+                _dask_evaluate, self._task_bytes, self._token, x, self.timeout, self.recycle_after,
+                self.allow_in_process, pure=False,
+            )  # fmt: skip
+
+        futures = [submit(x) for x in X]
         out: list[EvalResult] = []
-        for i, fut in enumerate(futures):  # gathered in input order
-            try:
-                kind, *rest = fut.result()
-            except Exception as exc:  # KilledWorker: the dask worker itself died (OOM, lost node): not x's
-                out.append(
-                    EvalResult(math.nan, {"error": f"{type(exc).__name__}: {exc}".splitlines()[0]}, "lost")
-                )
+        for i in range(len(X)):  # gathered in input order
+            lost = 0
+            while True:
+                try:
+                    kind, *rest = futures[i].result()
+                    break
+                except (
+                    Exception
+                ) as exc:  # KilledWorker: the dask worker itself died (kill -9, OOM, lost node)
+                    if lost < self.max_retries:  # as PoolRunner: x again, on a worker that is alive
+                        lost += 1
+                        self.stats["retried"] = self.stats.get("retried", 0) + 1
+                        futures[i] = submit(X[i])
+                        continue
+                    why = f"{type(exc).__name__}: {exc}".splitlines()[0]
+                    kind, rest = (
+                        "lost",
+                        [f"the dask worker died {lost + 1} times while evaluating it ({why})"],
+                    )
+                    break
+            if kind == "lost":
+                out.append(EvalResult(math.nan, {"error": rest[0]}, "lost"))
                 if on_result is not None:
                     on_result(i, out[-1])
                 continue
@@ -637,7 +654,9 @@ class DaskRunner(Runner):
         if self._cluster is not None:
             with contextlib.suppress(Exception):
                 self._cluster.close()
-        self._client = self._cluster = None
+        if self._config is not None:
+            self._config.__exit__(None, None, None)
+        self._client = self._cluster = self._config = None
 
 
 def make_runner(
