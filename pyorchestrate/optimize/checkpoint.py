@@ -4,8 +4,10 @@ A checkpoint is never unpickled unless it is authentic: the file starts with a h
 of the pickle bytes under a per-user secret key (created on first use, readable by its owner only), and
 load() checks the HMAC before it reads a single pickle opcode. A file written by anyone without the key
 (a crafted checkpoint.pkl, one copied from another machine or account) is refused with a one-line error.
-Even an authentic file goes through a restricted unpickler that only builds numpy arrays, pymoo and
-pyorchestrate classes and a few plain builtins, so resuming never runs code named by the file.
+Even an authentic file goes through a restricted unpickler that builds plain data and only the names of an
+explicit allow-list (numpy arrays and generators, pymoo's algorithm parts, the optimiser's own classes), so
+resuming never runs code named by the file, touches the file system or loads a library. The key file is
+checked (check_key) before an optimisation starts, not at its first checkpoint.
 
 pymoo 0.6.2 objects pickle except for module-level functions wrapped by `@default_random_state` (their
 wrappers are local closures, e.g. the GA's tournament comparison). The pickler below stores those by
@@ -80,6 +82,11 @@ def signing_key() -> bytes:
     return key
 
 
+def check_key() -> None:
+    """Before any work: the signing key exists (or can be made) as a private regular file of this user."""
+    signing_key()
+
+
 def _mac(blob: bytes) -> bytes:
     return hmac.new(signing_key(), blob, hashlib.sha256).hexdigest().encode()
 
@@ -98,10 +105,10 @@ def _local_function_index() -> dict[int, tuple[str, str]]:
 
 def _load_attr(module: str, name: str) -> Any:
     """Unpickling side of the reducer: the module attribute by name (pymoo's only)."""
-    if not (module == "pymoo" or module.startswith("pymoo.")):
+    if not _pymoo_part(module):
         raise pickle.UnpicklingError(f"checkpoint refers to {module}.{name}, not a pymoo function")
     obj = getattr(importlib.import_module(module), name)
-    if not isinstance(obj, types.FunctionType):
+    if not isinstance(obj, types.FunctionType) or "<locals>" not in obj.__qualname__:
         raise pickle.UnpicklingError(f"checkpoint refers to {module}.{name}, not a function")
     return obj
 
@@ -137,28 +144,60 @@ _SAFE_GLOBALS = {
     ("numpy.core.numeric", "_frombuffer"),
     ("numpy._core.numeric", "_frombuffer"),
     ("numpy.random.bit_generator", "__pyx_unpickle_SeedSequence"),
+    ("numpy.random._pcg64", "PCG64"),
+    ("numpy.random._pcg64", "PCG64DXSM"),
+    ("numpy.random._mt19937", "MT19937"),
+    ("numpy.random._philox", "Philox"),
+    ("numpy.random._sfc64", "SFC64"),
+    ("numpy.random.bit_generator", "SeedSequence"),
+    ("numpy.random._generator", "Generator"),
+    ("numpy.random.mtrand", "RandomState"),
     ("pathlib", "Path"),
     ("pathlib", "PosixPath"),
     ("pathlib", "PurePosixPath"),
+    # the optimiser's own state: scenario, problem, sampling/termination and the evaluation records
+    *(
+        ("pyorchestrate.optimize.scenario", c)
+        for c in ("Scenario", "Variable", "AlgorithmSettings", "SweepSettings", "KaConstraint")
+    ),
+    ("pyorchestrate.optimize.problem", "OptimizationProblem"),
+    *(
+        ("pyorchestrate.optimize.algorithms", c)
+        for c in ("StartSampling", "SeededPatternSearch", "StepSizeTermination")
+    ),
+    ("pyorchestrate.optimize.runners", "EvalResult"),
     # reductions that pymoo objects keep as attributes
     *(("numpy", f) for f in ("sum", "min", "max", "mean", "median", "std", "var", "prod", "any", "all")),
     *(("numpy", f) for f in ("amin", "amax", "argmin", "argmax", "abs", "nanmin", "nanmax", "nanmean")),
 }
+#: pymoo's subpackages whose classes (and decorated functions) a GA or pattern search keeps: algorithms,
+#: their parts and operators, terminations and the progress display; no file, network or library access
+_PYMOO_PARTS = (
+    "pymoo.algorithms.",
+    "pymoo.core.",
+    "pymoo.operators.",
+    "pymoo.termination.",
+    "pymoo.util.display.",
+)
+
+
+def _pymoo_part(module: str) -> bool:
+    return module.startswith(_PYMOO_PARTS)
 
 
 class _Unpickler(pickle.Unpickler):
-    """Builds only plain data, numpy arrays, classes of numpy / pymoo / pyorchestrate and pymoo's own
-    functions (operators keep them as attributes); anything else in the file is refused."""
+    """Builds only plain data and what is on the allow-list: exact numpy and pyorchestrate names, and the
+    classes and functions of pymoo's algorithm parts. Anything else (numpy.memmap, ctypes, os, a co-simulation
+    class that loads a library ...) is refused before it is imported, so a checkpoint can restore data only."""
 
     def find_class(self, module: str, name: str) -> Any:
         if (module, name) in _SAFE_GLOBALS:
             return super().find_class(module, name)
         if module == "builtins" and name in _SAFE_BUILTINS:
             return getattr(builtins, name)
-        root = module.split(".", 1)[0]
-        if root in ("pymoo", "pyorchestrate", "numpy"):
+        if _pymoo_part(module):
             obj = super().find_class(module, name)
-            if isinstance(obj, type) or (root == "pymoo" and isinstance(obj, types.FunctionType)):
+            if isinstance(obj, type) or isinstance(obj, types.FunctionType):
                 return obj
         raise pickle.UnpicklingError(f"checkpoint refers to {module}.{name}, which a checkpoint never holds")
 

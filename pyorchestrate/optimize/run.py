@@ -245,6 +245,9 @@ def optimize(
         raise UserError(f"{scenario.path}: variables: nothing to optimise")
     settings = scenario.algorithm
     out = Path(out_dir)
+    checkpoint.check_key()  # a bad key file is refused now, not at the first checkpoint
+    outdir.check_writable(out)  # an unwritable --out before any work
+    make_task(scenario)  # the objective (its module, names, options) is accepted before --out is touched
     held = outdir.claim(out, force=force, allow=() if force else (CHECKPOINT,))
     created = not out.exists()
     try:
