@@ -15,6 +15,7 @@ import traceback
 from pathlib import Path
 
 from pyorchestrate import (
+    limits,
     outdir,
     progress,
     resources,  # noqa: F401  shipped system names and the FMU folder, for the core
@@ -121,7 +122,7 @@ def _call(args: argparse.Namespace) -> int:
     except UserError as exc:
         if args.debug:
             traceback.print_exc()
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"error: {limits.clip(str(exc))}", file=sys.stderr)  # a huge name or value quoted: shortened
         return 2
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
@@ -134,7 +135,7 @@ def _call(args: argparse.Namespace) -> int:
         if args.debug:
             traceback.print_exc()
         hint = "" if args.debug else " (pyorchestrate --debug ... shows the traceback)"
-        print(f"error: {one_line(exc)}{hint}", file=sys.stderr)
+        print(f"error: {limits.clip(one_line(exc))}{hint}", file=sys.stderr)
         return 1
 
 

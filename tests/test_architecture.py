@@ -95,8 +95,14 @@ def test_no_import_cycle_between_modules():
     assert _cycles(graph) == []
 
 
-#: the base every layer may use: the error type, owned temporary folders / output directories, plain data
-BASE = {"pyorchestrate.errors", "pyorchestrate.outdir", "pyorchestrate.plain", "pyorchestrate.progress"}
+#: the base every layer may use: the error type, input limits, owned temporary folders / output directories, plain data
+BASE = {
+    "pyorchestrate.errors",
+    "pyorchestrate.limits",
+    "pyorchestrate.outdir",
+    "pyorchestrate.plain",
+    "pyorchestrate.progress",
+}
 
 
 def test_cosim_core_knows_nothing_of_running():

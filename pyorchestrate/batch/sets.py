@@ -9,6 +9,7 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
+from pyorchestrate import limits
 from pyorchestrate.errors import UserError
 
 
@@ -49,8 +50,7 @@ def read_sets(path: str | Path, system: Any) -> list[dict[str, float]]:
     numbers per set. Rows are counted as lines of the file (the header is row 1)."""
     path = Path(path)
     try:
-        with open(path, newline="", encoding="utf-8-sig") as fh:
-            rows = list(csv.reader(fh))
+        rows = limits.read_csv(path, "a parameter-set CSV")
     except FileNotFoundError:
         raise UserError(f"{path}: file not found (expected a CSV of parameter sets)") from None
     except (OSError, UnicodeDecodeError, csv.Error) as exc:

@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from pyorchestrate.errors import UserError
+from pyorchestrate.limits import check_archive_file
 from pyorchestrate.outdir import owned_tempdir, remove_tempdir
 from pyorchestrate.plain import sha256_file
 
@@ -120,6 +121,7 @@ def read_interface(fmu_path: str | os.PathLike) -> Interface:
     path = Path(fmu_path)
     if not path.is_file():
         raise UserError(f"{path}: FMU file not found")
+    check_archive_file(path)
     try:
         md = fmpy.read_model_description(str(path), validate=False)
     except Exception as exc:  # zip or XML problems: the file is not an FMU
@@ -320,6 +322,7 @@ class FmuSlave(Slave):
         self._state = "new"
         self._log_key = next(_log_keys)
         _LOGS[self._log_key] = []
+        check_archive_file(self.path)  # its unpacked size and member count, before anything is written
         unzipdir = owned_tempdir(name)
         try:
             self._unzipdir = extract(str(self.path), unzipdir=str(unzipdir))

@@ -8,13 +8,13 @@ communication point before the units' inputs are set, writing one value per targ
 
 from __future__ import annotations
 
-import csv
 import math
 import os
 from collections.abc import Sequence
 
 import numpy as np
 
+from pyorchestrate import limits
 from pyorchestrate.errors import UserError
 
 
@@ -76,10 +76,11 @@ class TimeSeriesInput(Manipulator):
         (column → target)."""
         path = str(path)
         try:
-            with open(path, newline="") as fh:
-                rows = list(csv.reader(fh))
+            rows = limits.read_csv(path, "a time-series CSV")
         except OSError as exc:
             raise UserError(f"{path}: cannot read time series ({exc.strerror})") from None
+        except UnicodeDecodeError:
+            raise UserError(f"{path}: cannot read time series (not UTF-8 text)") from None
         if len(rows) < 2 or "time" not in rows[0]:
             raise UserError(f"{path}: expected a header with a 'time' column and at least one data row")
         header = rows[0]

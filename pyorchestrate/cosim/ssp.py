@@ -12,7 +12,6 @@ from __future__ import annotations
 import math
 import os
 import shutil
-import tempfile
 import weakref
 import zipfile
 from collections.abc import Iterable
@@ -21,7 +20,9 @@ from pathlib import Path
 
 from lxml import etree
 
+from pyorchestrate import limits
 from pyorchestrate.errors import UserError
+from pyorchestrate.outdir import owned_tempdir
 
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -92,11 +93,16 @@ def _q(prefix: str, tag: str) -> str:
     return f"{{{NS[prefix]}}}{tag}"
 
 
+#: entities are never resolved and nothing is fetched, whatever lxml's defaults (a file:///dev/zero entity
+#: in an .ssd must not be read)
+_PARSER = etree.XMLParser(resolve_entities=False, no_network=True, load_dtd=False, huge_tree=False)
+
+
 def _parse(path: Path, what: str) -> etree._Element:
     if not path.is_file():
         raise UserError(f"{path}: {what} file not found")
     try:
-        return etree.parse(str(path)).getroot()
+        return etree.parse(str(path), _PARSER).getroot()
     except etree.XMLSyntaxError as exc:
         raise UserError(f"{path}: malformed XML ({exc.msg}, line {exc.lineno})") from None
 
@@ -133,6 +139,11 @@ def _parameter_set(root: etree._Element, path: Path) -> dict[str, float]:
     values: dict[str, float] = {}
     for p in root.findall("ssv:Parameters/ssv:Parameter", NS):
         name = _req(p, "name", path)
+        if name in values:
+            raise UserError(
+                f"{path}: line {p.sourceline}: parameter {limits.clip(name, 200)!r} is given twice "
+                "(expected one value per parameter)"
+            )
         typed = None
         for t in ("Real", "Integer", "Boolean"):
             typed = p.find(f"ssv:{t}", NS)
@@ -423,7 +434,8 @@ def unpack_ssp(ssp_path: str | os.PathLike) -> UnpackedSsp:
         for n in names:
             if n.startswith(("/", "\\")) or ".." in Path(n).parts:
                 raise UserError(f"{ssp_path}: member {n!r} points outside the archive")
-        out = UnpackedSsp(tempfile.mkdtemp(prefix=f"pyorch_ssp_{ssp_path.stem}_"))
+        limits.check_archive(zf, ssp_path)
+        out = UnpackedSsp(owned_tempdir(f"ssp_{ssp_path.stem}"))  # pyorch_PID_ssp_*: swept after a kill -9
         try:
             zf.extractall(out.path)
         except BaseException:

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pyorchestrate import limits
 from pyorchestrate.data import conventions as cv
 from pyorchestrate.errors import UserError
 
@@ -109,6 +110,7 @@ def dataset_path(name: str) -> Path:
 
 def _read_table(path: Path) -> tuple[list[str], list[tuple[int, list[str]]], list[str]]:
     """Header names, data rows with their 1-based file line numbers, and the '#' comment lines."""
+    limits.check_csv_size(path, "a gait data CSV")
     try:
         text = path.read_text(encoding="utf-8-sig")
     except FileNotFoundError:
@@ -124,7 +126,12 @@ def _read_table(path: Path) -> tuple[list[str], list[tuple[int, list[str]]], lis
             continue
         if not line.strip():
             continue
-        cells = [c.strip() for c in next(csv.reader(io.StringIO(line)))]
+        if len(line) > limits.MAX_CELL_CHARS and any(len(c) > limits.MAX_CELL_CHARS for c in line.split(",")):
+            raise limits.long_cell(path, lineno)
+        try:
+            cells = [c.strip() for c in next(csv.reader(io.StringIO(line)))]
+        except csv.Error as exc:
+            raise UserError(f"{path}: line {lineno}: not valid CSV ({exc})") from None
         if header is None:
             header = cells
         else:
@@ -153,6 +160,8 @@ def _header_values(path: Path, comments: list[str]) -> dict[str, float]:
         if not m:
             continue
         key, raw = m.group(1), m.group(2)
+        if HEADER_KEYS[key] in vals:
+            raise UserError(f"{path}: header '{key}' is given twice (expected one '# {key}' line)")
         try:
             vals[HEADER_KEYS[key]] = float(raw)
         except ValueError:
