@@ -14,7 +14,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from pyorchestrate import limits
+import pyorchestrate.limits as limits
 from pyorchestrate.errors import UserError
 
 

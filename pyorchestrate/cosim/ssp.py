@@ -20,7 +20,7 @@ from pathlib import Path
 
 from lxml import etree
 
-from pyorchestrate import limits
+import pyorchestrate.limits as limits
 from pyorchestrate.errors import UserError
 from pyorchestrate.outdir import owned_tempdir
 
