@@ -81,7 +81,8 @@ class RunTask:
                 self._scratch = outdir.owned_tempdir("batch")
             path = self._scratch / "result.csv"
             result.to_csv(path)
-            info["csv"] = path.read_text()
+            with open(path, newline="", encoding="utf-8") as fh:  # its CRLF rows as written (RFC 4180)
+                info["csv"] = fh.read()
             os.unlink(path)
         return 0.0, info
 

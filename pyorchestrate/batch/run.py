@@ -55,7 +55,8 @@ class _Recorded:
         self.csv_text = csv_text
 
     def to_csv(self, path: Path) -> None:
-        Path(path).write_text(self.csv_text)
+        with open(path, "w", newline="", encoding="utf-8") as fh:  # byte for byte as `run` writes it
+            fh.write(self.csv_text)
 
 
 def _batch_result(index: int, parameters: dict[str, float], ev: Any) -> BatchResult:

@@ -134,7 +134,13 @@ def synthetic_result(
     names = list(cols)
     data = np.stack([t, *(cols[n] for n in names)], axis=-1)
     np.savetxt(
-        out / "result.csv", data, delimiter=",", header=",".join(["time", *names]), comments="", fmt="%.9g"
+        out / "result.csv",
+        data,
+        delimiter=",",
+        header=",".join(["time", *names]),
+        comments="",
+        fmt="%.9g",
+        newline="\r\n",  # CRLF rows, as every CSV the project writes (csv module's RFC 4180 default)
     )
     c = cols.get("body.contactR", np.zeros_like(t)) > 0.5
     strikes = t[1:][c[1:] & ~c[:-1]]
