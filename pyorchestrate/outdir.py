@@ -11,7 +11,8 @@
 - `check_writable(path)`: a one-line UserError before any work when the folder cannot be written.
 - `owned_tempdir(tag)`: a temporary folder named `pyorch_PID_TAG_*`, removed when this process exits
   (normally, by an exception, or by SIGTERM/SIGINT once `install_signal_handlers()` ran).
-- `sweep()`: remove `pyorch_PID_*` folders (and `.NAME.tmp-PID-*` publish folders) whose process is gone.
+- `sweep()`: remove `pyorch_PID_*` folders (and `.NAME.tmp-PID-*` publish folders and files) whose process
+  is gone. Every temporary folder or file the project makes carries its owner's pid so that this can work.
 - `interrupted()`: whether SIGINT/SIGTERM arrived; an interrupted result must not be published.
 """
 
@@ -118,11 +119,16 @@ def sweep(dirs: Iterable[str | os.PathLike] | None = None) -> list[Path]:
             if m is None or int(m.group(1)) == os.getpid() or pid_alive(int(m.group(1))):
                 continue
             try:
-                if not e.is_dir(follow_symlinks=False) or e.stat(follow_symlinks=False).st_uid != os.getuid():
+                if e.stat(follow_symlinks=False).st_uid != os.getuid():
+                    continue
+                if e.is_dir(follow_symlinks=False):
+                    shutil.rmtree(e.path, ignore_errors=True)
+                elif _PUBLISH_RE.match(e.name) and e.is_file(follow_symlinks=False):
+                    os.unlink(e.path)  # a write-then-rename file (.NAME.tmp-PID-*) of a killed writer
+                else:
                     continue
             except OSError:
                 continue
-            shutil.rmtree(e.path, ignore_errors=True)
             removed.append(Path(e.path))
     return removed
 

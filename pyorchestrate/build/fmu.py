@@ -139,7 +139,7 @@ def build_fmu(
         )
     fmu_path = Path(fmu_path)
     guid = model_guid(sources, model_name, ident, step, stop_time)
-    with tempfile.TemporaryDirectory(prefix="pyorch_build_") as tmp:
+    with tempfile.TemporaryDirectory(prefix=f"pyorch_{os.getpid()}_build_") as tmp:  # swept after kill -9
         work = Path(tmp)
         srcdir = work / "sources"
         bindir = work / "binaries" / "linux64"

@@ -22,7 +22,7 @@ SUBJECT_FILE = "subject.json"
 def write_json_atomic(path: Path, obj: object) -> None:
     """Write JSON to a temporary file in the target folder, then rename: never a half-written output."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.tmp-{os.getpid()}-", dir=path.parent)
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
             json.dump(obj, fh, indent=2)

@@ -448,6 +448,12 @@ class PoolRunner(Runner):
             s.proc.join(max(0.0, deadline - time.monotonic()))
             if s.proc.is_alive():
                 self._kill(s)
+            elif (
+                s.proc.exitcode != 0
+            ):  # it died (idle, killed from outside): its temp folders are ours to remove
+                from pyorchestrate.outdir import sweep_pid
+
+                sweep_pid(s.proc.pid)
             with contextlib.suppress(Exception):
                 s.conn.close()
 
