@@ -197,6 +197,15 @@ def check_writable(path: str | os.PathLike, what: str = "--out") -> None:
     os.unlink(name)
 
 
+def writable(path: str | os.PathLike) -> bool:
+    """True when check_writable(path) would pass."""
+    try:
+        check_writable(path)
+    except UserError:
+        return False
+    return True
+
+
 def _lock_path(out: Path) -> Path:
     out = out.resolve()
     return out.parent / f".{out.name}.lock"
@@ -432,6 +441,28 @@ def claimed(out: str | os.PathLike, **kwargs: object) -> Iterator[Claim]:
 def unique_tmp(path: Path) -> Path:
     """A temporary sibling name unique to this process and call, for write-then-rename."""
     return path.with_name(f".{path.name}.tmp-{os.getpid()}-{os.urandom(4).hex()}")
+
+
+@contextlib.contextmanager
+def replacing(path: str | os.PathLike) -> Iterator[Path]:
+    """`with replacing(path) as tmp:` write tmp (`.NAME.tmp-PID-*`, swept if the process is killed); at the
+    end it is renamed onto `path`. An exception or Ctrl-C removes it, and a full disk is a UserError naming
+    `path`, so a file is never left half-written or beside its target."""
+    path = Path(path)
+    tmp = unique_tmp(path)
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    except OSError as exc:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        if disk_full(exc):
+            raise UserError(f"{path}: no space left on the device ({exc.strerror or exc})") from None
+        raise
+    except BaseException:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        raise
 
 
 def disk_full(exc: BaseException) -> bool:

@@ -120,9 +120,15 @@ class _Logger:
         path = out / "evaluations.jsonl"
         # a resumed run drops what the interrupted generation wrote after the last checkpoint
         offset = history[-1].get("_evals_offset") if history else None
-        if offset is not None and path.exists() and path.stat().st_size > offset:
+        size = path.stat().st_size if path.exists() else 0
+        if offset is not None and size > offset:
             with open(path, "r+b") as fh:
                 fh.truncate(offset)
+        elif offset is not None and size < offset:  # shortened or replaced since the checkpoint
+            outdir.warn(
+                f"{path}: holds {size} of the {offset} bytes the checkpoint recorded: the log of the "
+                "earlier evaluations is incomplete (the optimisation itself resumes from the checkpoint)"
+            )
         self._evals = open(path, "a", encoding="utf-8")  # noqa: SIM115
         self.muted = False
         self.first_error: str | None = None

@@ -24,8 +24,9 @@ def cmd_report(args: argparse.Namespace) -> int:
     from pyorchestrate.report.optreport import is_optimisation_dir, optimisation_report
     from pyorchestrate.report.results import load_run
 
-    outdir.check_writable(args.result_dir, "report")
     same = args.out is None or args.out.resolve() == args.result_dir.resolve()
+    if same:  # the figures are drawn into the run folder; with another --out they can go there instead
+        outdir.check_writable(args.result_dir, "report")
     if is_optimisation_dir(args.result_dir):
         if same:
             print(f"report: {optimisation_report(args.result_dir)}")
@@ -42,12 +43,27 @@ def cmd_report(args: argparse.Namespace) -> int:
             load_run(args.result_dir)  # a missing or broken run folder fails before anything moves
             held.make_way()
             args.out.mkdir(parents=True, exist_ok=True)
-            out = run_report(args.result_dir, args.out / REPORT_FILE, gif=not args.no_gif)
+            source = args.result_dir
+            if not outdir.writable(source):  # a read-only run folder: its files are copied, drawn in --out
+                _copy_run(source, args.out)
+                source = args.out
+            out = run_report(source, args.out / REPORT_FILE, gif=not args.no_gif)
+            args.result_dir = source  # the figure list below is the one just written
     for entry in read_index(args.result_dir):
         state = "written" if entry["written"] else entry["note"]
         progress.say(f"  {entry['file']:<22} {state}")
     progress.result(f"report: {out}")
     return 0
+
+
+def _copy_run(src: Path, dst: Path) -> None:
+    """The files of a run folder (not its figures/, which are drawn again) copied into `dst`."""
+    import shutil
+
+    for p in src.iterdir():
+        if p.is_file() and not p.name.startswith("."):
+            shutil.copy2(p, dst / p.name)
+    (dst / "figures").mkdir(exist_ok=True)
 
 
 def _run_pair(text: str) -> tuple[str, Path]:

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,6 +22,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from pyorchestrate import outdir  # noqa: E402
 from pyorchestrate.data.reference import toe_off_pct_at  # noqa: E402
 from pyorchestrate.errors import UserError  # noqa: E402
 from pyorchestrate.report.elements import Figure  # noqa: E402
@@ -76,10 +76,11 @@ class FigureInfo:
 
 def _save(fig: plt.Figure, path: Path) -> Path:
     """Write via a temporary file and rename, so an existing figure is never left half-written."""
-    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
-    fig.savefig(tmp, dpi=DPI, format=path.suffix[1:])
-    plt.close(fig)
-    os.replace(tmp, path)
+    try:
+        with outdir.replacing(path) as tmp:  # Ctrl-C or a full disk leaves no temporary file behind
+            fig.savefig(tmp, dpi=DPI, format=path.suffix[1:])
+    finally:
+        plt.close(fig)
     return path
 
 
@@ -374,9 +375,10 @@ def fig_animation(run: RunData, ref: ReferenceCurves, out: Path) -> Path:
             palette = img.quantize(colors=64, method=Image.Quantize.MEDIANCUT)
         frames.append(img.quantize(palette=palette, dither=Image.Dither.NONE))
     plt.close(fig)
-    tmp = out.with_name(f".{out.stem}.tmp.gif")
-    frames[0].save(tmp, save_all=True, append_images=frames[1:], duration=int(1000 / GIF_FPS), loop=0)
-    os.replace(tmp, out)
+    with outdir.replacing(out) as tmp:
+        frames[0].save(
+            tmp, format="GIF", save_all=True, append_images=frames[1:], duration=int(1000 / GIF_FPS), loop=0
+        )
     return out
 
 
@@ -876,9 +878,8 @@ def run_figures(
         "run_notes": run.notes,
         "figures": [vars(i) for i in index],
     }
-    tmp = out_dir / f".{INDEX_NAME}.tmp"
-    tmp.write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
-    os.replace(tmp, out_dir / INDEX_NAME)
+    with outdir.replacing(out_dir / INDEX_NAME) as tmp:
+        tmp.write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
     return written
 
 

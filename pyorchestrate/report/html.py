@@ -11,10 +11,10 @@ import base64
 import datetime as _dt
 import html
 import math
-import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
+from pyorchestrate import outdir
 from pyorchestrate.errors import UserError
 from pyorchestrate.provenance import versions
 from pyorchestrate.report.elements import Figure, Section, Table
@@ -260,9 +260,8 @@ def write_report(
         + "\n</body></html>\n"
     )
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.name}.tmp")
-    tmp.write_text(page, encoding="utf-8")
-    os.replace(tmp, out)
+    with outdir.replacing(out) as tmp:
+        tmp.write_text(page, encoding="utf-8")
     return out
 
 
