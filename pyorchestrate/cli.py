@@ -134,6 +134,10 @@ def _call(args: argparse.Namespace) -> int:
     except Exception as exc:  # every other failure: one line, the traceback only with --debug
         if args.debug:
             traceback.print_exc()
+        if outdir.disk_full(exc):  # a write() names no file: say which output it was
+            where = getattr(exc, "filename", None) or getattr(args, "out", None) or "writing the output"
+            print(f"error: {where}: no space left on the device ({exc.strerror})", file=sys.stderr)
+            return 1
         hint = "" if args.debug else " (pyorchestrate --debug ... shows the traceback)"
         print(f"error: {limits.clip(one_line(exc))}{hint}", file=sys.stderr)
         return 1
