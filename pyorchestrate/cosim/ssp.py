@@ -104,7 +104,8 @@ def _parse(path: Path, what: str) -> etree._Element:
     try:
         return etree.parse(str(path), _PARSER).getroot()
     except etree.XMLSyntaxError as exc:
-        raise UserError(f"{path}: malformed XML ({exc.msg}, line {exc.lineno})") from None
+        msg = " ".join(str(exc.msg).split())  # libxml2's messages may hold a newline
+        raise UserError(f"{path}: malformed XML ({msg}, line {exc.lineno})") from None
 
 
 def _req(el: etree._Element, attr: str, path: Path) -> str:
