@@ -106,3 +106,63 @@ def test_genuine_checkpoint_resumes(capsys: pytest.CaptureFixture, finished: tup
     path, out = finished
     assert main(["optimize", str(path), "--out", str(out), "--quiet", "--resume"]) == 0
     assert not [p for p in out.iterdir() if ".tmp" in p.name]  # no temporary files left in --out
+
+
+def _signed(out: Path, obj: object) -> None:
+    blob = pickle.dumps({"format": 1, "x": obj})
+    (out / "checkpoint.pkl").write_bytes(checkpoint.MAGIC + checkpoint._mac(blob) + b"\n" + blob)
+
+
+class Call:
+    """Pickles as a call of `fn(*args)`, as a crafted checkpoint would."""
+
+    def __init__(self, fn: object, *args: object) -> None:
+        self.fn, self.args = fn, args
+
+    def __reduce__(self) -> tuple:
+        return (self.fn, self.args)
+
+
+def test_signed_checkpoint_cannot_truncate_a_file_through_numpy_memmap(
+    tmp_path: Path, capsys: pytest.CaptureFixture, finished: tuple[Path, Path]
+) -> None:
+    import numpy as np
+
+    path, out = finished
+    victim = tmp_path / "victim.bin"
+    victim.write_bytes(b"precious data")
+    _signed(out, Call(np.memmap, str(victim), np.uint8, "w+", 0, (1,)))
+    assert "never holds" in resume(capsys, path, out)
+    assert victim.read_bytes() == b"precious data"
+
+
+def test_signed_checkpoint_cannot_load_a_library(
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture,
+    monkeypatch: pytest.MonkeyPatch,
+    finished: tuple[Path, Path],
+) -> None:
+    """Neither through ctypes nor through a class of the co-simulation core that loads an FMU's library."""
+    import ctypes
+
+    from pyorchestrate.cosim.fmi import FmuSlave
+
+    loaded: list[object] = []
+    monkeypatch.setattr(FmuSlave, "__init__", lambda self, *a, **k: loaded.append(a))
+    path, out = finished
+    for obj in (Call(ctypes.CDLL, "libc.so.6"), Call(FmuSlave, str(tmp_path / "crafted.fmu"), "x")):
+        _signed(out, obj)
+        assert "never holds" in resume(capsys, path, out)
+    assert loaded == []
+
+
+def test_resume_warns_when_the_evaluation_log_lost_rows(
+    capsys: pytest.CaptureFixture, finished: tuple[Path, Path]
+) -> None:
+    path, out = finished
+    log = out / "evaluations.jsonl"
+    rows = log.read_text().splitlines(keepends=True)
+    log.write_text("".join(rows[: len(rows) // 2]))
+    assert main(["optimize", str(path), "--out", str(out), "--quiet", "--resume"]) == 0
+    err = capsys.readouterr().err
+    assert "warning:" in err and str(log) in err and "incomplete" in err, err
