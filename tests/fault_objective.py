@@ -4,7 +4,8 @@ through a scenario's `[objective] module = "fault_objective"`.
 - `killed_once`: `quadratic`, but the first evaluation with x[0] > `above` SIGKILLs its own worker (as the
   OOM killer would) unless the `marker` file exists; the marker is created first, so it happens once.
 - `temp_holder`: `quadratic` whose setup() extracts ~1 MB into an owned temporary folder (like an FMU);
-  with `fault = "kill"` an evaluation with x[0] > `above` SIGKILLs its worker, with `"hang"` it hangs.
+  with `fault = "kill"` an evaluation with x[0] > `above` SIGKILLs its worker, with `"hang"` it hangs, with
+  `"slow"` every evaluation takes 0.4 s.
 """
 
 from __future__ import annotations
@@ -57,7 +58,9 @@ class TempHolderTask(QuadraticTask):
             self.tmp = None
 
     def run(self, overrides: dict[str, float]) -> tuple[float, dict[str, Any]]:
-        if next(iter(overrides.values())) > self.above:
+        if self.fault == "slow":  # every evaluation takes 0.4 s (a worker can be killed while it works)
+            time.sleep(0.4)
+        elif next(iter(overrides.values())) > self.above:
             if self.fault == "kill":
                 os.kill(os.getpid(), signal.SIGKILL)
             while True:

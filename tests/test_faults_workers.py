@@ -15,7 +15,7 @@ import pytest
 
 from pyorchestrate.optimize import make_task, parse_scenario
 from pyorchestrate.optimize.run import optimize
-from pyorchestrate.optimize.runners import PoolRunner
+from pyorchestrate.optimize.runners import PoolRunner, SerialRunner
 
 SCEN = """
 name = "faults"
@@ -120,3 +120,38 @@ def test_worker_killed_while_idle_is_replaced(_fault_objectives: Path) -> None:
         time.sleep(0.2)
         assert [r.status for r in runner.map(X)] == ["ok"] * 4
     assert list(_fault_objectives.iterdir()) == []
+
+
+def test_worker_that_died_idle_leaves_no_temp_folder(_fault_objectives: Path) -> None:
+    with _holder("kill") as runner:
+        runner.map(np.array([[0.1, 0.0], [0.2, 0.1]]))
+        for pid in [pid for pid in runner.worker_pids() if pid]:
+            os.kill(pid, signal.SIGKILL)  # idle: nothing is sent to it again before close()
+        time.sleep(0.5)
+    assert list(_fault_objectives.iterdir()) == []
+
+
+def test_dask_worker_killed_mid_run_is_retried_like_the_pool(_fault_objectives: Path) -> None:
+    """kill -9 of a dask worker process: its evaluations run again (on the worker the nanny restarts, or
+    another), the results equal an unbroken run's, and nothing says the workers are daemonic."""
+    pytest.importorskip("distributed")
+    from pyorchestrate.optimize.runners import DaskRunner
+
+    scen = parse_scenario(
+        SCEN.format(module=MODULE, name="temp_holder", options='fault = "slow", above = 0.5')
+    )
+    task = make_task(scen)
+    X = np.array([[0.1 * i - 0.4, 0.05 * i] for i in range(10)])
+    killed: list[int] = []
+
+    def kill_one(i: int, r: object) -> None:
+        if not killed:
+            pids = sorted(runner._client.run(os.getpid).values())
+            os.kill(pids[-1], signal.SIGKILL)
+            killed.append(pids[-1])
+
+    with DaskRunner(task, workers=2, timeout=60) as runner:
+        results = runner.map(X, on_result=kill_one)
+    assert killed
+    assert [r.status for r in results] == ["ok"] * len(X), [r.info for r in results if not r.ok]
+    assert [r.f for r in results] == [r.f for r in SerialRunner(task).map(X)]
