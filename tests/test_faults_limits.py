@@ -186,7 +186,7 @@ def test_gait_csv_over_the_size_limit_is_refused_unread(tmp_path: Path) -> None:
     path = tmp_path / "big.csv"
     text = CYCLE.read_text()
     with open(path, "w") as fh:
-        fh.write(text)
+        fh.write("# speed_ms: 3.0\n# stride_time_s: 0.7\n" + text)
         while fh.tell() <= limits.MAX_CSV_BYTES:
             fh.write("# padding" + " " * 1000 + "\n")
     with pytest.raises(UserError, match=re.escape(f"{path}: ") + ".*over the limit of 32.0 MiB"):
@@ -197,6 +197,6 @@ def test_gait_csv_with_a_header_key_twice_is_refused(tmp_path: Path) -> None:
     from pyorchestrate.data.gaitdata import load_cycle
 
     path = tmp_path / "twice.csv"
-    path.write_text("# speed_ms: 3.0\n# speed_ms: 4.0\n" + CYCLE.read_text())
+    path.write_text("# speed_ms: 3.0\n# speed_ms: 4.0\n# stride_time_s: 0.7\n" + CYCLE.read_text())
     with pytest.raises(UserError, match=re.escape(f"{path}: header 'speed_ms' is given twice")):
         load_cycle(path)

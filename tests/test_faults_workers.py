@@ -152,6 +152,10 @@ def test_dask_worker_killed_mid_run_is_retried_like_the_pool(_fault_objectives: 
 
     with DaskRunner(task, workers=2, timeout=60) as runner:
         results = runner.map(X, on_result=kill_one)
+        runner._client.wait_for_workers(2, timeout=60)  # the nanny has restarted the killed one
+        again = runner.map(X)  # the next generation (batch chunk) runs on it too
     assert killed
-    assert [r.status for r in results] == ["ok"] * len(X), [r.info for r in results if not r.ok]
-    assert [r.f for r in results] == [r.f for r in SerialRunner(task).map(X)]
+    unbroken = [r.f for r in SerialRunner(task).map(X)]
+    for res in (results, again):
+        assert [r.status for r in res] == ["ok"] * len(X), [r.info for r in res if not r.ok]
+        assert [r.f for r in res] == unbroken
