@@ -15,6 +15,7 @@ import sys
 import traceback
 
 from pyorchestrate import (
+    limits,
     outdir,
     progress,
     resources,  # noqa: F401  shipped system names and the FMU folder, for the core
@@ -97,7 +98,7 @@ def _call(args: argparse.Namespace) -> int:
     except UserError as exc:
         if args.debug:
             traceback.print_exc()
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"error: {limits.clip(str(exc))}", file=sys.stderr)  # a huge name or value quoted: shortened
         return 2
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
@@ -109,8 +110,12 @@ def _call(args: argparse.Namespace) -> int:
     except Exception as exc:  # every other failure: one line, the traceback only with --debug
         if args.debug:
             traceback.print_exc()
+        if outdir.disk_full(exc):  # a write() names no file: say which output it was
+            where = getattr(exc, "filename", None) or getattr(args, "out", None) or "writing the output"
+            print(f"error: {where}: no space left on the device ({exc.strerror})", file=sys.stderr)
+            return 1
         hint = "" if args.debug else " (pyorchestrate --debug ... shows the traceback)"
-        print(f"error: {one_line(exc)}{hint}", file=sys.stderr)
+        print(f"error: {limits.clip(one_line(exc))}{hint}", file=sys.stderr)
         return 1
 
 

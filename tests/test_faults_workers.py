@@ -15,13 +15,13 @@ import pytest
 
 from pyorchestrate.optimize import make_task, parse_scenario
 from pyorchestrate.optimize.run import optimize
-from pyorchestrate.optimize.runners import PoolRunner
+from pyorchestrate.optimize.runners import PoolRunner, SerialRunner
 
 SCEN = """
 name = "faults"
 [objective]
 name = "{name}"
-module = "fault_objective"
+module = "{module}"
 penalty = 1000.0
 options = {{ optimum = {{ "p.a" = 0.3, "p.b" = -0.2 }}, {options} }}
 [variables]
@@ -35,6 +35,8 @@ seed = 2
 workers = 2
 eval_timeout = 20.0
 """
+
+MODULE = Path(__file__).with_name("fault_objective.py")
 
 
 @pytest.fixture(autouse=True)
@@ -55,7 +57,9 @@ def history(out: Path) -> list[tuple]:
 def test_worker_killed_mid_ga_ends_with_the_unbroken_best(tmp_path: Path) -> None:
     marker = tmp_path / "killed"
     path = tmp_path / "s.toml"
-    path.write_text(SCEN.format(name="killed_once", options=f'marker = "{marker}", above = 0.5'))
+    path.write_text(
+        SCEN.format(module=MODULE, name="killed_once", options=f'marker = "{marker}", above = 0.5')
+    )
     broken = optimize(path, tmp_path / "broken", progress=False, echo=None)
     assert marker.exists(), "the test must have killed a worker"
     marker.unlink()
@@ -69,7 +73,9 @@ def test_worker_killed_mid_ga_ends_with_the_unbroken_best(tmp_path: Path) -> Non
 
 
 def _holder(fault: str) -> PoolRunner:
-    scen = parse_scenario(SCEN.format(name="temp_holder", options=f'fault = "{fault}", above = 0.5'))
+    scen = parse_scenario(
+        SCEN.format(module=MODULE, name="temp_holder", options=f'fault = "{fault}", above = 0.5')
+    )
     return PoolRunner(make_task(scen), workers=2, timeout=1.0 if fault == "hang" else None, max_retries=1)
 
 
@@ -91,7 +97,9 @@ def test_lost_evaluation_is_not_cached(tmp_path: Path) -> None:
     from pyorchestrate.optimize.cache import EvaluationCache
     from pyorchestrate.optimize.problem import OptimizationProblem
 
-    scen = parse_scenario(SCEN.format(name="temp_holder", options='fault = "kill", above = 0.5'))
+    scen = parse_scenario(
+        SCEN.format(module=MODULE, name="temp_holder", options='fault = "kill", above = 0.5')
+    )
     cache = EvaluationCache(tmp_path / "c.sqlite")
     with PoolRunner(make_task(scen), workers=1, max_retries=1) as runner:
         problem = OptimizationProblem(scen, runner, cache, "fp")
@@ -112,3 +120,42 @@ def test_worker_killed_while_idle_is_replaced(_fault_objectives: Path) -> None:
         time.sleep(0.2)
         assert [r.status for r in runner.map(X)] == ["ok"] * 4
     assert list(_fault_objectives.iterdir()) == []
+
+
+def test_worker_that_died_idle_leaves_no_temp_folder(_fault_objectives: Path) -> None:
+    with _holder("kill") as runner:
+        runner.map(np.array([[0.1, 0.0], [0.2, 0.1]]))
+        for pid in [pid for pid in runner.worker_pids() if pid]:
+            os.kill(pid, signal.SIGKILL)  # idle: nothing is sent to it again before close()
+        time.sleep(0.5)
+    assert list(_fault_objectives.iterdir()) == []
+
+
+def test_dask_worker_killed_mid_run_is_retried_like_the_pool(_fault_objectives: Path) -> None:
+    """kill -9 of a dask worker process: its evaluations run again (on the worker the nanny restarts, or
+    another), the results equal an unbroken run's, and nothing says the workers are daemonic."""
+    pytest.importorskip("distributed")
+    from pyorchestrate.optimize.runners import DaskRunner
+
+    scen = parse_scenario(
+        SCEN.format(module=MODULE, name="temp_holder", options='fault = "slow", above = 0.5')
+    )
+    task = make_task(scen)
+    X = np.array([[0.1 * i - 0.4, 0.05 * i] for i in range(10)])
+    killed: list[int] = []
+
+    def kill_one(i: int, r: object) -> None:
+        if not killed:
+            pids = sorted(runner._client.run(os.getpid).values())
+            os.kill(pids[-1], signal.SIGKILL)
+            killed.append(pids[-1])
+
+    with DaskRunner(task, workers=2, timeout=60) as runner:
+        results = runner.map(X, on_result=kill_one)
+        runner._client.wait_for_workers(2, timeout=60)  # the nanny has restarted the killed one
+        again = runner.map(X)  # the next generation (batch chunk) runs on it too
+    assert killed
+    unbroken = [r.f for r in SerialRunner(task).map(X)]
+    for res in (results, again):
+        assert [r.status for r in res] == ["ok"] * len(X), [r.info for r in res if not r.ok]
+        assert [r.f for r in res] == unbroken

@@ -117,11 +117,20 @@ def optimize(
         raise UserError(f"{scenario.path}: variables: nothing to optimise")
     settings = scenario.algorithm
     out = Path(out_dir)
+    checkpoint.check_key()  # a bad key file is refused now, not at the first checkpoint
+    outdir.check_writable(out)  # an unwritable --out before any work
+    make_task(scenario)  # the objective (its module, names, options) is accepted before --out is touched
     held = outdir.claim(out, force=force, allow=() if force else (CHECKPOINT,))
+    created = not out.exists()
     try:
-        if force and not resume:
-            held.make_way()  # a new run: nothing of the old one is mixed in, and nothing is lost
+        if force and not (resume and (out / CHECKPOINT).is_file()):
+            held.make_way()  # a new run (also --resume without a checkpoint): nothing old is overwritten
+            created = True
         return _optimize(scenario, out, resume, force, dask, runner, progress, echo, on_generation, settings)
+    except BaseException:
+        if created:
+            outdir.remove_if_empty(out)  # refused input (e.g. the objective module): no empty --out left
+        raise
     finally:
         held.release()
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -147,6 +148,9 @@ def sweep(
         )
     if mode not in ("together", "each"):
         raise UserError(f"{where}: sweep.mode: expected 'together' or 'each', got {mode!r}")
+    bad = [f for f in factors if not math.isfinite(f)]
+    if bad:
+        raise UserError(f"{where}: sweep.factors: expected finite numbers, got {bad[0]!r}")
     values = sweep_base(scenario, base_path)
     for p in params:
         if p not in values:

@@ -5,7 +5,6 @@ run's figures/ (`run_figures`), and reading back what was drawn or skipped and w
 from __future__ import annotations
 
 import json
-import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -14,6 +13,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 
+from pyorchestrate import outdir  # noqa: E402
 from pyorchestrate.report.elements import Figure  # noqa: E402
 from pyorchestrate.report.plotting import (  # noqa: E402
     INDEX_NAME,
@@ -163,9 +163,8 @@ def run_figures(
         "run_notes": run.notes,
         "figures": [vars(i) for i in index],
     }
-    tmp = out_dir / f".{INDEX_NAME}.tmp"
-    tmp.write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
-    os.replace(tmp, out_dir / INDEX_NAME)
+    with outdir.replacing(out_dir / INDEX_NAME) as tmp:
+        tmp.write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
     return written
 
 

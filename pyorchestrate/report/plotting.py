@@ -10,7 +10,6 @@ Hamner & Delp (2013) mean ± 1 SD (between-subject) at the run's speed.
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -20,6 +19,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from pyorchestrate import outdir  # noqa: E402
 from pyorchestrate.report.results import (  # noqa: E402
     N_POINTS,
     ReferenceCurves,
@@ -51,10 +51,11 @@ class Skip(Exception):
 
 def save_figure(fig: plt.Figure, path: Path) -> Path:
     """Write via a temporary file and rename, so an existing figure is never left half-written."""
-    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
-    fig.savefig(tmp, dpi=DPI, format=path.suffix[1:])
-    plt.close(fig)
-    os.replace(tmp, path)
+    try:
+        with outdir.replacing(path) as tmp:  # Ctrl-C or a full disk leaves no temporary file behind
+            fig.savefig(tmp, dpi=DPI, format=path.suffix[1:])
+    finally:
+        plt.close(fig)
     return path
 
 

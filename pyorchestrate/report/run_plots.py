@@ -5,7 +5,6 @@ the run, the reference and the output file, and raises `Skip` when the run lacks
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Callable, Mapping
 from pathlib import Path
 
@@ -15,6 +14,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from pyorchestrate import outdir  # noqa: E402
 from pyorchestrate.data.reference import toe_off_pct_at  # noqa: E402
 from pyorchestrate.report.kinematics import joint_positions  # noqa: E402
 from pyorchestrate.report.plotting import (  # noqa: E402
@@ -227,9 +227,10 @@ def fig_animation(run: RunData, ref: ReferenceCurves, out: Path) -> Path:
             palette = img.quantize(colors=64, method=Image.Quantize.MEDIANCUT)
         frames.append(img.quantize(palette=palette, dither=Image.Dither.NONE))
     plt.close(fig)
-    tmp = out.with_name(f".{out.stem}.tmp.gif")
-    frames[0].save(tmp, save_all=True, append_images=frames[1:], duration=int(1000 / GIF_FPS), loop=0)
-    os.replace(tmp, out)
+    with outdir.replacing(out) as tmp:
+        frames[0].save(
+            tmp, format="GIF", save_all=True, append_images=frames[1:], duration=int(1000 / GIF_FPS), loop=0
+        )
     return out
 
 

@@ -166,7 +166,13 @@ def synthetic_result(
     names = list(cols)
     data = np.stack([t, *(cols[n] for n in names)], axis=-1)
     np.savetxt(
-        out / "result.csv", data, delimiter=",", header=",".join(["time", *names]), comments="", fmt="%.9g"
+        out / "result.csv",
+        data,
+        delimiter=",",
+        header=",".join(["time", *names]),
+        comments="",
+        fmt="%.9g",
+        newline="\r\n",  # CRLF rows, as every CSV the project writes (csv module's RFC 4180 default)
     )
     _write_summary(out, t, cols, bw, params, amputation, speed, seed)
     return out
