@@ -11,6 +11,7 @@ import pytest
 from pyorchestrate.running import RunInfo, Trajectory, summarize
 from pyorchestrate.running.body import G
 from pyorchestrate.running.contacts import STANCE_THRESHOLD_N, in_stance
+from pyorchestrate.running.footpoints import FootGeometry
 from pyorchestrate.running.schema import SUMMARY, TARGETS, key_info
 
 
@@ -46,7 +47,10 @@ def _trajectory() -> tuple[Trajectory, RunInfo]:
         t=t, q=q, qd=qd, grf_r=grf_r, grf_l=grf_l, theta=theta, theta_ref=0.9 * theta,
         hat_ref=np.zeros(n), res=np.ones((n, 3)), tau=50.0 * theta, momentum=np.zeros((n, 2)),
     )  # fmt: skip
-    return tr, RunInfo(body_weight_N=700.0, clock_period_s=0.7, prosthetic_joints=(3,))
+    foot = FootGeometry((0.42, 0.42), (0.44, 0.44), ((-0.05, -0.07),) * 2, ((0.2, -0.07),) * 2)
+    return tr, RunInfo(
+        body_weight_N=700.0, clock_period_s=0.7, prosthetic_joints=(3,), speed_ms=3.0, foot=foot
+    )
 
 
 def _leaves(d, prefix=""):

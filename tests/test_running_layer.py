@@ -14,9 +14,10 @@ from pyorchestrate.running.gates import verdict
 PERIOD = 0.716
 
 
-def _alternating(t: np.ndarray, period: float = PERIOD, stance: float = 0.25):
-    right = ((t % period) < stance).astype(float)
-    left = (((t - period / 2) % period) < stance).astype(float)
+def _alternating(t: np.ndarray, period: float = PERIOD, stance: float = 0.25, force: float = 1500.0):
+    """Vertical forces (N) of two feet in stance for `stance` s of every `period`, half a period apart."""
+    right = force * ((t % period) < stance).astype(float)
+    left = force * (((t - period / 2) % period) < stance).astype(float)
     return right, left
 
 
@@ -34,7 +35,7 @@ def test_a_second_touch_within_a_step_is_a_double_contact():
     # the right foot lands, lifts for 100 ms (longer than a bounce) and lands again, in every stride
     for k in range(11):
         a = k * PERIOD + 0.35
-        r[(t >= a) & (t < a + 0.06)] = 1.0
+        r[(t >= a) & (t < a + 0.06)] = 1500.0
     st = strides(t, r, l, clock_period=PERIOD, window_start=PERIOD)
     assert st.double_contacts >= 10
     assert st.contacts_per_stride["right"] == pytest.approx(2.0, abs=0.15)

@@ -223,8 +223,14 @@ def load_run(result_dir: str | Path) -> RunData:
             f"summary body_weight_N {float(bw):.1f} N differs from the segment masses' {mass * g:.1f} N"
         )
     speed = summary.get("speed")
-    if speed is None and _is_number((summary.get("parameters") or {}).get("residual.vRef")):
-        speed = float(summary["parameters"]["residual.vRef"])  # the residual unit's target speed
+    if speed is None:
+        from pyorchestrate.running.pace import gait_speed
+
+        speed = (
+            gait_speed((summary.get("parameters") or {}).get)
+            if isinstance(summary.get("parameters"), dict)
+            else None
+        )
     if speed is None:
         speed = DEFAULT_SPEED
         notes.append(f"no speed in summary.json: reference at {DEFAULT_SPEED:g} m/s")
@@ -308,23 +314,12 @@ class ReferenceCurves:
 
 def _stance_grf(speed: float, notes: list[str]) -> tuple[np.ndarray, dict, dict]:
     """running_grf_stance.csv (3.0 and 4.0 m/s columns), linear in speed between them, clamped outside."""
-    from pyorchestrate.data.gaitdata import dataset_path
+    from pyorchestrate.running.stance import stance_grf_data
 
-    path = dataset_path("running_grf_stance.csv")
-    lines = [
-        ln for ln in path.read_text(encoding="utf-8").splitlines() if ln.strip() and not ln.startswith("#")
-    ]
-    header = lines[0].split(",")
-    data = np.array([[float(x) for x in ln.split(",")] for ln in lines[1:]])
-    col = {h: data[:, i] for i, h in enumerate(header)}
-    w = min(max(speed - 3.0, 0.0), 1.0)
     if not 3.0 <= speed <= 4.0:
+        w = min(max(speed - 3.0, 0.0), 1.0)
         notes.append(f"stance GRF measured at 3.0 and 4.0 m/s only: the {3.0 + w:g} m/s curve is shown")
-    mean, sd = {}, {}
-    for k in ("vgrf", "apgrf"):
-        mean[k] = (1 - w) * col[f"{k}_bw_3p0ms_mean"] + w * col[f"{k}_bw_4p0ms_mean"]
-        sd[k] = (1 - w) * col[f"{k}_bw_3p0ms_sd"] + w * col[f"{k}_bw_4p0ms_sd"]
-    return col["pct_stance"], mean, sd
+    return stance_grf_data(speed)
 
 
 def reference_curves(speed: float = DEFAULT_SPEED) -> ReferenceCurves:

@@ -293,6 +293,13 @@ def print_summary(s: dict, out: Path | None = None) -> None:
         return
     keys = [k for k in CLI_KEYS if lookup(s, k) is not None]
     lines = [head, *(f"  {label}: {value}" for label, value in rows(s, keys))]
+    checks = s.get("foot_checks") or []
+    if checks:
+        lines.append("  foot checks (measured, not in the gait verdict):")
+        for g in checks:
+            value = "n/a" if g["value"] is None else format(g["value"], ".4g")
+            mark = "met" if g["pass"] else "NOT MET"
+            lines.append(f"    {g['name']}: {value} (limit {g['limit']}) {mark}")
     rt = s.get("realtime_factor")
     lines.append(f"  wall {s['wall_time_s']:.2f} s, {rt:.3g}x real time" + (f" -> {out}/" if out else ""))
     progress.result("\n".join(lines))

@@ -2,8 +2,9 @@
 
 A foot is in stance while its vertical ground force exceeds `STANCE_THRESHOLD_N` (`in_stance`; the 20 N
 of the data processing, in BW of a body `stance_threshold_bw`). A stance is an interval of that
-predicate, after dropping touches shorter than `MIN_TOUCH_S` (swing-phase toe scuffs) and merging a
-stance with a bounce that follows it within `MERGE_GAP_S`. A foot strike is the start of a stance (not
+predicate: every touch longer than `MIN_TOUCH_S` counts (a toe scuff in swing is a contact, a trip), and
+only a lift shorter than `MERGE_GAP_S`, shorter than the shortest flight phase of running, is merged
+into the stance around it (a bounce that leaves the ground longer is a second contact). A foot strike is the start of a stance (not
 the first sample: a record that starts in stance has no strike there). A stride of one foot runs
 from one of its strikes to the next. A runner has exactly one contact per foot per stride, alternating
 right/left; a foot that lands twice in one gait cycle (a stutter) or two strikes of one foot without one
@@ -18,10 +19,11 @@ import numpy as np
 
 #: vertical ground force (N) above which a foot is in stance (the data's toe-off threshold)
 STANCE_THRESHOLD_N = 20.0
-#: contact shorter than this (s) is a scuff, not a stance (measured: 7 ms toe taps in swing, amputee FMU)
-MIN_TOUCH_S = 0.02
-#: contact intervals closer than this (s) are one stance (measured: a 50 ms bounce after foot strike)
-MERGE_GAP_S = 0.08
+#: a touch must last longer than this (s) to count: contact-model chatter, not a foot coming down
+MIN_TOUCH_S = 0.005
+#: contact intervals closer than this (s) are one stance: shorter than the shortest flight of running
+#: (the data's flight time at 2 m/s, 44 ± 15 ms, running_spatiotemporal.csv)
+MERGE_GAP_S = 0.03
 #: a stride shorter than this fraction of the gait clock's period is a second contact within one cycle
 SHORT_STRIDE_FRACTION = 0.75
 
@@ -39,8 +41,8 @@ def stance_threshold_bw(body_weight_N: float) -> float:
 def contact_intervals(
     time: np.ndarray, on: np.ndarray, min_touch: float = MIN_TOUCH_S, merge_gap: float = MERGE_GAP_S
 ) -> list[tuple[float, float]]:
-    """(start, end) of the intervals where `on` holds, after dropping touches shorter than `min_touch` s
-    and then merging intervals separated by less than `merge_gap` s (a foot bouncing once is one stance).
+    """(start, end) of the intervals where `on` holds, after dropping touches not longer than `min_touch`
+    s and then merging intervals separated by less than `merge_gap` s.
 
     An interval still open at the last sample ends there (and is kept, however short); one open at the
     first sample starts there.
@@ -53,7 +55,7 @@ def contact_intervals(
     starts, ends = np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0] - 1
     t_end = float(time[-1])
     iv = [(float(time[a]), float(time[b])) for a, b in zip(starts, ends, strict=True)]
-    iv = [(a, b) for a, b in iv if b - a >= min_touch or b >= t_end]
+    iv = [(a, b) for a, b in iv if b - a > min_touch + 1e-12 or b >= t_end]
     merged: list[tuple[float, float]] = []
     for a, b in iv:
         if merged and a - merged[-1][1] < merge_gap:

@@ -1,9 +1,13 @@
 """Gates: the limits a gait must meet to count as running on its own, each with value, limit and pass.
 
-`verdict()` decides a run's gait verdict from the gates that always apply: no fall, no double contact,
-the legs still on the gait, and no external help (the pelvis residual channels). A runner that is held up
-by the residual unit or stutters is a failed gait wherever it is shown. `data_gates()` adds the gates
-against a data set (tracking, ground-force band, timing), used where a reference with SDs is at hand.
+`verdict()` decides a run's gait verdict from the gates that apply to every run (`run_gates`), over the
+whole run, the first stride included: no fall, no double contact (`running.contacts`' rule), the strides
+the clock asks for and one contact per foot per stride, the legs still on the gait, no external help in
+any residual channel, the gait's speed and the data's stride length, the intact side's largest stance
+peak, the loading rate and the impulse balance. `foot_checks()` are measured and reported with every run
+but not (yet) in the verdict: they judge the foot model (its penetration, slip, vGRF shape), which the
+shipped rigid two-point foot does not meet (docs/gait.md). `data_gates()` adds the gates against a data
+set (tracking, ground-force band, timing), used where a reference with SDs is at hand.
 """
 
 from __future__ import annotations
@@ -13,9 +17,11 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from pyorchestrate.running.balance import IMPULSE_LIMIT
+from pyorchestrate.running.pace import SPEED_TOLERANCE, STRIDE_LENGTH_SDS
 from pyorchestrate.running.schema import lookup
 
-#: external-help limits (the pelvis residual channels, strides after the first)
+#: external-help limits (the pelvis residual channels, the whole run)
 HAT_MOMENT_PEAK_NM = 10.0
 VERTICAL_PEAK_BW = 0.02
 FORWARD_PEAK_BW = 0.05
@@ -23,6 +29,17 @@ FORWARD_MEAN_BW = 0.01
 NET_WORK_J_PER_STRIDE = 2.0
 #: an amputee's intact side: stance vGRF peak (amputee running literature about 2.5-3 BW)
 INTACT_GRF_PEAK_BW = 3.2
+#: contacts per foot per stride allowed off 1
+CONTACTS_PER_STRIDE_TOLERANCE = 0.1
+#: average vertical loading rate (BW/s, 20-80 % of the impact peak) of shod heel-strike runners
+LOADING_RATE_BW_S = 100.0
+#: foot checks: compression of heel pad and shoe (mm), slide of a planted foot (mm), the mean stance
+#: vGRF's share inside the stance-normalised data's ±2 SD band
+PENETRATION_MM = 15.0
+SLIP_MM = 3.0
+STANCE_BAND_FRACTION = 0.8
+#: the group of the gates that are reported, not in the verdict
+FOOT_CHECK = "foot check"
 #: what a gait needs besides
 MIN_STRIDES = 20
 TRACKING_RMS_DEG = 3.0
@@ -36,7 +53,8 @@ class Gate:
     value: float | None
     limit: float | str
     passed: bool
-    group: str  # "fall", "contacts", "external help", "tracking", "ground force", "timing"
+    group: str  # "fall", "contacts", "external help", "tracking", "ground force", "timing", "pace",
+    # "physics", FOOT_CHECK
     gating: bool = True  # False: compared and reported, not part of the verdict (a prosthetic side's timing)
 
     @property
@@ -111,7 +129,7 @@ def _le(name: str, value, limit: float, group: str) -> Gate:
 
 
 def help_gates(s: Mapping) -> list[Gate]:
-    """The residual channels: a runner needs none of them."""
+    """The residual channels over the whole run (the first stride included): a runner needs none."""
     res = s.get("residual")
     if not res:
         return []
@@ -148,21 +166,157 @@ def basic_gates(s: Mapping) -> list[Gate]:
 
 
 def intact_gates(s: Mapping) -> list[Gate]:
-    """An amputee's intact foot must not carry what a runner's does not: its stance vGRF peak."""
+    """An amputee's intact foot must not carry what a runner's does not: its largest stance vGRF peak."""
     if not s.get("prosthetic_joint") or s.get("intact_grf_peak_bw") is None:
         return []
-    return [_le("intact-side vGRF peak [BW]", s["intact_grf_peak_bw"], INTACT_GRF_PEAK_BW, "ground force")]
+    return [
+        _le(
+            "intact-side largest stance vGRF peak [BW]",
+            s["intact_grf_peak_bw"],
+            INTACT_GRF_PEAK_BW,
+            "ground force",
+        )
+    ]
+
+
+def stride_gates(s: Mapping) -> list[Gate]:
+    """The strides the gait clock asks for (`strides_expected`, whole clock cycles of the run less one)
+    and one contact per foot per stride, each foot; none without a clock."""
+    expected = s.get("strides_expected")
+    if expected is None:
+        return []
+    gates = [
+        _ge("strides, right", s.get("strides"), expected, "contacts"),
+        _ge("strides, left", s.get("strides_left"), expected, "contacts"),
+    ]
+    for side in ("right", "left"):
+        cps = _get(s, "contacts_per_stride", side)
+        ok = cps is not None and abs(cps - 1.0) <= CONTACTS_PER_STRIDE_TOLERANCE
+        gates.append(
+            Gate(
+                f"contacts per stride, {side}",
+                cps,
+                f"1 ± {CONTACTS_PER_STRIDE_TOLERANCE:g}",
+                bool(ok),
+                "contacts",
+            )
+        )
+    return gates
+
+
+def pace_gates(s: Mapping) -> list[Gate]:
+    """Mean speed over the whole strides within ±SPEED_TOLERANCE of the gait's speed, and mean stride
+    length within ±STRIDE_LENGTH_SDS SD of the data at that speed; none without a gait speed."""
+    v = s.get("speed")
+    if v is None:
+        return []
+    mean = _get(s, "stride_speed_ms", "mean")
+    ok = mean is not None and abs(mean - v) <= SPEED_TOLERANCE * v
+    gates = [
+        Gate(
+            "mean speed over whole strides [m/s]",
+            None if mean is None else float(mean),
+            f"{v:.3g} ± {100 * SPEED_TOLERANCE:g} %",
+            bool(ok),
+            "pace",
+        )
+    ]
+    data = s.get("stride_length_data_m")
+    if data:
+        gates.append(
+            _within(
+                "stride length [m]",
+                _get(s, "stride_length_m", "mean"),
+                data["mean"],
+                data["sd"],
+                STRIDE_LENGTH_SDS,
+                "pace",
+            )
+        )
+    return gates
+
+
+def impulse_gates(s: Mapping) -> list[Gate]:
+    """The vertical impulse balance over the whole strides (consistent physics, fine enough samples)."""
+    if "impulse_error_bw" not in s:
+        return []
+    return [_le("impulse error [BW·T]", s.get("impulse_error_bw"), IMPULSE_LIMIT, "physics")]
+
+
+def _prosthetic_side(s: Mapping) -> str | None:
+    return {"ankleR": "right", "ankleL": "left"}.get(str(s.get("prosthetic_joint")))
+
+
+def stance_gates(s: Mapping) -> list[Gate]:
+    """Per foot over every complete stance: the largest loading rate (a gate) and the foot checks (the
+    contact points' largest penetration and slip, active peaks against the data's in every stance, the
+    mean stance vGRF inside the stance-normalised data's band). On a prosthetic side the loading rate,
+    peaks and band are compared, not gated (a prosthetic foot does not load like the data's)."""
+    gates: list[Gate] = []
+    prosthetic = _prosthetic_side(s)
+    for side in ("right", "left"):
+        st = s.get(f"stance_{side}") or {}
+        human = side != prosthetic
+        tag = "" if human else " (prosthetic: compared, not gated)"
+        mine: list[Gate] = []
+        lr = _get(st, "loading_rate_bw_s", "max")
+        if "loading_rate_bw_s" in st:
+            mine.append(
+                _le(f"loading rate, largest, {side}{tag} [BW/s]", lr, LOADING_RATE_BW_S, "ground force")
+            )
+        for kind, limit in (("penetration", PENETRATION_MM), ("slip", SLIP_MM)):
+            vals = [_get(st, f"{kind}_mm_{p}", "max") for p in ("heel", "toe")]
+            if any(v is not None for v in vals):
+                worst = max(v for v in vals if v is not None)
+                mine.append(_le(f"{kind}, largest contact point, {side} [mm]", worst, limit, FOOT_CHECK))
+        if "stances_off_shape" in st:
+            n = st["stances_off_shape"]
+            name = f"stances without the data's {st.get('peaks_data')} vGRF peak(s), {side}{tag}"
+            mine.append(Gate(name, float(n), 0, n == 0, FOOT_CHECK))
+        if "band_fraction_stance" in st:
+            name = f"vGRF inside the stance data's ±2 SD, {side}{tag} [fraction of stance]"
+            mine.append(_ge(name, st["band_fraction_stance"], STANCE_BAND_FRACTION, FOOT_CHECK))
+        if not human:
+            import dataclasses
+
+            mine = [dataclasses.replace(g, gating=False) if "prosthetic" in g.name else g for g in mine]
+        gates += mine
+    return gates
+
+
+def run_gates(s: Mapping) -> list[Gate]:
+    """Every gate of every run (the verdict's and the foot checks)."""
+    return (
+        basic_gates(s)
+        + stride_gates(s)
+        + help_gates(s)
+        + pace_gates(s)
+        + intact_gates(s)
+        + impulse_gates(s)
+        + stance_gates(s)
+    )
+
+
+def _failure(g: Gate) -> str:
+    return f"{g.name}: {'n/a' if g.value is None else format(g.value, '.4g')} (limit {g.limit})"
+
+
+def foot_checks(s: Mapping) -> list[Gate]:
+    """The foot checks of a run: measured and reported, not in its verdict."""
+    return [g for g in stance_gates(s) if g.group == FOOT_CHECK]
 
 
 def verdict(s: Mapping) -> dict[str, Any]:
-    """{"gait_verdict": "passed" | "failed", "gait_failures": [...]} from the gates that always apply."""
-    failed = [g for g in basic_gates(s) + help_gates(s) + intact_gates(s) if not g.passed]
+    """{"gait_verdict": "passed" | "failed", "gait_failures": [...]} from every run's gates (foot checks
+    and compared-only gates left out), and the foot checks with those not met."""
+    gates = run_gates(s)
+    failed = [g for g in gates if g.group != FOOT_CHECK and not g.ok]
+    checks = [g for g in gates if g.group == FOOT_CHECK]
     return {
         "gait_verdict": "failed" if failed else "passed",
-        "gait_failures": [
-            f"{g.name}: {'n/a' if g.value is None else format(g.value, '.4g')} (limit {g.limit})"
-            for g in failed
-        ],
+        "gait_failures": [_failure(g) for g in failed],
+        "foot_checks": [g.as_dict() for g in checks],
+        "foot_checks_not_met": [_failure(g) for g in checks if not g.ok],
     }
 
 
@@ -172,23 +326,15 @@ def all_gates(
     min_strides: int = MIN_STRIDES,
     prosthetic_side: str | None = None,
 ) -> list[Gate]:
-    """Every gate of a gait: basic, contacts and strides, tracking both ways, external help, and against
+    """Every gate of a gait: every run's (`run_gates`; the foot checks shown, not gating), at least
+    `min_strides` strides, tracking both ways, and against
     `data` (keys as `data_gates`) when given. On a `prosthetic_side` the data's ground-force and timing
     gates are compared and reported but do not gate: a prosthetic foot is not expected to load like the
     data's (how far it is off is the study's result)."""
-    gates = basic_gates(s)
+    import dataclasses
+
+    gates = [dataclasses.replace(g, gating=False) if g.group == FOOT_CHECK else g for g in run_gates(s)]
     gates.append(_ge("strides", s.get("strides"), min_strides, "contacts"))
-    for side in ("right", "left"):
-        cps = _get(s, "contacts_per_stride", side)
-        gates.append(
-            Gate(
-                f"contacts per stride, {side}",
-                cps,
-                1.0,
-                cps is not None and abs(cps - 1.0) <= 0.1,
-                "contacts",
-            )
-        )
     gates.append(
         _le(
             "tracking RMS, clock-aligned [deg]",
@@ -205,8 +351,6 @@ def all_gates(
             "tracking",
         )
     )
-    gates += help_gates(s)
-    gates += intact_gates(s)
     if data:
         gates += data_gates(s, data, prosthetic_side)
     return gates
@@ -225,17 +369,13 @@ def _within(name: str, value, mean: float, sd: float, k: float, group: str) -> G
 
 
 def data_gates(s: Mapping, data: Mapping, prosthetic_side: str | None = None) -> list[Gate]:
-    """Against a data set: `data` may hold "vgrf_stance_mean"/"vgrf_stance_sd" (BW, 101 points over
-    stance), "vgrf_peak_mean"/"vgrf_peak_sd", "toe_off_pct_mean"/"toe_off_pct_sd",
-    "stride_time_mean"/"stride_time_sd", and "band_fraction" with "angles_within_1sd" (fractions)."""
-    from pyorchestrate.running.grf import band_fraction
-
+    """Against a data set: `data` may hold "vgrf_peak_mean"/"vgrf_peak_sd",
+    "toe_off_pct_mean"/"toe_off_pct_sd", "stride_time_mean"/"stride_time_sd" and "angles_within_1sd"
+    (a fraction). The vGRF band is every run's foot check against the stance-normalised data
+    (`stance_gates`), not the stride-normalised cycle stretched over stance."""
     gates: list[Gate] = []
     for side in ("right", "left"):
         st = s.get(f"stance_{side}") or {}
-        if "vgrf_stance_mean" in data and st.get("stance_curve_bw") is not None:
-            frac = band_fraction(st["stance_curve_bw"], data["vgrf_stance_mean"], data["vgrf_stance_sd"], 2.0)
-            gates.append(_ge(f"vGRF inside ±2 SD, {side} [fraction of stance]", frac, 0.8, "ground force"))
         if "vgrf_peak_mean" in data:
             gates.append(
                 _within(

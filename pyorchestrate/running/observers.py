@@ -10,6 +10,8 @@ import numpy as np
 
 from pyorchestrate.cosim.observer import Observer, ObserverContext
 from pyorchestrate.running.falls import FallRule
+from pyorchestrate.running.footpoints import GEOMETRY
+from pyorchestrate.running.pace import GAIT_SPEED_PARAMETER
 from pyorchestrate.running.trajectory import Trajectory, channel_names
 
 
@@ -35,20 +37,22 @@ class TrajectoryObserver(Observer):
             self.names.append(own)
         return self.names
 
-    #: parameters read at start (when the system has them): the gait clock and the body's masses
+    #: parameters read at start (when the system has them): the gait clock and speed, and the body's
+    #: masses and contact-point geometry
     PARAMETERS = (
         "controller.omegaGait",
         "controller.phase",
         "controller.trunkEnable",
         "controller.psiStrikeR",
         "controller.psiStrikeL",
-        "residual.vRef",
+        GAIT_SPEED_PARAMETER,
     )
 
     def start(self, ctx: ObserverContext) -> None:
         from pyorchestrate.running.body import BODY_MASSES
 
-        wanted = [*self.PARAMETERS, *(f"{self.body}.{m}" for m in BODY_MASSES), f"{self.body}.g"]
+        body = (*BODY_MASSES, "g", *GEOMETRY)
+        wanted = [*self.PARAMETERS, *(f"{self.body}.{m}" for m in body)]
         wanted = [w.replace("controller.", f"{self.controller}.", 1) for w in wanted]
         self.params = {w: ctx.get(w) for w in wanted if ctx.has(w)}
         self.idx = ctx.index(self.names)

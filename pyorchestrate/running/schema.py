@@ -27,6 +27,55 @@ _STANCE = {
     "stance_peak_bw": ("stance vGRF peak", "BW", "mean per-stance vertical force peak"),
     "humps": ("vGRF humps per stance", "", "maxima of the stance's vertical force (a runner: 1)"),
     "stance_curve_bw": ("stance vGRF curve", "BW", "mean vertical force over 0-100 % of stance"),
+    "stance_peak_max_bw": (
+        "largest stance vGRF peak",
+        "BW",
+        "largest vertical force peak of every complete stance",
+    ),
+    "peaks_min": (
+        "fewest vGRF peaks in a stance",
+        "",
+        "fewest active peaks of one stance, every complete stance",
+    ),
+    "peaks_max": (
+        "most vGRF peaks in a stance",
+        "",
+        "most active peaks of one stance, every complete stance",
+    ),
+    "peaks_data": ("the data's vGRF peaks", "", "active peaks of the stance-normalised data's mean curve"),
+    "stances_off_shape": (
+        "stances off the data's shape",
+        "",
+        "complete stances whose active peaks differ from the data's",
+    ),
+    "band_fraction_stance": (
+        "vGRF inside the stance data's ±2 SD",
+        "fraction",
+        "share of the mean stance curve inside the stance-normalised data's ±2 SD (running_grf_stance.csv)",
+    ),
+    "loading_rate_bw_s.mean": (
+        "loading rate, mean",
+        "BW/s",
+        "average vertical loading rate (20-80 % of the impact peak), mean over stances",
+    ),
+    "loading_rate_bw_s.max": (
+        "loading rate, largest",
+        "BW/s",
+        "average vertical loading rate (20-80 % of the impact peak), largest stance",
+    ),
+    **{
+        f"{kind}_mm_{p}.{stat}": (
+            f"{p} {kind}, {word}",
+            "mm",
+            f"{p} contact point: {what}, {word} over stances",
+        )
+        for p in ("heel", "toe")
+        for kind, what in (
+            ("penetration", "deepest below the ground while loaded"),
+            ("slip", "horizontal travel while loaded"),
+        )
+        for stat, word in (("mean", "mean"), ("max", "largest"))
+    },
 }
 
 
@@ -148,10 +197,30 @@ SUMMARY: dict[str, Key] = {
         "mean vertical external force over whole strides (1 for a periodic gait)",
         False,
     ),
-    "mean_speed_ms": Key("mean speed", "m/s", "mean forward hip velocity over whole strides"),
+    "mean_speed_ms": Key("mean speed", "m/s", "mean forward hip velocity over whole strides after the first"),
+    "speed": Key("gait speed", "m/s", "the gait's own speed (running.pace.gait_speed)"),
+    "stride_speed_ms.mean": Key(
+        "mean speed over whole strides", "m/s", "hip travel over time, first strike to last"
+    ),
+    "stride_speed_ms.min": Key("slowest stride", "m/s", "hip travel over time of the slowest stride", False),
+    "stride_speed_ms.max": Key("fastest stride", "m/s", "hip travel over time of the fastest stride", False),
+    "stride_length_m.mean": Key("stride length", "m", "hip travel per right stride, whole strides, mean"),
+    "stride_length_m.min": Key("shortest stride", "m", "hip travel of the shortest right stride", False),
+    "stride_length_m.max": Key("longest stride", "m", "hip travel of the longest right stride", False),
+    "stride_length_data_m.mean": Key(
+        "data stride length", "m", "spatiotemporal table at the gait speed", False
+    ),
+    "stride_length_data_m.sd": Key(
+        "data stride length SD", "m", "spatiotemporal table at the gait speed", False
+    ),
+    "strides_expected": Key(
+        "strides the clock asks for", "", "whole gait-clock cycles of the run less one", False
+    ),
+    "foot_checks": Key("foot checks", "", "the foot's gates, reported and not in the verdict", False),
+    "foot_checks_not_met": Key("foot checks not met", "", "the foot checks the run does not meet", False),
     "realtime_factor": Key("speed", "× real time", "simulated time over wall time"),
     "intact_grf_peak_bw": Key(
-        "intact-side vGRF peak", "BW", "mean per-stance vertical force peak of the foot without a prosthesis"
+        "intact-side vGRF peak", "BW", "largest stance vertical force peak of the foot without a prosthesis"
     ),
     "ankle_stance_range_deg": Key(
         "prosthetic ankle stance range",

@@ -12,7 +12,9 @@ from pyorchestrate.cosim.simulation import Simulation as CoSimulation
 from pyorchestrate.errors import UserError
 from pyorchestrate.running.body import body_weight
 from pyorchestrate.running.falls import FallRule
+from pyorchestrate.running.footpoints import FootGeometry
 from pyorchestrate.running.observers import FallDetector, TrajectoryObserver
+from pyorchestrate.running.pace import gait_speed
 from pyorchestrate.running.summary import summarize
 from pyorchestrate.running.trajectory import RunInfo
 
@@ -43,6 +45,8 @@ def run_info(system, params: Mapping[str, float], options: Mapping) -> RunInfo:
         fall_rule=FallRule(**{k: options[k] for k in FALL_OPTIONS if k in options}),
         reference=options.get("reference"),
         strike_phase=strike_phase(params),
+        speed_ms=gait_speed(params.get),
+        foot=FootGeometry.from_getter(params.get),
     )
 
 
@@ -90,7 +94,7 @@ class Simulation(CoSimulation):
         summary["amputation"] = (
             {3: "right", 6: "left"}.get(info.prosthetic_joints[0]) if info.prosthetic_joints else None
         )
-        summary["speed"] = traj.params.get("residual.vRef")
+        summary["speed"] = info.speed_ms
         if summary["status"] == "stopped" and summary.get("fell"):
             summary["status"] = "fell"
 

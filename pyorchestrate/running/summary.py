@@ -11,7 +11,7 @@ import math
 import numpy as np
 
 from pyorchestrate.compat import trapezoid
-from pyorchestrate.running import balance, contacts, grf, residuals, tracking
+from pyorchestrate.running import balance, contacts, footpoints, grf, pace, residuals, stance, tracking
 from pyorchestrate.running.body import mass_from_weight
 from pyorchestrate.running.gates import gait_lost, verdict
 from pyorchestrate.running.trajectory import RunInfo, Trajectory
@@ -54,10 +54,10 @@ def stance_range(t: np.ndarray, theta: np.ndarray, vgrf_N: np.ndarray, window) -
 
 
 def intact_grf_peak(out: dict, prosthetic_joints: tuple[int, ...]) -> float | None:
-    """Mean per-stance vertical GRF peak (BW) of the foot, or the higher of the feet, without a prosthesis:
-    the load an amputee's intact side carries (running literature: about 2.5-3 BW)."""
+    """Largest stance vertical GRF peak (BW) of the foot, or feet, without a prosthesis, over every
+    complete stance of the run: the load an amputee's intact side carries (literature: about 2.5-3 BW)."""
     sides = [side for side, j in (("right", 3), ("left", 6)) if j not in prosthetic_joints]
-    vals = [(out.get(f"stance_{s}") or {}).get("stance_peak_bw") for s in sides]
+    vals = [(out.get(f"stance_{s}") or {}).get("stance_peak_max_bw") for s in sides]
     vals = [v for v in vals if v is not None]
     return max(vals) if vals else None
 
@@ -91,7 +91,7 @@ def summarize(tr: Trajectory, info: RunInfo) -> dict:
     st = None
     vgrf_l = tr.grf_l[:, 1] if tr.grf_l is not None else None
     if tr.grf_r is not None:
-        st = contacts.strides(t, tr.grf_r[:, 1], vgrf_l, info.clock_period_s, t_start)
+        st = contacts.strides(t, tr.grf_r[:, 1], vgrf_l, info.clock_period_s, float(t[0]))
         out["strides"] = st.count
         out["right_foot_strikes_s"] = st.right.tolist()
         out["foot_strike_phase_pct"] = _strike_phase(tr, st.right, info, info.strike_phase[0])
@@ -104,6 +104,10 @@ def summarize(tr: Trajectory, info: RunInfo) -> dict:
     else:
         out.update(strides=None, right_foot_strikes_s=None, double_contacts=None)
     window = st.whole_strides(t_start) if st is not None else None
+    # every whole stride of the run, the first included: what the help, impulse and pace gates read
+    full = st.whole_strides(float(t[0])) if st is not None else None
+    if info.clock_period_s and t.size > 1:
+        out["strides_expected"] = max(int((float(t[-1]) - float(t[0])) / info.clock_period_s) - 1, 0)
     # tracking, strike-aligned
     phase = info.clock_phase(t, tr.phase_shift)
     out["tracking_rms_strike_deg"] = None
@@ -128,7 +132,7 @@ def summarize(tr: Trajectory, info: RunInfo) -> dict:
     # residual channels
     if tr.res is not None and t.size > 1:
         out.update(residuals.legacy_sizes(t, tr.res, bw, t_start))
-        out["residual"] = residuals.channels(t, tr.res, tr.qd, bw, window, t_start)
+        out["residual"] = residuals.channels(t, tr.res, tr.qd, bw, full, float(t[0]))
     else:
         out.update(body_weight_N=bw, residual_peak_N=None, residual_rms_N=None, residual_peak_bw=None)
         out["residual"] = None
@@ -144,7 +148,14 @@ def summarize(tr: Trajectory, info: RunInfo) -> dict:
                     t, tr.grf_l[:, 1], st.stances_left, st.left, bw, t_start
                 )
         fy = tr.grf_r[:, 1] + tr.grf_l[:, 1] + (tr.res[:, 1] if tr.res is not None else 0.0)
-        out.update(balance.impulse(t, fy, tr.momentum[:, 1] if tr.momentum is not None else None, bw, window))
+        out.update(balance.impulse(t, fy, tr.momentum[:, 1] if tr.momentum is not None else None, bw, full))
+        for side, k, vg, iv in (("right", 0, tr.grf_r, st.stances_right if st else []),
+                                ("left", 1, tr.grf_l, st.stances_left if st else [])):  # fmt: skip
+            whole = [(a, b) for a, b in iv if a > t[0] and b < t[-1]]
+            pts = footpoints.contact_points(tr.q, info.foot, k) if info.foot is not None else None
+            got = stance.per_stance(t, vg[:, 1], whole, bw, pts, info.speed_ms) if bw else {}
+            if got:
+                out.setdefault(f"stance_{side}", {}).update(got)
     else:
         out.update(grf_peak_N=None, grf_peak_bw=None)
     out["intact_grf_peak_bw"] = intact_grf_peak(out, info.prosthetic_joints)
@@ -154,6 +165,11 @@ def summarize(tr: Trajectory, info: RunInfo) -> dict:
         a, b, _ = window
         sel = (t >= a) & (t <= b)
         out["mean_speed_ms"] = float(trapezoid(tr.qd[sel, 0], t[sel]) / (b - a))
+    out["speed"] = info.speed_ms
+    out.update(pace.strides_pace(t, tr.q[:, 0], st.right if st is not None else np.zeros(0)))
+    if info.speed_ms is not None:
+        m, sd = pace.stride_length_data(info.speed_ms)
+        out["stride_length_data_m"] = {"mean": m, "sd": sd}
     # the segments the controller tracks: all but a prosthetic foot (its error is Eq. 7's)
     skip = {{3: "footR", 6: "footL"}[j] for j in info.prosthetic_joints if j in (3, 6)}
     for key in ("tracking_rms_deg", "tracking_rms_strike_deg"):

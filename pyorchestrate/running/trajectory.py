@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pyorchestrate.running.falls import FallRule
+from pyorchestrate.running.footpoints import FootGeometry
 
 
 def _vec(name: str, n: int) -> list[str]:
@@ -98,6 +99,10 @@ class RunInfo:
     reference: Callable[[np.ndarray], np.ndarray] | None = None
     #: where in the reference cycle (cycles) each foot strikes: (right, left); the data's: (0, 0.5)
     strike_phase: tuple[float, float] = (0.0, 0.5)
+    #: the gait's speed (m/s, `running.pace.gait_speed`), None when the system has none
+    speed_ms: float | None = None
+    #: the Body's contact-point geometry (for penetration and slip), None when not read
+    foot: FootGeometry | None = None
 
     def window_start(self, t0: float) -> float:
         """Start of the metrics window: `start`, else one clock period after t0 (the strides after the

@@ -1,0 +1,67 @@
+"""Speed and stride length of a run against the gait's own speed and the data's stride length there.
+
+The gait's speed is read by `gait_speed` alone (today the residual unit's target speed `vRef`), so its
+source changes in one place. Over the whole strides of the run (the first one included) the mean forward
+speed must stay within ±`SPEED_TOLERANCE` of it and the mean stride length within ±1 SD of the
+spatiotemporal table at that speed (Hamner & Delp 2013 treadmill runners, this processing's rows).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+#: the system parameter that holds the gait's speed (m/s)
+GAIT_SPEED_PARAMETER = "residual.vRef"
+#: mean speed over whole strides allowed off the gait's speed (fraction)
+SPEED_TOLERANCE = 0.05
+#: stride length allowed off the data's mean (in the data's between-subject SDs)
+STRIDE_LENGTH_SDS = 1.0
+
+
+def gait_speed(get: Callable[[str], float | None]) -> float | None:
+    """The gait's speed (m/s) from a getter of "unit.parameter" values, None when the system has none or
+    it is not a positive finite number."""
+    try:
+        v = float(get(GAIT_SPEED_PARAMETER))  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return None
+    return v if math.isfinite(v) and v > 0 else None
+
+
+def stride_length_data(speed: float) -> tuple[float, float]:
+    """(mean, SD) stride length (m) of the spatiotemporal table at `speed` (m/s), linear in speed and
+    clamped to the table's speeds (2-5 m/s)."""
+    from pyorchestrate.data.gaitdata import spatiotemporal_table
+
+    tab = spatiotemporal_table()
+    sp = float(np.clip(speed, tab["speed_ms"].min(), tab["speed_ms"].max()))
+    return (
+        float(np.interp(sp, tab["speed_ms"], tab["stride_length_m"])),
+        float(np.interp(sp, tab["speed_ms"], tab["stride_length_sd"])),
+    )
+
+
+def strides_pace(t: np.ndarray, x_hip: np.ndarray, strikes: np.ndarray) -> dict:
+    """Over the whole strides between the foot's strikes (s): mean forward speed (hip travel over time,
+    m/s), the slowest and fastest stride's, and the mean, shortest and longest stride length (m)."""
+    s = np.asarray(strikes, dtype=float)
+    if s.size < 2:
+        return {"stride_speed_ms": None, "stride_length_m": None}
+    x = np.interp(s, t, x_hip)
+    length, dt = np.diff(x), np.diff(s)
+    speed = length / dt
+    return {
+        "stride_speed_ms": {
+            "mean": float((x[-1] - x[0]) / (s[-1] - s[0])),
+            "min": float(speed.min()),
+            "max": float(speed.max()),
+        },
+        "stride_length_m": {
+            "mean": float(length.mean()),
+            "min": float(length.min()),
+            "max": float(length.max()),
+        },
+    }

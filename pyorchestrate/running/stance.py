@@ -1,0 +1,120 @@
+"""Per-stance measures of a foot: its vertical-force shape (active peaks in every stance against the
+data's), loading rate, the contact points' penetration and slip, and the mean stance curve against the
+stance-normalised data (running_grf_stance.csv).
+
+Loading rate: the average vertical loading rate of running biomechanics, the mean slope of the vertical
+force between 20 % and 80 % of the impact peak (Milner et al. 2006, Med Sci Sports Exerc 38:323; the
+definition of the meta-analysis Zadpoor & Nikooyan 2011, Clin Biomech 26:23). Where the force has no
+impact peak, the first peak of the stance (then the active peak) takes its place.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pyorchestrate.running import footpoints, grf
+
+#: a local maximum of the stance force must stand out by this much (BW) to be the loading rate's peak
+FIRST_PEAK_PROMINENCE_BW = 0.05
+#: ... and reach this height (BW): a touch-down ripple below it is not a peak
+FIRST_PEAK_MIN_BW = 0.3
+
+
+def first_peak(f_bw: np.ndarray) -> int | None:
+    """Index of the first peak of a stance's vertical force (BW, its samples): the impact peak where the
+    force has one, else the active peak."""
+    from scipy.signal import find_peaks
+
+    f = np.r_[0.0, np.asarray(f_bw, dtype=float), 0.0]
+    idx = find_peaks(f, height=FIRST_PEAK_MIN_BW, prominence=FIRST_PEAK_PROMINENCE_BW)[0]
+    return int(idx[0]) - 1 if idx.size else None
+
+
+def loading_rate(t: np.ndarray, f_bw: np.ndarray) -> float | None:
+    """Average vertical loading rate (BW/s) of one stance (`t`, `f_bw` its samples): 0.6 × the first peak
+    over the time from 20 % to 80 % of it (each crossing interpolated between samples)."""
+    t, f = np.asarray(t, dtype=float), np.asarray(f_bw, dtype=float)
+    i = first_peak(f)
+    if i is None or i < 1:
+        return None
+    fp = f[i]
+
+    def crossing(level: float) -> float:
+        k = int(np.argmax(f[: i + 1] >= level))
+        if k == 0:
+            return float(t[0])
+        return float(np.interp(level, [f[k - 1], f[k]], [t[k - 1], t[k]]))
+
+    dt = crossing(0.8 * fp) - crossing(0.2 * fp)
+    return 0.6 * fp / dt if dt > 0 else None
+
+
+def stance_grf_data(speed: float) -> tuple[np.ndarray, dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """The stance-normalised ground force of the data (running_grf_stance.csv, measured at 3.0 and 4.0 m/s):
+    (% stance, mean, SD) with "vgrf" and "apgrf" in BW, linear in speed between them, clamped outside."""
+    from pyorchestrate.data.gaitdata import dataset_path
+
+    path = dataset_path("running_grf_stance.csv")
+    lines = [
+        ln for ln in path.read_text(encoding="utf-8").splitlines() if ln.strip() and not ln.startswith("#")
+    ]
+    header = lines[0].split(",")
+    data = np.array([[float(x) for x in ln.split(",")] for ln in lines[1:]])
+    col = {h: data[:, i] for i, h in enumerate(header)}
+    w = min(max(speed - 3.0, 0.0), 1.0)
+    mean, sd = {}, {}
+    for k in ("vgrf", "apgrf"):
+        mean[k] = (1 - w) * col[f"{k}_bw_3p0ms_mean"] + w * col[f"{k}_bw_4p0ms_mean"]
+        sd[k] = (1 - w) * col[f"{k}_bw_3p0ms_sd"] + w * col[f"{k}_bw_4p0ms_sd"]
+    return col["pct_stance"], mean, sd
+
+
+def data_peaks(speed: float) -> int:
+    """Active peaks of the data's mean stance vGRF at `speed` (the shape every stance must have)."""
+    _, mean, _ = stance_grf_data(speed)
+    return grf.humps(mean["vgrf"])
+
+
+def _stats(v: list[float]) -> dict[str, float] | None:
+    return {"mean": float(np.mean(v)), "max": float(np.max(v))} if v else None
+
+
+def per_stance(
+    t: np.ndarray,
+    vgrf_N: np.ndarray,
+    full: list[tuple[float, float]],
+    bw: float,
+    points: dict[str, np.ndarray] | None,
+    speed: float | None,
+) -> dict:
+    """Over every complete stance `full` of one foot: active peaks (min and max per stance, and how many
+    stances differ from the data's count at `speed`), the largest stance peak (BW), loading rate (BW/s;
+    mean and largest), penetration and slip (mm; mean and largest per contact point, `points` from
+    `footpoints.contact_points`), and the mean stance curve's fraction inside the stance-normalised data's
+    ±2 SD band."""
+    out: dict = {}
+    if not full or not bw:
+        return out
+    curves = np.array([grf.fold(t, vgrf_N, a, b) / bw for a, b in full])
+    out["stance_peak_max_bw"] = float(curves.max())
+    peaks = [grf.humps(c) for c in curves]
+    out["peaks_min"], out["peaks_max"] = int(min(peaks)), int(max(peaks))
+    rates = []
+    for a, b in full:
+        sel = (t >= a) & (t <= b)
+        r = loading_rate(t[sel], vgrf_N[sel] / bw)
+        if r is not None:
+            rates.append(r)
+    out["loading_rate_bw_s"] = _stats(rates)
+    if points is not None:
+        for name in footpoints.POINTS:
+            got = [footpoints.stance_contact(t, points[name], a, b) for a, b in full]
+            out[f"penetration_mm_{name}"] = _stats([p for p, _ in got])
+            out[f"slip_mm_{name}"] = _stats([s for _, s in got])
+    if speed is not None:
+        _, mean, sd = stance_grf_data(speed)
+        data = data_peaks(speed)
+        out["peaks_data"] = data
+        out["stances_off_shape"] = int(sum(p != data for p in peaks))
+        out["band_fraction_stance"] = grf.band_fraction(curves.mean(axis=0), mean["vgrf"], sd["vgrf"], 2.0)
+    return out
