@@ -23,7 +23,9 @@ from pyorchestrate.running import RunInfo, Trajectory, summarize
 from pyorchestrate.running.body import BODY_MASSES, G
 from pyorchestrate.running.body import body_mass as _sum_masses
 from pyorchestrate.running.falls import FallRule
+from pyorchestrate.running.footpoints import GEOMETRY, FootGeometry
 from pyorchestrate.running.gates import count_failure_as_fall
+from pyorchestrate.running.pace import GAIT_SPEED_PARAMETER, gait_speed
 from pyorchestrate.running.simulation import strike_phase
 
 #: communication step of the evaluator (the FMU's internal RK4 step is the parameter `internalStepSize`)
@@ -165,12 +167,16 @@ def run_info(params: dict[str, float], amputation: str | None) -> RunInfo:
     names = ["controller.omegaGait", "controller.phase", "controller.psiStrikeR", "controller.psiStrikeL"]
     values = {k: float(params.get(k, d)) for k, d in zip(names, slave.get(names), strict=True)}
     omega, phase = values["controller.omegaGait"], values["controller.phase"]
+    extra = [GAIT_SPEED_PARAMETER, *(f"body.{n}" for n in GEOMETRY)]
+    more = {k: float(params.get(k, d)) for k, d in zip(extra, slave.get(extra), strict=True)}
     return RunInfo(
         body_weight_N=body_mass(params, amputation) * G,
         clock_period_s=2 * math.pi / omega if omega > 0 else None,
         clock_phase_rad=phase,
         prosthetic_joints=(3,) if amputation == "right" else (),
         strike_phase=strike_phase(values),
+        speed_ms=gait_speed(more.get),
+        foot=FootGeometry.from_getter(more.get),
     )
 
 

@@ -238,7 +238,7 @@ def pace_gates(s: Mapping) -> list[Gate]:
 
 def impulse_gates(s: Mapping) -> list[Gate]:
     """The vertical impulse balance over the whole strides (consistent physics, fine enough samples)."""
-    if "impulse_error_bw" not in s:
+    if s.get("impulse_error_bw") is None:  # no momentum recorded: not measured
         return []
     return [_le("impulse error [BW·T]", s.get("impulse_error_bw"), IMPULSE_LIMIT, "physics")]
 
