@@ -124,7 +124,7 @@ def test_the_intact_side_gate_fails_an_overloaded_amputee_only():
     amputee = {**base, "prosthetic_joint": "ankleR", "intact_grf_peak_bw": INTACT_GRF_PEAK_BW + 0.3}
     v = verdict(amputee)
     assert v["gait_verdict"] == "failed" and v["gait_failures"][0].startswith(
-        "intact-side vGRF peak [BW]: 3.5"
+        "intact-side largest stance vGRF peak [BW]: 3.5"
     )
     assert verdict({**amputee, "intact_grf_peak_bw": 2.5})["gait_verdict"] == "passed"
     assert verdict({**base, "intact_grf_peak_bw": 3.5})["gait_verdict"] == "passed"  # a normal runner
