@@ -39,16 +39,18 @@ def test_strikes_and_strides_of_a_periodic_contact():
     assert rows == pytest.approx(np.tile(np.sin(2 * np.pi * pct), (5, 1)), abs=0.01)
 
 
-def test_scuffs_and_bounces_are_not_strides():
-    """A 7 ms toe tap in swing and a 50 ms bounce after foot strike (both seen in the amputee FMU) add no stride."""
+def test_a_scuff_and_a_bounce_are_contacts_chatter_and_short_lifts_are_not():
+    """A 7 ms toe tap in swing and a 50 ms bounce after foot strike (both seen in the amputee FMU) are
+    contacts of their own; a 4 ms touch and a 20 ms lift (shorter than any flight) are not."""
     t = np.arange(0.0, 3.0, DT)
     c = _contact(t)
-    c[(t > 0.55) & (t < 0.557)] = 800.0  # scuff in swing
-    c[(t > 0.83) & (t < 0.88)] = 0.0  # bounce 30 ms into the second stance (stance 0.8-1.066 s)
-    s = foot_strikes(t, c)
-    assert s == pytest.approx([0.1, 0.8, 1.5, 2.2, 2.9], abs=1.5 * DT)
-    iv = contact_intervals(t, c > STANCE_THRESHOLD_N)
-    assert len(iv) == 5  # 0.1, 0.8 (bounce merged), 1.5, 2.2, 2.9 (open at the end)
+    c[(t > 0.55) & (t < 0.5545)] = 800.0  # chatter in swing
+    c[(t > 0.83) & (t < 0.85)] = 0.0  # a 20 ms lift 30 ms into the second stance (stance 0.8-1.066 s)
+    assert foot_strikes(t, c) == pytest.approx([0.1, 0.8, 1.5, 2.2, 2.9], abs=1.5 * DT)
+    assert len(contact_intervals(t, c > STANCE_THRESHOLD_N)) == 5
+    c[(t > 0.55) & (t < 0.5585)] = 800.0  # a 7 ms scuff in swing (first to last sample)
+    c[(t > 0.83) & (t < 0.88)] = 0.0  # a 50 ms bounce
+    assert foot_strikes(t, c) == pytest.approx([0.1, 0.55, 0.8, 0.88, 1.5, 2.2, 2.9], abs=1.5 * DT)
 
 
 def test_run_starting_in_contact_has_no_strike_at_the_first_sample():

@@ -276,8 +276,9 @@ def run_summary_table(summary: Mapping) -> dict[str, object]:
         out["status"] = summary.get("status")
     for k in SUMMARY:
         v = lookup(summary, k)
-        if v is not None and k not in out and not isinstance(v, Mapping):
-            out[k] = v
+        nested = isinstance(v, Mapping) or (isinstance(v, list) and any(isinstance(x, Mapping) for x in v))
+        if v is not None and k not in out and not nested:
+            out[k] = v  # the foot checks show as their "not met" lines
     return out
 
 
