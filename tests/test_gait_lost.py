@@ -32,13 +32,15 @@ HOLD = {
 def test_too_soft_a_foot_loses_the_gait_and_says_so():
     # the shipped amputee runs on its own; a 150 N m/rad linear foot with the residual unit holding the hip
     # and trunk keeps the hip up while the legs leave the gait (measured 22.6 deg, 14 double contacts);
-    # a linear foot of 800 N m/rad keeps this gait without help (measured 3.4 deg, intact vGRF 2.83 BW; at
-    # 1000 N m/rad the intact side carries 3.21 BW, just over its 3.2 BW gate)
+    # a linear foot of 800 N m/rad keeps this gait without help (measured 3.4 deg, largest intact vGRF
+    # 3.06 BW) but the intact foot lands harder than a runner's: loading rate 148 BW/s in its hardest stance
+    # (mean 79), its only failed gate
     soft, stiff = _run(150.0, HOLD), _run(800.0)
     assert soft["status"] == "completed" and soft["gait_lost"]  # the hip stays up: no fall, but no gait
     assert soft["tracking_rms_deg"]["overall"] > 15.0 and soft["gait_verdict"] == "failed"
     assert stiff["status"] == "completed" and not stiff["gait_lost"]
-    assert stiff["tracking_rms_deg"]["overall"] < 5.0 and stiff["gait_verdict"] == "passed"
+    assert stiff["tracking_rms_deg"]["overall"] < 5.0 and stiff["gait_verdict"] == "failed"
+    assert [f.split(":")[0] for f in stiff["gait_failures"]] == ["loading rate, largest, left [BW/s]"]
 
 
 def test_a_degraded_gait_without_assist_is_flagged_too():

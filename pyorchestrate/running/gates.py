@@ -12,6 +12,7 @@ set (tracking, ground-force band, timing), used where a reference with SDs is at
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -276,10 +277,8 @@ def stance_gates(s: Mapping) -> list[Gate]:
         if "band_fraction_stance" in st:
             name = f"vGRF inside the stance data's ±2 SD, {side}{tag} [fraction of stance]"
             mine.append(_ge(name, st["band_fraction_stance"], STANCE_BAND_FRACTION, FOOT_CHECK))
-        if not human:
-            import dataclasses
-
-            mine = [dataclasses.replace(g, gating=False) if "prosthetic" in g.name else g for g in mine]
+        if not human:  # the tagged ones: compared, not gated
+            mine = [dataclasses.replace(g, gating=False) if tag in g.name else g for g in mine]
         gates += mine
     return gates
 
@@ -331,8 +330,6 @@ def all_gates(
     `data` (keys as `data_gates`) when given. On a `prosthetic_side` the data's ground-force and timing
     gates are compared and reported but do not gate: a prosthetic foot is not expected to load like the
     data's (how far it is off is the study's result)."""
-    import dataclasses
-
     gates = [dataclasses.replace(g, gating=False) if g.group == FOOT_CHECK else g for g in run_gates(s)]
     gates.append(_ge("strides", s.get("strides"), min_strides, "contacts"))
     gates.append(
@@ -414,8 +411,6 @@ def data_gates(s: Mapping, data: Mapping, prosthetic_side: str | None = None) ->
         name = f"angles inside ±1 SD, trunk and {side} leg [fraction of the cycle]"
         gates.append(_ge(name, data["angles_within_1sd"], 0.8, "tracking"))
     if prosthetic_side:
-        import dataclasses
-
         tag, new = f", {prosthetic_side} [", f", {prosthetic_side} (prosthetic: compared, not gated) ["
         gates = [
             dataclasses.replace(g, name=g.name.replace(tag, new), gating=False) if tag in g.name else g

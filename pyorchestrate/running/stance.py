@@ -10,6 +10,8 @@ impact peak, the first peak of the stance (then the active peak) takes its place
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from pyorchestrate.running import footpoints, grf
@@ -49,9 +51,9 @@ def loading_rate(t: np.ndarray, f_bw: np.ndarray) -> float | None:
     return 0.6 * fp / dt if dt > 0 else None
 
 
-def stance_grf_data(speed: float) -> tuple[np.ndarray, dict[str, np.ndarray], dict[str, np.ndarray]]:
-    """The stance-normalised ground force of the data (running_grf_stance.csv, measured at 3.0 and 4.0 m/s):
-    (% stance, mean, SD) with "vgrf" and "apgrf" in BW, linear in speed between them, clamped outside."""
+@functools.cache
+def _stance_file() -> dict[str, np.ndarray]:
+    """The columns of running_grf_stance.csv (read once)."""
     from pyorchestrate.data.gaitdata import dataset_path
 
     path = dataset_path("running_grf_stance.csv")
@@ -60,13 +62,19 @@ def stance_grf_data(speed: float) -> tuple[np.ndarray, dict[str, np.ndarray], di
     ]
     header = lines[0].split(",")
     data = np.array([[float(x) for x in ln.split(",")] for ln in lines[1:]])
-    col = {h: data[:, i] for i, h in enumerate(header)}
+    return {h: data[:, i] for i, h in enumerate(header)}
+
+
+def stance_grf_data(speed: float) -> tuple[np.ndarray, dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """The stance-normalised ground force of the data (running_grf_stance.csv, measured at 3.0 and 4.0 m/s):
+    (% stance, mean, SD) with "vgrf" and "apgrf" in BW, linear in speed between them, clamped outside."""
+    col = _stance_file()
     w = min(max(speed - 3.0, 0.0), 1.0)
     mean, sd = {}, {}
     for k in ("vgrf", "apgrf"):
         mean[k] = (1 - w) * col[f"{k}_bw_3p0ms_mean"] + w * col[f"{k}_bw_4p0ms_mean"]
         sd[k] = (1 - w) * col[f"{k}_bw_3p0ms_sd"] + w * col[f"{k}_bw_4p0ms_sd"]
-    return col["pct_stance"], mean, sd
+    return col["pct_stance"].copy(), mean, sd
 
 
 def data_peaks(speed: float) -> int:

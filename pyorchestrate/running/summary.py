@@ -149,13 +149,14 @@ def summarize(tr: Trajectory, info: RunInfo) -> dict:
                 )
         fy = tr.grf_r[:, 1] + tr.grf_l[:, 1] + (tr.res[:, 1] if tr.res is not None else 0.0)
         out.update(balance.impulse(t, fy, tr.momentum[:, 1] if tr.momentum is not None else None, bw, full))
-        for side, k, vg, iv in (("right", 0, tr.grf_r, st.stances_right if st else []),
-                                ("left", 1, tr.grf_l, st.stances_left if st else [])):  # fmt: skip
-            whole = [(a, b) for a, b in iv if a > t[0] and b < t[-1]]
-            pts = footpoints.contact_points(tr.q, info.foot, k) if info.foot is not None else None
-            got = stance.per_stance(t, vg[:, 1], whole, bw, pts, info.speed_ms) if bw else {}
-            if got:
-                out.setdefault(f"stance_{side}", {}).update(got)
+        if st is not None and bw:
+            feet = (("right", tr.grf_r, st.stances_right), ("left", tr.grf_l, st.stances_left))
+            for k, (side, vg, iv) in enumerate(feet):
+                whole = [(a, b) for a, b in iv if a > t[0] and b < t[-1]]  # every complete stance
+                pts = footpoints.contact_points(tr.q, info.foot, k) if info.foot is not None else None
+                got = stance.per_stance(t, vg[:, 1], whole, bw, pts, info.speed_ms)
+                if got:
+                    out.setdefault(f"stance_{side}", {}).update(got)
     else:
         out.update(grf_peak_N=None, grf_peak_bw=None)
     out["intact_grf_peak_bw"] = intact_grf_peak(out, info.prosthetic_joints)
