@@ -23,6 +23,7 @@ from pyorchestrate.running import RunInfo, Trajectory, summarize
 from pyorchestrate.running.body import BODY_MASSES, G
 from pyorchestrate.running.body import body_mass as _sum_masses
 from pyorchestrate.running.falls import FallRule
+from pyorchestrate.running.footpoints import GEOMETRY, FootGeometry
 from pyorchestrate.running.gates import count_failure_as_fall
 from pyorchestrate.running.simulation import strike_phase
 
@@ -158,19 +159,23 @@ def body_mass(params: dict[str, float], amputation: str | None) -> float:
     return _sum_masses(lambda k: float(params.get(k, defaults[k])))  # type: ignore[return-value]
 
 
-def run_info(params: dict[str, float], amputation: str | None) -> RunInfo:
+def run_info(params: dict[str, float], amputation: str | None, speed: float | None = None) -> RunInfo:
     """The facts of a monolithic run for the running summary (gait clock and body weight from the FMU's
-    parameters, overridden by `params`)."""
+    parameters, overridden by `params`; `speed`, the gait's own speed, for the pace gates)."""
     slave = _slave(fmu_path(amputation))
     names = ["controller.omegaGait", "controller.phase", "controller.psiStrikeR", "controller.psiStrikeL"]
     values = {k: float(params.get(k, d)) for k, d in zip(names, slave.get(names), strict=True)}
     omega, phase = values["controller.omegaGait"], values["controller.phase"]
+    extra = [f"body.{n}" for n in GEOMETRY]
+    more = {k: float(params.get(k, d)) for k, d in zip(extra, slave.get(extra), strict=True)}
     return RunInfo(
         body_weight_N=body_mass(params, amputation) * G,
         clock_period_s=2 * math.pi / omega if omega > 0 else None,
         clock_phase_rad=phase,
         prosthetic_joints=(3,) if amputation == "right" else (),
         strike_phase=strike_phase(values),
+        speed_ms=speed,
+        foot=FootGeometry.from_getter(more.get),
     )
 
 
@@ -179,10 +184,13 @@ def trajectory(tr: MonolithicRun) -> Trajectory:
     return Trajectory.from_columns(tr.t, tr.data.get, body="", controller="", hat_ref="phiRef")
 
 
-def metrics(tr: MonolithicRun, stop_time: float, amputation: str | None = None) -> dict[str, Any]:
+def metrics(
+    tr: MonolithicRun, stop_time: float, amputation: str | None = None, speed: float | None = None
+) -> dict[str, Any]:
     """The running summary of a monolithic run (`pyorchestrate.running.summarize`); a run that ends
-    before `stop_time` without a fall (the FMU failed) counts as a fall."""
-    s = summarize(trajectory(tr), run_info(tr.params, amputation))
+    before `stop_time` without a fall (the FMU failed) counts as a fall. `speed`: the gait's own speed
+    (m/s; the pace gates need it)."""
+    s = summarize(trajectory(tr), run_info(tr.params, amputation, speed))
     s["stop_time"] = stop_time
     if not tr.completed or tr.t[-1] < stop_time - 1e-9:
         s.update(count_failure_as_fall(s, float(tr.t[-1])))
@@ -190,8 +198,12 @@ def metrics(tr: MonolithicRun, stop_time: float, amputation: str | None = None) 
 
 
 def evaluate(
-    params: dict[str, float], stop_time: float, amputation: str | None = None, step: float | None = None
+    params: dict[str, float],
+    stop_time: float,
+    amputation: str | None = None,
+    step: float | None = None,
+    speed: float | None = None,
 ) -> dict[str, Any]:
     """Simulate the monolithic runner with params and return metrics(). `step` None: the model's converged
-    default (DEFAULT_STEP)."""
-    return metrics(simulate(params, stop_time, amputation, step), stop_time, amputation)
+    default (DEFAULT_STEP); `speed` the gait's own speed (m/s) for the pace gates."""
+    return metrics(simulate(params, stop_time, amputation, step), stop_time, amputation, speed)

@@ -12,32 +12,15 @@ from pyorchestrate.cosim.simulation import Simulation as CoSimulation
 from pyorchestrate.errors import UserError
 from pyorchestrate.running.body import body_weight
 from pyorchestrate.running.falls import FallRule
+from pyorchestrate.running.footpoints import FootGeometry
 from pyorchestrate.running.observers import FallDetector, TrajectoryObserver
+from pyorchestrate.running.pace import GAIT_ANNOTATION, gait_speed
 from pyorchestrate.running.summary import summarize
 from pyorchestrate.running.trajectory import RunInfo
 
 FALL_OPTIONS = ("min_hip_height", "hip_fraction", "max_hat_deg")
 WINDOW_OPTIONS = ("skip_first_stride", "start")
 TRACKING_OPTIONS = ("hat_ref", "reference")
-#: the system file's description of the gait it was made for (an .ssd annotation, written by
-#: pyorchestrate.gait.system): {"speed": running speed in m/s}
-GAIT_ANNOTATION = "org.pyorchestrate.gait"
-
-
-def gait_speed(system) -> float | None:
-    """The running speed [m/s] the system's gait was made for, from its .ssd's gait annotation (None when
-    the system declares none: a model parameter such as the residual unit's vRef is not read as one)."""
-    text = (getattr(system, "annotations", {}).get(GAIT_ANNOTATION) or {}).get("speed")
-    if text is None:
-        return None
-    try:
-        speed = float(text)
-    except ValueError:
-        speed = math.nan
-    if not (math.isfinite(speed) and speed > 0):
-        where = system.path or system.name
-        raise UserError(f"{where}: gait annotation speed={text!r}: expected a number of m/s > 0")
-    return speed
 
 
 def prosthetic_joints(system, body: str = "body", controller: str = "controller") -> list[int]:
@@ -62,6 +45,8 @@ def run_info(system, params: Mapping[str, float], options: Mapping) -> RunInfo:
         fall_rule=FallRule(**{k: options[k] for k in FALL_OPTIONS if k in options}),
         reference=options.get("reference"),
         strike_phase=strike_phase(params),
+        speed_ms=gait_speed(system),
+        foot=FootGeometry.from_getter(params.get),
     )
 
 
@@ -109,7 +94,7 @@ class Simulation(CoSimulation):
         summary["amputation"] = (
             {3: "right", 6: "left"}.get(info.prosthetic_joints[0]) if info.prosthetic_joints else None
         )
-        summary["speed"] = gait_speed(self.system)
+        summary["speed"] = info.speed_ms
         if summary["status"] == "stopped" and summary.get("fell"):
             summary["status"] = "fell"
 
