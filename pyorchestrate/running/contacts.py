@@ -87,6 +87,15 @@ def foot_strikes(time: np.ndarray, vgrf_N: np.ndarray) -> np.ndarray:
     return _strikes(time, stances(time, vgrf_N))
 
 
+def per_cycle(strikes: np.ndarray, clock_period: float) -> float | None:
+    """Contacts per gait-clock cycle from a foot's strikes: the contacts after the first over the clock
+    cycles from the first strike to the last (1 for a runner, whatever the record's length; None without
+    a cycle between them)."""
+    if len(strikes) < 2 or strikes[-1] - strikes[0] < clock_period * SHORT_STRIDE_FRACTION:
+        return None
+    return float((len(strikes) - 1) / ((strikes[-1] - strikes[0]) / clock_period))
+
+
 @dataclass
 class Strides:
     """Strike times of both feet and what they say about the gait (one contact per foot per stride)."""
@@ -146,13 +155,10 @@ def strides(
     if clock_period and clock_period > 0:
         limit = SHORT_STRIDE_FRACTION * clock_period
         out.short_strides = int(np.sum(np.diff(wr) < limit) + (np.sum(np.diff(wl) < limit) if wl.size else 0))
-        span = float(time[-1]) - t0
-        cycles = span / clock_period
-        if cycles >= 1:
-            out.contacts_per_stride = {
-                "right": len(wr) / cycles,
-                "left": len(wl) / cycles if vgrf_left is not None else None,
-            }
+        out.contacts_per_stride = {
+            "right": per_cycle(wr, clock_period),
+            "left": per_cycle(wl, clock_period) if vgrf_left is not None else None,
+        }
     if vgrf_left is not None and wr.size and wl.size:
         seq = sorted([(t, 0) for t in wr] + [(t, 1) for t in wl])
         out.non_alternating = sum(1 for a, b in zip(seq, seq[1:], strict=False) if a[1] == b[1])
