@@ -14,6 +14,12 @@ import pytest
 from conftest import ROOT, project_fmu
 
 
+def _as_from_a_terminal() -> None:
+    """Ctrl-C reaches the command as from a terminal even when the tests run as a background job (which
+    starts its children with SIGINT ignored, and a command then rightly ignores it)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @pytest.mark.parametrize(
     "sig, code, word", [(signal.SIGTERM, 143, "terminated"), (signal.SIGINT, 130, "interrupted")]
 )
@@ -24,8 +30,9 @@ def test_a_signal_during_ipopt_stops_gait(tmp_path: Path, sig: int, code: int, w
     env = dict(os.environ, PYTHONPATH=str(ROOT), PYTHONUNBUFFERED="1")
     cmd = [sys.executable, "-m", "pyorchestrate", "gait", "--speed", "3", "--nodes", "100", "--out", str(out), "--no-figures"]  # fmt: skip
     proc = subprocess.Popen(
-        cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, cwd=tmp_path
-    )
+        cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, cwd=tmp_path,
+        preexec_fn=_as_from_a_terminal,
+    )  # fmt: skip
     seen = []
     try:
         for line in proc.stdout:  # wait until IPOPT runs
