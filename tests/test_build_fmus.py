@@ -65,6 +65,7 @@ def test_pendulum_matches_scipy(test_fmus):
     run.close()
 
 
+@pytest.mark.slow
 def test_chain_with_contact_matches_scipy(test_fmus):
     """A 3-link chain with a mass matrix that swings into penalty ground contact and friction: every
     angle within 2e-3 rad of a scipy solution over 2 s (the contact force has kinks, so RK4 is not 4th order)."""

@@ -25,6 +25,7 @@ def normal_gait(tmp_path_factory) -> Path:
     return out
 
 
+@pytest.mark.slow
 def test_the_runner_runs_on_its_own_and_passes_every_gate(normal_gait: Path) -> None:
     doc = json.loads((normal_gait / "gait.json").read_text())
     assert doc["passed"] and all(g["pass"] for g in doc["gates"] if g["gating"])
@@ -40,6 +41,7 @@ def test_the_runner_runs_on_its_own_and_passes_every_gate(normal_gait: Path) -> 
     assert doc["optimal_control"]["max_defect_force_N"] <= 1e-6
 
 
+@pytest.mark.slow
 def test_the_written_system_runs_like_any_system(normal_gait: Path, tmp_path: Path, capsys) -> None:
     rc = main(
         ["run", str(normal_gait / "normal.ssd"), "--stop", "4", "--out", str(tmp_path / "r"), "--no-figures"]
@@ -50,6 +52,7 @@ def test_the_written_system_runs_like_any_system(normal_gait: Path, tmp_path: Pa
     assert s["gait_verdict"] == "passed" and s["residual"]["mz"]["peak"] == 0.0
 
 
+@pytest.mark.slow
 def test_a_propped_up_gait_fails(normal_gait: Path) -> None:
     """Trunk law off, the residual unit holding the trunk: it runs, but needs external help."""
     over = {"controller.trunkEnable": 0.0, "residual.kphi": 2000.0, "residual.bphi": 200.0}
@@ -60,6 +63,7 @@ def test_a_propped_up_gait_fails(normal_gait: Path) -> None:
     assert s["residual"]["mz"]["peak"] > 10.0
 
 
+@pytest.mark.slow
 def test_a_fall_fails(normal_gait: Path) -> None:
     """Without the trunk law and without help the runner falls (within a few strides)."""
     with Simulation(normal_gait / "normal.ssd", {"controller.trunkEnable": 0.0}) as sim:
@@ -93,6 +97,7 @@ def test_a_non_empty_out_is_kept(tmp_path: Path, capsys) -> None:
     assert rc == 2 and "not empty" in capsys.readouterr().err and (out / "mine.txt").read_text() == "keep"
 
 
+@pytest.mark.slow
 def test_a_user_csv_runs_end_to_end(tmp_path: Path, capsys) -> None:
     """The docs' example CSV (joint angles only, 3.5 m/s in its header): one `gait`, one `run`."""
     for name in ("Body", "JointController", "ResidualUnit"):

@@ -180,6 +180,7 @@ workers = 1
 """
 
 
+@pytest.mark.slow
 def test_killed_process_resumes_where_unbroken_run_ends(tmp_path: Path) -> None:
     """SIGKILL the CLI after a few generations (each ~0.2 s of pendulum runs), resume, compare."""
     path = tmp_path / "p.toml"

@@ -49,6 +49,7 @@ def _run_report(tmp: Path) -> Path:
     return run_report(out, gif=False)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["run", "study", "optimisation"])
 def test_report_in_a_browser_shows_no_internal_key_and_numbered_figures(kind, tmp_path):
     if kind == "optimisation":

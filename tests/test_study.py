@@ -40,6 +40,7 @@ def quick_study(tmp_path_factory):
     return out, proc.stdout
 
 
+@pytest.mark.slow
 def test_reproduce_quick_runs_every_stage(quick_study):
     out, stdout = quick_study
     study = json.loads((out / "study.json").read_text())
@@ -88,6 +89,7 @@ def test_reproduce_quick_runs_every_stage(quick_study):
     assert (out / "normal_gains" / "checkpoint.pkl").exists() and (out / "sach" / "result.json").exists()
 
 
+@pytest.mark.slow
 def test_report_is_one_self_contained_page(quick_study):
     out, _ = quick_study
     html = (out / "report.html").read_text()
@@ -105,6 +107,7 @@ def test_report_is_one_self_contained_page(quick_study):
         assert heading in html
 
 
+@pytest.mark.slow
 def test_reproduce_refuses_a_non_empty_output(quick_study):
     out, _ = quick_study
     before = sorted(p.name for p in out.iterdir())
@@ -117,6 +120,7 @@ def test_reproduce_refuses_a_non_empty_output(quick_study):
     assert sorted(p.name for p in out.iterdir()) == before
 
 
+@pytest.mark.slow
 def test_demo_writes_both_runs(tmp_path):
     project_fmu("Body")
     proc = subprocess.run(
@@ -136,6 +140,7 @@ def test_demo_writes_both_runs(tmp_path):
     assert proc.returncode == 0, proc.stderr
 
 
+@pytest.mark.slow
 def test_quick_study_report_in_a_browser_has_no_raw_key_and_captioned_figures(quick_study):
     """The report of `reproduce --quick` as headless Chromium renders it: no internal key in the visible text,
     every image a numbered, captioned figure, the quick run labelled, every failed gait marked FAILED."""

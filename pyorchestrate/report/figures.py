@@ -60,7 +60,7 @@ FIGURES: list[tuple[str, str, str, list[str], FigureFn]] = [
         "Stick figures (the paper's Fig. 5)",
         "Stick figures every 40 ms at their true forward positions, one strip after the start-up and one at the "
         "end of the run; the prosthetic leg is drawn in red.",
-        ["body.q[1..9]", "body.contactR"],
+        ["body.q[1..9]", "body.grfR[2]"],
         fig_stick,
     ),
     (
@@ -69,7 +69,7 @@ FIGURES: list[tuple[str, str, str, list[str], FigureFn]] = [
         "Segment angles (top) and angular velocities (bottom) of the HAT, thigh, shank and foot per leg over % "
         "of stride from foot strike, model mean ± 1 SD over the strides after the first, against the measured "
         "running of Hamner & Delp (2013), mean ± 1 SD between subjects.",
-        ["body.q[3..9]", "body.qd[3..9]", "body.contactR", "body.contactL"],
+        ["body.q[3..9]", "body.qd[3..9]", "body.grfR[2]", "body.grfL[2]"],
         fig_segments,
     ),
     (
@@ -77,7 +77,7 @@ FIGURES: list[tuple[str, str, str, list[str], FigureFn]] = [
         "Prosthetic and normal ankle (the paper's Fig. 8)",
         "Prosthetic ankle angle and angular velocity over % of stride against the intact ankle and the normal "
         "ankle of Hamner & Delp (2013) ± 1 SD, and the ankle moment-angle loop with the net work per stride.",
-        ["body.jointAngle[3,6]", "body.jointVel[3,6]", "body.tauApplied[3,6]", "body.contactR/L"],
+        ["body.jointAngle[3,6]", "body.jointVel[3,6]", "body.tauApplied[3,6]", "body.grfR/L[2]"],
         fig_prosthetic_ankle,
     ),
     (
@@ -101,7 +101,7 @@ FIGURES: list[tuple[str, str, str, list[str], FigureFn]] = [
         "Joint torques",
         "Applied hip, knee and ankle torques per leg over % of stride in N·m per kg body mass (+ flexing, "
         "dorsiflexing), mean ± 1 SD over the strides after the first.",
-        ["body.tauApplied[1..6]", "body.contactR/L"],
+        ["body.tauApplied[1..6]", "body.grfR/L[2]"],
         fig_torques,
     ),
     (
@@ -109,7 +109,7 @@ FIGURES: list[tuple[str, str, str, list[str], FigureFn]] = [
         "Joint angles and angular velocities",
         "Hip, knee and ankle angles (flexion and dorsiflexion +) and angular velocities per leg over % of "
         "stride against Hamner & Delp (2013) ± 1 SD and the controller's reference angles.",
-        ["body.jointAngle[1..6]", "body.jointVel[1..6]", "controller.thetaRef[1..3]", "body.contactR/L"],
+        ["body.jointAngle[1..6]", "body.jointVel[1..6]", "controller.thetaRef[1..3]", "body.grfR/L[2]"],
         fig_joints,
     ),
     (

@@ -274,9 +274,9 @@ def run_summary_table(summary: Mapping) -> dict[str, object]:
     out: dict[str, object] = {k: summary[k] for k in keep if summary.get(k) is not None}
     if "status" not in out:
         out["status"] = summary.get("status")
-    for k in SUMMARY:
+    for k, info in SUMMARY.items():
         v = lookup(summary, k)
-        if v is not None and k not in out and not isinstance(v, Mapping):
+        if info.table and v is not None and k not in out and not isinstance(v, Mapping):
             out[k] = v
     return out
 
