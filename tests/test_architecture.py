@@ -9,8 +9,6 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
-import pytest
-
 PKG = Path(__file__).resolve().parents[1] / "pyorchestrate"
 
 
@@ -224,11 +222,6 @@ def test_no_private_name_is_imported_across_packages():
     assert imported == [], f"private names imported from another package: {imported}"
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="ocp.model still calls the compiler's private build.causalize._nan_safe_sqrt; "
-    "drop this mark once the compiler and the optimal control share a public CasADi helper",
-)
 def test_no_private_attribute_of_another_package_is_used():
     _, attributes = _private_uses()
     assert attributes == [], f"private names of another package used: {attributes}"

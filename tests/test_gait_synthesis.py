@@ -25,6 +25,7 @@ def normal_gait(tmp_path_factory) -> Path:
     return out
 
 
+@pytest.mark.slow
 def test_the_runner_runs_on_its_own_and_passes_every_gate(normal_gait: Path) -> None:
     doc = json.loads((normal_gait / "gait.json").read_text())
     assert doc["passed"] and all(g["pass"] for g in doc["gates"] if g["gating"])
@@ -49,6 +50,7 @@ def test_gait_json_counts_every_ipopt_attempt(normal_gait: Path) -> None:
     assert doc["optimal_control"]["iterations"] == sum(a["iterations"] for a in attempts) > 0
 
 
+@pytest.mark.slow
 def test_the_written_system_runs_like_any_system(normal_gait: Path, tmp_path: Path, capsys) -> None:
     rc = main(
         ["run", str(normal_gait / "normal.ssd"), "--stop", "4", "--out", str(tmp_path / "r"), "--no-figures"]
@@ -60,6 +62,7 @@ def test_the_written_system_runs_like_any_system(normal_gait: Path, tmp_path: Pa
     assert s["speed"] == 3.0  # the gait's own speed, from the written system's gait annotation
 
 
+@pytest.mark.slow
 def test_a_propped_up_gait_fails(normal_gait: Path) -> None:
     """Trunk law off, the residual unit holding the trunk: it runs, but needs external help."""
     over = {"controller.trunkEnable": 0.0, "residual.kphi": 2000.0, "residual.bphi": 200.0}
@@ -70,6 +73,7 @@ def test_a_propped_up_gait_fails(normal_gait: Path) -> None:
     assert s["residual"]["mz"]["peak"] > 10.0
 
 
+@pytest.mark.slow
 def test_a_fall_fails(normal_gait: Path) -> None:
     """Without the trunk law and without help the runner falls (within a few strides)."""
     with Simulation(normal_gait / "normal.ssd", {"controller.trunkEnable": 0.0}) as sim:
@@ -103,6 +107,7 @@ def test_a_non_empty_out_is_kept(tmp_path: Path, capsys) -> None:
     assert rc == 2 and "not empty" in capsys.readouterr().err and (out / "mine.txt").read_text() == "keep"
 
 
+@pytest.mark.slow
 def test_a_user_csv_runs_end_to_end(tmp_path: Path, capsys) -> None:
     """The docs' example CSV (joint angles only, 3.5 m/s in its header): one `gait`, one `run`."""
     for name in ("Body", "JointController", "ResidualUnit"):

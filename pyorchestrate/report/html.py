@@ -273,10 +273,10 @@ def run_summary_table(summary: Mapping) -> dict[str, object]:
     out: dict[str, object] = {k: summary[k] for k in keep if summary.get(k) is not None}
     if "status" not in out:
         out["status"] = summary.get("status")
-    for k in SUMMARY:
+    for k, info in SUMMARY.items():
         v = lookup(summary, k)
         nested = isinstance(v, Mapping) or (isinstance(v, list) and any(isinstance(x, Mapping) for x in v))
-        if v is not None and k not in out and not nested:
+        if info.table and v is not None and k not in out and not nested:
             out[k] = v  # the foot checks show as their "not met" lines
     return out
 
