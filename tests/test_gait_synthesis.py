@@ -30,7 +30,8 @@ def test_the_runner_runs_on_its_own_and_passes_every_gate(normal_gait: Path) -> 
     assert doc["passed"] and all(g["pass"] for g in doc["gates"] if g["gating"])
     names = {g["name"] for g in doc["gates"]}
     for must in ("HAT residual moment peak [N.m]", "tracking RMS, strike-aligned [deg]", "double contacts",
-                 "vGRF inside ±2 SD, right [fraction of stance]", "optimal control: dynamics defect [N, N.m]"):  # fmt: skip
+                 "vGRF inside the stance data's ±2 SD, right [fraction of stance]",
+                 "optimal control: dynamics defect [N, N.m]"):  # fmt: skip
         assert must in names
     c = doc["check_run"]
     assert c["strides"] >= 20 and c["double_contacts"] == 0 and not c["fell"]

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from pyorchestrate.running.balance import IMPULSE_LIMIT
+from pyorchestrate.running.footpoints import POINTS
 from pyorchestrate.running.pace import SPEED_TOLERANCE, STRIDE_LENGTH_SDS
 from pyorchestrate.running.schema import lookup
 
@@ -266,7 +267,7 @@ def stance_gates(s: Mapping) -> list[Gate]:
                 _le(f"loading rate, largest, {side}{tag} [BW/s]", lr, LOADING_RATE_BW_S, "ground force")
             )
         for kind, limit in (("penetration", PENETRATION_MM), ("slip", SLIP_MM)):
-            vals = [_get(st, f"{kind}_mm_{p}", "max") for p in ("heel", "toe")]
+            vals = [_get(st, f"{kind}_mm_{p}", "max") for p in POINTS]
             if any(v is not None for v in vals):
                 worst = max(v for v in vals if v is not None)
                 mine.append(_le(f"{kind}, largest contact point, {side} [mm]", worst, limit, FOOT_CHECK))
