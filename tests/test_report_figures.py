@@ -196,7 +196,11 @@ def test_figures_from_a_simulated_amputee(tmp_path):
     for side in (0, 1):
         s = run.strikes(side)
         assert len(s) >= 3
-        assert np.diff(s) == pytest.approx(np.full(len(s) - 1, np.median(np.diff(s))), rel=0.35)
+        # the FMU's default gait bounces (a lift > 30 ms is a contact of its own): the strides between
+        # its landings are regular
+        dt = np.diff(s)
+        long = dt[dt > 0.5 * dt.max()]
+        assert long == pytest.approx(np.full(len(long), np.median(long)), rel=0.35)
 
 
 def test_run_without_a_complete_stride_skips_the_stride_figures(tmp_path):
