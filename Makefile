@@ -35,6 +35,7 @@ reproduce: fmus
 bench: fmus
 	$(PY) bench/build_bench.py
 	$(PY) bench/run.py
+	$(PY) bench/run_overhead.py
 	$(PY) bench/ga_workers.py
 	$(PY) bench/soak.py
 	$(PY) bench/gait_matrix.py

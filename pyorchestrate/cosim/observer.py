@@ -113,14 +113,24 @@ def write_csv(
     data: np.ndarray,
     digits: int | None = CSV_DIGITS,
 ) -> None:
-    """time (exact, repr) + columns as CSV with `digits` significant digits (None: full repr), one header row."""
-    fmt = f"{{:.{digits}g}}" if digits else None
+    """time (exact, repr) + columns as CSV with `digits` significant digits (None: full repr), one header row.
+
+    The rows are formatted a block at a time by one %-format of the whole block (the same text as
+    csv.writer with repr / format(x, ".7g") per value, at a fraction of the cost)."""
+    time = np.asarray(time, dtype=float).ravel()
+    data = np.asarray(data, dtype=float).reshape(time.size, len(columns))
+    cell = "%r" if digits is None else f"%.{digits}g"
+    row = "%r" + ("," + cell) * len(columns) + "\r\n"  # csv.writer's line terminator
+    table = np.column_stack([time, data])
     with open(path, "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["time", *columns])
-        for t, row in zip(time, data, strict=True):
-            vals = (repr(float(x)) for x in row) if fmt is None else (fmt.format(x) for x in row.tolist())
-            w.writerow([repr(float(t)), *vals])
+        csv.writer(fh).writerow(["time", *columns])
+        for k in range(0, table.shape[0], CSV_BLOCK_ROWS):
+            block = table[k : k + CSV_BLOCK_ROWS]
+            fh.write((row * block.shape[0]) % tuple(block.ravel().tolist()))
+
+
+#: rows formatted at once by write_csv (bounds the size of one formatted string)
+CSV_BLOCK_ROWS = 1000
 
 
 class Recorder(Observer):

@@ -25,10 +25,37 @@ def peaks(grf_r: np.ndarray, grf_l: np.ndarray, bw: float | None) -> dict:
 def humps(curve_bw: np.ndarray, dip: float = HUMP_DIP_BW) -> int:
     """Maxima of a stance's vertical force (BW) above 0.5 BW that stand out by more than `dip` (a
     runner's has one)."""
-    from scipy.signal import find_peaks
-
     c = np.r_[0.0, np.asarray(curve_bw, dtype=float), 0.0]
-    return int(len(find_peaks(c, height=0.5, prominence=dip)[0]))
+    return sum(1 for i in _local_maxima(c) if c[i] >= 0.5 and _prominence(c, i) >= dip)
+
+
+def _local_maxima(x: np.ndarray) -> list[int]:
+    """Indices of the local maxima of x, a flat top at its middle (scipy.signal.find_peaks' rule, without
+    importing scipy.signal for it: that import is a third of a run's time)."""
+    out, i, last = [], 1, x.size - 1
+    while i < last:
+        if x[i - 1] < x[i]:
+            ahead = i + 1
+            while ahead < last and x[ahead] == x[i]:
+                ahead += 1
+            if x[ahead] < x[i]:
+                out.append((i + ahead - 1) // 2)
+                i = ahead
+        i += 1
+    return out
+
+
+def _prominence(x: np.ndarray, peak: int) -> float:
+    """How far x[peak] stands above the higher of the lowest points on either side before a higher value
+    (scipy.signal.peak_prominences without a window)."""
+    top = x[peak]
+    left = peak
+    while left > 0 and x[left - 1] <= top:
+        left -= 1
+    right = peak
+    while right < x.size - 1 and x[right + 1] <= top:
+        right += 1
+    return float(top - max(x[left : peak + 1].min(), x[peak : right + 1].min()))
 
 
 def fold(t: np.ndarray, y: np.ndarray, a: float, b: float, n_points: int = N_POINTS) -> np.ndarray:
