@@ -187,24 +187,11 @@ def _vars(syms, attrs, comments, value_attr) -> list[Variable]:
     return out
 
 
-def to_ode(flat: FlatModel) -> Ode:
+def _parameter_values(flat: FlatModel, p: list) -> tuple[list, list[int]]:
+    """Each parameter as an expression of the independent ones (a parameter bound to others is substituted,
+    chains of bindings resolved), and the indices of the independent (numeric, exposed, tunable) ones."""
     model = flat.model
-    mx_t = model.time
-    mx_x = [v.symbol for v in model.states]
-    mx_xd = [v.symbol for v in model.der_states]
-    mx_z = [v.symbol for v in model.alg_states]
-    mx_u = [v.symbol for v in model.inputs]
-    mx_c = [v.symbol for v in model.constants]
     mx_p = [v.symbol for v in model.parameters]
-    res_mx = ca.veccat(*model.equations)
-    F = ca.Function("res", [mx_t, *mx_x, *mx_xd, *mx_z, *mx_u, *mx_c, *mx_p], [res_mx], {"allow_free": False})
-    F = F.expand()
-
-    t = ca.SX.sym("time")
-    x, xd, z, u, p = (_sx_like(v) for v in (mx_x, mx_xd, mx_z, mx_u, mx_p))
-    c_val = [ca.DM(numeric_vec(v.value, v.symbol.shape)).reshape(v.symbol.shape) for v in model.constants]
-
-    # parameters: numeric value -> exposed, tunable; symbolic value (binding to others) -> substituted
     p_expr = list(p)
     dependent = []
     for i, v in enumerate(model.parameters):
@@ -220,21 +207,18 @@ def to_ode(flat: FlatModel) -> Ode:
         val = numeric_vec(v.value, v.symbol.shape)
         if val is None or np.isnan(val).any():
             raise BuildError(f"model {flat.name}: parameter {v.symbol.name()} has no numeric value")
+    return p_expr, p_indep
 
-    r = F(t, *x, *xd, *z, *u, *c_val, *p_expr)
-    xv, xdv, zv = ca.veccat(*x), ca.veccat(*xd), ca.veccat(*z)
-    wv = ca.vertcat(xdv, zv)
-    nw, nr = wv.numel(), r.numel()
-    if nw != nr:
-        raise BuildError(
-            f"model {flat.name}: unbalanced: {nr} equations for {nw} unknowns (der(x) + algebraic)"
-        )
 
+def _btf_blocks(name: str, r: ca.SX, wv: ca.SX) -> tuple[list[tuple[list[int], list[int]]], list[set[int]]]:
+    """The residual's blocks (rows, columns) in block-triangular order of d r / d w, and for every row the
+    unknowns it depends on."""
+    nw = wv.numel()
     J = ca.jacobian(r, wv)
     nb, rowperm, colperm, rowblock, colblock, _crb, ccb = J.sparsity().btf()
     if ccb[3] != nw:
         raise BuildError(
-            f"model {flat.name}: structurally singular DAE (structural rank {ccb[3]} < {nw}); "
+            f"model {name}: structurally singular DAE (structural rank {ccb[3]} < {nw}); "
             "index reduction is not supported"
         )
     sp = J.sparsity()
@@ -248,6 +232,13 @@ def to_ode(flat: FlatModel) -> Ode:
         rows = [rowperm[k] for k in range(rowblock[b], rowblock[b + 1])]
         cols = [colperm[k] for k in range(colblock[b], colblock[b + 1])]
         todo.append((rows, cols))
+    return todo, deps
+
+
+def _solve_blocks(name: str, r: ca.SX, wv: ca.SX) -> tuple[ca.SX, list[int]]:
+    """w = [der(x); z] solved block by block (each block affine in its own unknowns), and the block sizes."""
+    nw = wv.numel()
+    todo, deps = _btf_blocks(name, r, wv)
     wsol: list = [None] * nw
     blocks = []
     wnames = [str(wv[k]) for k in range(nw)]
@@ -257,7 +248,7 @@ def to_ode(flat: FlatModel) -> Ode:
             if all(wsol[k] is not None for k in need):
                 break
         else:
-            raise BuildError(f"model {flat.name}: no solvable block found (internal error)")
+            raise BuildError(f"model {name}: no solvable block found (internal error)")
         rows, cols = todo.pop(bi)
         rb = r[rows]
         known = sorted(need)
@@ -267,7 +258,7 @@ def to_ode(flat: FlatModel) -> Ode:
         A = ca.jacobian(rb, wb)
         if ca.depends_on(A, wb):
             raise BuildError(
-                f"model {flat.name}: algebraic loop nonlinear in {[wnames[k] for k in cols]}; "
+                f"model {name}: algebraic loop nonlinear in {[wnames[k] for k in cols]}; "
                 "only blocks affine in their unknowns are supported"
             )
         b0 = ca.substitute(rb, wb, ca.DM.zeros(wb.shape))
@@ -275,13 +266,15 @@ def to_ode(flat: FlatModel) -> Ode:
         for k, col in enumerate(cols):
             wsol[col] = sol[k]
         blocks.append(len(cols))
-    wexpr = ca.vertcat(*wsol) if wsol else ca.SX(0, 1)
-    nx = xv.numel()
-    xdot = wexpr[:nx] if nx else ca.SX(0, 1)
+    return (ca.vertcat(*wsol) if wsol else ca.SX(0, 1)), blocks
 
-    comments = flat.comments
-    states = _vars(mx_x, model.states, comments, None)
-    # outputs: algebraic outputs are computed; states declared `output` stay one variable (the state)
+
+def _outputs(flat: FlatModel, wexpr: ca.SX, nx: int) -> tuple[ca.SX, list[Variable], list[int]]:
+    """The algebraic outputs' expressions and variables, and the indices of the states declared `output`
+    (they stay one variable, the state)."""
+    model = flat.model
+    mx_x = [v.symbol for v in model.states]
+    mx_z = [v.symbol for v in model.alg_states]
     state_names = [s.name() for s in mx_x]
     alg_names = [s.name() for s in mx_z]
     y_parts: list = []
@@ -297,13 +290,17 @@ def to_ode(flat: FlatModel) -> Ode:
             off = sum(s.numel() for s in mx_z[:j])
             n = mx_z[j].numel()
             y_parts.append(wexpr[nx + off : nx + off + n])
-            outputs += _vars([mx_z[j]], [model.alg_states[j]], comments, None)
+            outputs += _vars([mx_z[j]], [model.alg_states[j]], flat.comments, None)
         else:
             raise BuildError(f"model {flat.name}: output {name} is neither a state nor an algebraic variable")
     yv = ca.vertcat(*y_parts) if y_parts else ca.SX(0, 1)
-    uv = ca.veccat(*u) if u else ca.SX(0, 1)
-    pv = ca.veccat(*[p[i] for i in p_indep]) if p_indep else ca.SX(0, 1)
+    return yv, outputs, state_outputs
 
+
+def _start_states(flat: FlatModel, p_expr: list) -> ca.SX:
+    """The states' start values as expressions of the parameters."""
+    model = flat.model
+    mx_p = [v.symbol for v in model.parameters]
     x0_parts = []
     for v in model.states:
         s = v.start
@@ -317,14 +314,53 @@ def to_ode(flat: FlatModel) -> Ode:
             )
         else:
             x0_parts.append(ca.DM(numeric_vec(s, v.symbol.shape)))
-    x0v = ca.vertcat(*x0_parts) if x0_parts else ca.SX(0, 1)
+    return ca.vertcat(*x0_parts) if x0_parts else ca.SX(0, 1)
+
+
+def to_ode(flat: FlatModel) -> Ode:
+    """The flat model's DAE solved for der(x) and the algebraic variables: the explicit ODE with its
+    variables (start values of the states evaluated at the default parameters)."""
+    model = flat.model
+    mx_t = model.time
+    mx_x = [v.symbol for v in model.states]
+    mx_xd = [v.symbol for v in model.der_states]
+    mx_z = [v.symbol for v in model.alg_states]
+    mx_u = [v.symbol for v in model.inputs]
+    mx_c = [v.symbol for v in model.constants]
+    mx_p = [v.symbol for v in model.parameters]
+    res_mx = ca.veccat(*model.equations)
+    F = ca.Function("res", [mx_t, *mx_x, *mx_xd, *mx_z, *mx_u, *mx_c, *mx_p], [res_mx], {"allow_free": False})
+    F = F.expand()
+
+    t = ca.SX.sym("time")
+    x, xd, z, u, p = (_sx_like(v) for v in (mx_x, mx_xd, mx_z, mx_u, mx_p))
+    c_val = [ca.DM(numeric_vec(v.value, v.symbol.shape)).reshape(v.symbol.shape) for v in model.constants]
+    p_expr, p_indep = _parameter_values(flat, p)
+
+    r = F(t, *x, *xd, *z, *u, *c_val, *p_expr)
+    xv, xdv, zv = ca.veccat(*x), ca.veccat(*xd), ca.veccat(*z)
+    wv = ca.vertcat(xdv, zv)
+    nw, nr = wv.numel(), r.numel()
+    if nw != nr:
+        raise BuildError(
+            f"model {flat.name}: unbalanced: {nr} equations for {nw} unknowns (der(x) + algebraic)"
+        )
+    wexpr, blocks = _solve_blocks(flat.name, r, wv)
+    nx = xv.numel()
+    xdot = wexpr[:nx] if nx else ca.SX(0, 1)
+
+    states = _vars(mx_x, model.states, flat.comments, None)
+    yv, outputs, state_outputs = _outputs(flat, wexpr, nx)
+    uv = ca.veccat(*u) if u else ca.SX(0, 1)
+    pv = ca.veccat(*[p[i] for i in p_indep]) if p_indep else ca.SX(0, 1)
+    x0v = _start_states(flat, p_expr)
     x0_fun = ca.Function("x0", [pv], [x0v])
 
-    inputs = _vars(mx_u, model.inputs, comments, "start")
+    inputs = _vars(mx_u, model.inputs, flat.comments, "start")
     for var in inputs:
         if var.start is None:
             var.start = 0.0
-    params = _vars([mx_p[i] for i in p_indep], [model.parameters[i] for i in p_indep], comments, "value")
+    params = _vars([mx_p[i] for i in p_indep], [model.parameters[i] for i in p_indep], flat.comments, "value")
     ode = Ode(
         name=flat.name,
         description=flat.description,

@@ -87,16 +87,28 @@ static const char *const VAR_NAMES[] = {_cstr(var_names(ode))};
     return ["fmi2cs.c", "solvers.c", ident + "_model.c"]
 
 
-def model_description(
-    ode: Ode, ident: str, guid: str, step: float, sources: list[str], stop_time: float
-) -> str:
-    rows: list[str] = []
-    units: set[str] = set()
+class _Variables:
+    """The ScalarVariable rows of a modelDescription in value-reference order, and the units they use."""
 
-    def sv(
-        name, causality, variability, initial, start, desc="", unit="", derivative=None, lo=None, hi=None
+    def __init__(self) -> None:
+        self.rows: list[str] = []
+        self.units: set[str] = set()
+
+    def add(
+        self,
+        name,
+        causality,
+        variability,
+        initial,
+        start,
+        desc="",
+        unit="",
+        derivative=None,
+        lo=None,
+        hi=None,
     ) -> int:
-        vr = len(rows)
+        """Append one variable; returns its 1-based index (what ModelStructure refers to)."""
+        vr = len(self.rows)
         attrs = f'name={quoteattr(name)} valueReference="{vr}"'
         if desc:
             attrs += f" description={quoteattr(desc)}"
@@ -106,7 +118,7 @@ def model_description(
         real = []
         if unit:
             real.append(f"unit={quoteattr(unit)}")
-            units.add(unit)
+            self.units.add(unit)
         if derivative is not None:
             real.append(f'derivative="{derivative}"')
         if lo is not None:
@@ -115,21 +127,30 @@ def model_description(
             real.append(f'max="{float(hi)!r}"')
         if start is not None:
             real.append(f'start="{float(start)!r}"')
-        rows.append(f"    <ScalarVariable {attrs}>\n      <Real {' '.join(real)}/>\n    </ScalarVariable>")
-        return vr + 1  # 1-based index
+        self.rows.append(
+            f"    <ScalarVariable {attrs}>\n      <Real {' '.join(real)}/>\n    </ScalarVariable>"
+        )
+        return vr + 1
 
+
+def _variables(ode: Ode, step: float) -> tuple[_Variables, list[int], list[int], list[int], list[int]]:
+    """Every variable in the wrapper's value-reference order; the indices of states, inputs, algebraic
+    outputs and state derivatives."""
+    sv = _Variables()
     state_out = set(ode.state_outputs)
     x_idx = []
     for k, v in enumerate(ode.states):
         causality = "output" if k in state_out else "local"
-        x_idx.append(sv(v.name, causality, "continuous", "exact", v.start, v.description or "state", v.unit))
-    u_idx = [sv(v.name, "input", "continuous", None, v.start, v.description, v.unit) for v in ode.inputs]
+        x_idx.append(
+            sv.add(v.name, causality, "continuous", "exact", v.start, v.description or "state", v.unit)
+        )
+    u_idx = [sv.add(v.name, "input", "continuous", None, v.start, v.description, v.unit) for v in ode.inputs]
     y_idx = [
-        sv(v.name, "output", "continuous", "calculated", None, v.description, v.unit) for v in ode.outputs
+        sv.add(v.name, "output", "continuous", "calculated", None, v.description, v.unit) for v in ode.outputs
     ]
     for v in ode.parameters:
-        sv(v.name, "parameter", "tunable", "exact", v.start, v.description, v.unit, lo=v.min, hi=v.max)
-    sv(
+        sv.add(v.name, "parameter", "tunable", "exact", v.start, v.description, v.unit, lo=v.min, hi=v.max)
+    sv.add(
         "internalStepSize",
         "parameter",
         "tunable",
@@ -139,7 +160,7 @@ def model_description(
         "s",
         lo=1e-12,
     )
-    sv(
+    sv.add(
         "integrator",
         "parameter",
         "tunable",
@@ -153,7 +174,7 @@ def model_description(
     for k, v in enumerate(ode.states):
         du = f"{v.unit}/s" if v.unit else ""
         der_idx.append(
-            sv(
+            sv.add(
                 f"der({v.name})",
                 "local",
                 "continuous",
@@ -164,7 +185,15 @@ def model_description(
                 k + 1,
             )
         )
+    return sv, x_idx, u_idx, y_idx, der_idx
 
+
+def model_description(
+    ode: Ode, ident: str, guid: str, step: float, sources: list[str], stop_time: float
+) -> str:
+    """The FMI 2.0 modelDescription.xml (CS and ME) of the wrapper built around `ode`."""
+    sv, x_idx, u_idx, y_idx, der_idx = _variables(ode, step)
+    rows, units = sv.rows, sv.units
     on_x, on_u = ode.output_dependencies()
     out_idx = y_idx + [x_idx[k] for k in ode.state_outputs]
     outputs = []
