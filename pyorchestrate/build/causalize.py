@@ -88,10 +88,13 @@ class Ode:
     parameters: list[Variable]
     state_outputs: list[int] = field(default_factory=list)  # indices of states declared `output`
     blocks: list[int] = field(default_factory=list)
+    #: every block of more than one unknown: its residual (earlier blocks substituted, affine in its
+    #: unknowns) and the indices of its unknowns in w = [der(x); z] (build.second_order reads them)
+    linear_blocks: list[tuple[ca.SX, list[int]]] = field(default_factory=list)
 
-    def functions(self, ident: str) -> tuple[ca.Function, ...]:
+    def functions(self, ident: str, jacobian: bool = True) -> tuple[ca.Function, ...]:
         """ode(t,x,u,p), out(t,x,u,p), x0(p), outd(t,x,u,p,du): the outputs' first time derivative, and
-        jac(t,x,u,p,du): the ODE's Jacobian and time derivative (jacobian_function)."""
+        (unless jacobian=False) jac(t,x,u,p,du): the ODE's Jacobian and time derivative (jacobian_function)."""
         args = [self.t, self.x, self.u, self.p]
         names = ["t", "x", "u", "p"]
         f_ode = ca.Function(ident + "_ode", args, [self.xdot], names, ["xdot"])
@@ -104,6 +107,8 @@ class Ode:
         y_safe = _nan_safe_sqrt(self.y, [self.t, self.x, self.u, self.p]) if self.y.numel() else self.y
         dy = ca.jtimes(y_safe, z, ca.vertcat(1, self.xdot, du)) if self.y.numel() else ca.SX(0, 1)
         f_outd = ca.Function(ident + "_outd", [*args, du], [dy], [*names, "du"], ["dy"])
+        if not jacobian:
+            return f_ode, f_out, f_x0, f_outd
         return f_ode, f_out, f_x0, f_outd, self.jacobian_function(ident, du)
 
     def jacobian_function(self, ident: str, du: ca.SX) -> ca.Function:
@@ -235,12 +240,14 @@ def _btf_blocks(name: str, r: ca.SX, wv: ca.SX) -> tuple[list[tuple[list[int], l
     return todo, deps
 
 
-def _solve_blocks(name: str, r: ca.SX, wv: ca.SX) -> tuple[ca.SX, list[int]]:
-    """w = [der(x); z] solved block by block (each block affine in its own unknowns), and the block sizes."""
+def _solve_blocks(name: str, r: ca.SX, wv: ca.SX) -> tuple[ca.SX, list[int], list[tuple[ca.SX, list[int]]]]:
+    """w = [der(x); z] solved block by block (each block affine in its own unknowns), the block sizes, and
+    the residual and unknowns of every block of more than one unknown."""
     nw = wv.numel()
     todo, deps = _btf_blocks(name, r, wv)
     wsol: list = [None] * nw
     blocks = []
+    linear: list[tuple[ca.SX, list[int]]] = []
     wnames = [str(wv[k]) for k in range(nw)]
     while todo:
         for bi, (rows, cols) in enumerate(todo):  # noqa: B007 (bi is used after the loop)
@@ -266,7 +273,9 @@ def _solve_blocks(name: str, r: ca.SX, wv: ca.SX) -> tuple[ca.SX, list[int]]:
         for k, col in enumerate(cols):
             wsol[col] = sol[k]
         blocks.append(len(cols))
-    return (ca.vertcat(*wsol) if wsol else ca.SX(0, 1)), blocks
+        if len(cols) > 1:
+            linear.append((rb, list(cols)))
+    return (ca.vertcat(*wsol) if wsol else ca.SX(0, 1)), blocks, linear
 
 
 def _outputs(flat: FlatModel, wexpr: ca.SX, nx: int) -> tuple[ca.SX, list[Variable], list[int]]:
@@ -345,7 +354,7 @@ def to_ode(flat: FlatModel) -> Ode:
         raise BuildError(
             f"model {flat.name}: unbalanced: {nr} equations for {nw} unknowns (der(x) + algebraic)"
         )
-    wexpr, blocks = _solve_blocks(flat.name, r, wv)
+    wexpr, blocks, linear = _solve_blocks(flat.name, r, wv)
     nx = xv.numel()
     xdot = wexpr[:nx] if nx else ca.SX(0, 1)
 
@@ -380,6 +389,7 @@ def to_ode(flat: FlatModel) -> Ode:
         parameters=params,
         state_outputs=state_outputs,
         blocks=blocks,
+        linear_blocks=linear,
     )
     p_default = np.array([v.start for v in params])
     x0 = np.array(x0_fun(p_default)).ravel() if nx else np.zeros(0)

@@ -7,7 +7,6 @@ import time
 from pathlib import Path
 
 from pyorchestrate import progress, resources
-from pyorchestrate.build.manifest import build_all
 from pyorchestrate.cli import add_out
 from pyorchestrate.errors import UserError
 
@@ -33,6 +32,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         f"FMUs there when ${resources.FMU_DIR_ENV} names the same folder",
     )
     p.add_argument("--rebuild", action="store_true", help="rebuild even if up to date")
+    p.add_argument(
+        "--dense-jacobian",
+        action="store_true",
+        help="integrate every model with the dense Jacobian of its solved ODE (the Body before its mass-matrix "
+        "path; for comparisons, e.g. with --out into another folder)",
+    )
     p.add_argument("--force", action="store_true", help=argparse.SUPPRESS)  # renamed --rebuild
     p.set_defaults(func=run)
 
@@ -40,11 +45,15 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     if args.force:
         raise UserError("build --force: renamed; use --rebuild to rebuild FMUs that are up to date")
+    from pyorchestrate.build.manifest import build_all  # the compiler, only when building
+
     t0 = time.perf_counter()
     manifest = args.manifest or resources.manifest()
     modelica = args.modelica or resources.shipped("modelica")
     out = args.out or resources.fmu_dir()
-    status = build_all(manifest, modelica, out, args.names or None, args.rebuild, not progress.quiet())
+    status = build_all(
+        manifest, modelica, out, args.names or None, args.rebuild, not progress.quiet(), args.dense_jacobian
+    )
     built = sum(v == "built" for v in status.values())
     progress.result(
         f"{built} built, {len(status) - built} up to date, {time.perf_counter() - t0:.1f} s -> {out}"

@@ -17,6 +17,7 @@ import numpy as np
 import pymoca
 
 from pyorchestrate import __version__
+from pyorchestrate.build import second_order
 from pyorchestrate.build.causalize import Ode
 
 
@@ -48,9 +49,15 @@ def var_names(ode: Ode) -> list[str]:
     )
 
 
-def write_c(ode: Ode, ident: str, srcdir: Path, guid: str, step: float) -> list[str]:
-    """Generate `<ident>_model.c/.h` and `model_config.h` in srcdir; return the C file names."""
-    funcs = ode.functions(ident)
+def write_c(
+    ode: Ode, ident: str, srcdir: Path, guid: str, step: float, so: second_order.SecondOrder | None = None
+) -> list[str]:
+    """Generate `<ident>_model.c/.h` and `model_config.h` in srcdir; return the C file names. With `so` (a
+    second-order model) the wrapper's f and Rosenbrock matrix come from its mass matrix and residual
+    Jacobians instead of the solved ODE and its dense Jacobian."""
+    funcs = ode.functions(ident, jacobian=so is None)
+    if so is not None:  # the solved ODE and its dense Jacobian are not used
+        funcs = (*funcs[1:4], *second_order.functions(ode, so, ident))
     cg = ca.CodeGenerator(ident + "_model.c", {"with_header": True, "with_mem": False})
     for f in funcs:
         cg.add(f)
@@ -76,7 +83,7 @@ def write_c(ode: Ode, ident: str, srcdir: Path, guid: str, step: float) -> list[
 #define F_X0 {ident}_x0
 #define F_OUTD {ident}_outd
 #define F_JAC {ident}_jac
-static const double P_DEFAULT[NP > 0 ? NP : 1] = {_carr([v.start for v in ode.parameters])};
+{_second_order_config(so, ident)}static const double P_DEFAULT[NP > 0 ? NP : 1] = {_carr([v.start for v in ode.parameters])};
 static const double U_DEFAULT[NU > 0 ? NU : 1] = {_carr([v.start for v in ode.inputs])};
 static const char *const STATE_NAMES[NX > 0 ? NX : 1] = {_cstr([v.name for v in ode.states])};
 static const char *const OUTPUT_NAMES[NY > 0 ? NY : 1] = {_cstr([v.name for v in ode.outputs])};
@@ -85,6 +92,21 @@ static const char *const VAR_NAMES[] = {_cstr(var_names(ode))};
 """
     (srcdir / "model_config.h").write_text(cfg)
     return ["fmi2cs.c", "solvers.c", ident + "_model.c"]
+
+
+def _second_order_config(so: second_order.SecondOrder | None, ident: str) -> str:
+    """model_config.h lines of a second-order model (none for the others)."""
+    if so is None:
+        return ""
+    ints = lambda v: "{" + ", ".join(str(int(i)) for i in v) + "}"  # noqa: E731
+    return f"""#define SECOND_ORDER 1
+#define NV {len(so.v_idx)}
+#define F_MB {ident}_mb
+#define F_JACS {ident}_jacs
+static const int Q_IDX[NV] = {ints(so.q_idx)};
+static const int V_IDX[NV] = {ints(so.v_idx)};
+static const int SIGMA[NV] = {ints(so.sigma)};
+"""
 
 
 class _Variables:

@@ -17,7 +17,7 @@ from pathlib import Path
 import casadi
 import pymoca
 
-from pyorchestrate.build import causalize, emit, frontend
+from pyorchestrate.build import causalize, emit, frontend, second_order
 from pyorchestrate.errors import BuildError
 
 # -Wno-type-limits: with NX == 0 the generic value-reference range checks compare against 0
@@ -85,13 +85,20 @@ ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 
 
 def model_guid(
-    sources: list[frontend.SourceFile], model_name: str, ident: str, step: float, stop_time: float
+    sources: list[frontend.SourceFile],
+    model_name: str,
+    ident: str,
+    step: float,
+    stop_time: float,
+    dense_jacobian: bool = False,
 ) -> str:
     """A GUID that is a function of what the FMU is built from: the Modelica sources, the model, the build
     settings and the converter (its Python files, C wrapper, pymoca/casadi versions). The same inputs give
     the same GUID, hence the same FMU file and the same evaluation-cache key."""
     h = hashlib.sha256(converter_hash().encode())
     h.update(repr((model_name, ident, float(step), float(stop_time))).encode())
+    if dense_jacobian:
+        h.update(b"dense Jacobian")
     for src in sorted(sources, key=lambda s: s.path.name):
         h.update(src.path.name.encode() + b"\0" + src.text.encode() + b"\0")
     return "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "pyorchestrate:" + h.hexdigest())) + "}"
@@ -116,8 +123,12 @@ def build_fmu(
     step: float = 1e-4,
     stop_time: float = 1.0,
     verbose: bool = False,
+    dense_jacobian: bool = False,
 ) -> causalize.Ode:
-    """Modelica model -> FMI 2.0 CS/ME FMU at fmu_path. Raises BuildError (file, line, construct)."""
+    """Modelica model -> FMI 2.0 CS/ME FMU at fmu_path. Raises BuildError (file, line, construct).
+
+    A second-order model (build.second_order) gets the wrapper's mass-matrix path for its Rosenbrock steps
+    unless dense_jacobian (the dense Jacobian of the solved ODE, as every other model has)."""
     ident = ident or model_name.split(".")[-1]
     if not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", ident) or "__" in ident:
         raise BuildError(f"model identifier must be a C identifier without '__': {ident!r}")
@@ -127,18 +138,20 @@ def build_fmu(
     flat = frontend.load_model(sources, model_name)
     ode = causalize.to_ode(flat)
     err = causalize.self_check(ode)
+    so = None if dense_jacobian else second_order.detect(ode)
     if verbose:
         print(
             f"  {model_name}: {ode.x.numel()} states, {ode.u.numel()} inputs, "
             f"{ode.y.numel() + len(ode.state_outputs)} outputs, {ode.p.numel()} parameters, "
             f"largest BTF block {max(ode.blocks, default=0)}, relative DAE residual {err:.2g}"
+            + (f", second order ({len(so.v_idx)} x {len(so.v_idx)} mass matrix)" if so else "")
         )
     if err > RESIDUAL_LIMIT:
         raise BuildError(
             f"{model_name}: causalised ODE does not satisfy the DAE (relative residual {err:.3g})"
         )
     fmu_path = Path(fmu_path)
-    guid = model_guid(sources, model_name, ident, step, stop_time)
+    guid = model_guid(sources, model_name, ident, step, stop_time, dense_jacobian)
     with tempfile.TemporaryDirectory(prefix="pyorch_build_") as tmp:
         work = Path(tmp)
         srcdir = work / "sources"
@@ -147,7 +160,7 @@ def build_fmu(
         bindir.mkdir(parents=True)
         for name in WRAPPER_FILES:
             shutil.copy(wrapper_source(name), srcdir / name)
-        c_files = emit.write_c(ode, ident, srcdir, guid, step)
+        c_files = emit.write_c(ode, ident, srcdir, guid, step, so)
         sources_listed = c_files
         (work / "modelDescription.xml").write_text(
             emit.model_description(ode, ident, guid, step, sources_listed, stop_time), encoding="utf-8"

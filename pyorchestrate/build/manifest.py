@@ -79,10 +79,12 @@ def build_all(
     names: list[str] | None = None,
     force: bool = False,
     verbose: bool = True,
+    dense_jacobian: bool = False,
 ) -> dict[str, str]:
     """Build the manifest's FMUs into out_dir; returns {name: 'built' | 'up to date'}.
 
-    Stops at the first failing model with a BuildError; FMUs built before stay as they are."""
+    Stops at the first failing model with a BuildError; FMUs built before stay as they are. dense_jacobian:
+    every FMU with the dense Jacobian (the Body as it was before its mass-matrix path, for comparisons)."""
     entries = read_manifest(manifest)
     if names:
         unknown = set(names) - {e.name for e in entries}
@@ -92,7 +94,7 @@ def build_all(
             )
         entries = [e for e in entries if e.name in names]
     sources = frontend.find_sources(modelica_dir)
-    converter = converter_hash()
+    converter = converter_hash() + (" dense Jacobian" if dense_jacobian else "")
     stamp_file = out_dir / ".stamps.json"
     stamps = json.loads(stamp_file.read_text()) if stamp_file.exists() else {}
     status = {}
@@ -108,7 +110,14 @@ def build_all(
             continue
         t0 = time.perf_counter()
         fmu_mod.build_fmu(
-            deps, e.model, target, ident=e.name, step=e.step, stop_time=e.stop_time, verbose=verbose
+            deps,
+            e.model,
+            target,
+            ident=e.name,
+            step=e.step,
+            stop_time=e.stop_time,
+            verbose=verbose,
+            dense_jacobian=dense_jacobian,
         )
         stamps[e.name] = [s, sha256_file(target)]
         stamp_file.write_text(json.dumps(stamps, indent=1, sort_keys=True))

@@ -1,6 +1,7 @@
 /* Fixed-step ODE integrators for the generic FMU wrapper (fmi2cs.c): classical RK4 and linearly implicit
- * Rosenbrock methods (ROS2, ROS3, RODAS3) with a dense LU with partial pivoting. They know nothing of FMI or
- * of any model: the right-hand side and its Jacobian come as callbacks, the work arrays from the caller. */
+ * Rosenbrock methods (ROS2, ROS3, RODAS3), a dense LU with partial pivoting and a Cholesky factorisation. They
+ * know nothing of FMI or of any model: the right-hand side and the linear algebra of a step come as callbacks,
+ * the work arrays from the caller. */
 #include <math.h>
 
 #include "solvers.h"
@@ -74,21 +75,45 @@ void lu_solve(const double *a, const int *piv, int n, double *b) {
     }
 }
 
+/* Cholesky: a = L L', L in the lower triangle of a (the upper one is not read) */
+int chol_factor(double *a, int n) {
+    int i, j, k;
+    for (j = 0; j < n; j++) {
+        double d = a[j + n * j];
+        for (k = 0; k < j; k++) d -= a[j + n * k] * a[j + n * k];
+        if (!(d > 0.0) || !isfinite(d)) return 1;
+        d = sqrt(d);
+        a[j + n * j] = d;
+        for (i = j + 1; i < n; i++) {
+            double v = a[i + n * j];
+            for (k = 0; k < j; k++) v -= a[i + n * k] * a[j + n * k];
+            a[i + n * j] = v / d;
+        }
+    }
+    return 0;
+}
+
+void chol_solve(const double *a, int n, double *b) {
+    int i, k;
+    for (i = 0; i < n; i++) { /* L y = b */
+        for (k = 0; k < i; k++) b[i] -= a[i + n * k] * b[k];
+        b[i] /= a[i + n * i];
+    }
+    for (i = n - 1; i >= 0; i--) { /* L' x = y */
+        for (k = i + 1; k < n; k++) b[i] -= a[k + n * i] * b[k];
+        b[i] /= a[i + n * i];
+    }
+}
+
 /* one Rosenbrock step with tableau tb; returns 0, 1 (evaluation failed or singular matrix) or 2 + index
  * of the first non-finite state */
-int rosenbrock_step(OdeFn f, JacFn jac, void *ctx, int n, const Tableau *tb, double t, double h, double *x,
-                    SolverWork *w) {
+int rosenbrock_step(OdeFn f, PrepareFn prepare, SolveFn solve, void *ctx, int n, const Tableau *tb, double t,
+                    double h, double *x, SolverWork *w) {
     int i, j, st;
-    if (jac(ctx, t, x, w->jac, w->ft)) return 1;
-    /* a non-finite derivative (a 0*inf the converter could not avoid) counts as 0: J only steers stability */
-    for (i = 0; i < n * n; i++) w->lu[i] = isfinite(w->jac[i]) ? -w->jac[i] : 0.0;
-    for (i = 0; i < n; i++) w->lu[i + n * i] += 1.0 / (tb->gamma * h);
-    if (lu_factor(w->lu, w->piv, n)) return 1;
+    if (prepare(ctx, t, x, 1.0 / (tb->gamma * h), w->fcn, w->ft)) return 1;
     for (st = 0; st < tb->s; st++) {
         const int off = st * (st - 1) / 2;
-        if (st == 0) {
-            if (f(ctx, t, x, w->fcn)) return 1;
-        } else if (tb->newf[st]) {
+        if (st > 0 && tb->newf[st]) {
             for (i = 0; i < n; i++) {
                 double v = x[i];
                 for (j = 0; j < st; j++) v += tb->a[off + j] * w->rk[j][i];
@@ -101,7 +126,7 @@ int rosenbrock_step(OdeFn f, JacFn jac, void *ctx, int n, const Tableau *tb, dou
             for (j = 0; j < st; j++) v += tb->c[off + j] / h * w->rk[j][i];
             w->rk[st][i] = v;
         }
-        lu_solve(w->lu, w->piv, n, w->rk[st]);
+        solve(ctx, w->rk[st]);
     }
     for (i = 0; i < n; i++)
         for (j = 0; j < tb->s; j++) x[i] += tb->m[j] * w->rk[j][i];

@@ -4,14 +4,16 @@
 
 /* xdot = f(t, x); returns non-zero when the evaluation failed */
 typedef int (*OdeFn)(void *ctx, double t, const double *x, double *xdot);
-/* jac = df/dx (column-major n x n) and ft = the time derivative of f along the inputs; non-zero: failed */
-typedef int (*JacFn)(void *ctx, double t, const double *x, double *jac, double *ft);
+/* the linear algebra of a Rosenbrock step, the caller's (a dense LU, or one that uses the model's structure):
+ * prepare evaluates f0 = f(t, x) and ft = the time derivative of f along the inputs, and factors g I - J
+ * with J = df/dx and g = 1 / (gamma h); solve overwrites b with (g I - J)^-1 b. Non-zero: failed. */
+typedef int (*PrepareFn)(void *ctx, double t, const double *x, double g, double *f0, double *ft);
+typedef void (*SolveFn)(void *ctx, double *b);
 
-/* caller-owned work arrays, each of n values (jac and lu: n * n; rk: 4 stages) */
+/* caller-owned work arrays, each of n values (rk: 4 stages) */
 typedef struct {
     double *k1, *k2, *k3, *k4, *xt;
-    double *rk[4], *fcn, *jac, *lu, *ft;
-    int *piv;
+    double *rk[4], *fcn, *ft;
 } SolverWork;
 
 /* Rosenbrock tableaux in the transformed form of Hairer & Wanner (IV.7) as used by KPP (Sandu et al.
@@ -30,9 +32,14 @@ extern const Tableau ROSENBROCK_TABLEAUX[3]; /* ROS2, ROS3, RODAS3 */
 /* one step from (t, x) of size h, x updated in place; 0, 1 (evaluation failed or singular matrix) or
  * 2 + index of the first non-finite state */
 int rk4_step(OdeFn f, void *ctx, int n, double t, double h, double *x, SolverWork *w);
-int rosenbrock_step(OdeFn f, JacFn jac, void *ctx, int n, const Tableau *tb, double t, double h, double *x,
-                    SolverWork *w);
+int rosenbrock_step(OdeFn f, PrepareFn prepare, SolveFn solve, void *ctx, int n, const Tableau *tb, double t,
+                    double h, double *x, SolverWork *w);
+/* dense LU with partial pivoting of a column-major n x n matrix (in place; 1: singular) and its solve */
 int lu_factor(double *a, int *piv, int n);
 void lu_solve(const double *a, const int *piv, int n, double *b);
+/* Cholesky factor L (lower triangle, in place) of a symmetric positive definite column-major matrix
+ * (1: not positive definite) and the solve L L' y = b in place */
+int chol_factor(double *a, int n);
+void chol_solve(const double *a, int n, double *b);
 
 #endif

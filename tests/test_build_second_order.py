@@ -1,0 +1,84 @@
+"""The wrapper's mass-matrix path for second-order models (build.second_order): the Rosenbrock steps from
+M, b and the residual's Jacobians, reduced to the velocities, give the same motion as the dense Jacobian of
+the solved ODE (the path every other model takes), and the structure is found only where it holds."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from conftest import TEST_MODELS, CSRun
+
+from pyorchestrate.build import causalize, frontend, second_order
+from pyorchestrate.build.fmu import build_fmu
+
+CHAIN = "BuildTests.Chain"  # 3 links, 3 x 3 mass matrix, joint damping, tip-ground contact with friction
+OUTS = ["phi[1]", "phi[2]", "phi[3]", "w[1]", "w[2]", "w[3]", "tip[1]", "tip[2]", "Fc[1]", "Fc[2]"]
+
+
+def _ode(model: str) -> causalize.Ode:
+    src = frontend.find_sources(TEST_MODELS)
+    return causalize.to_ode(frontend.load_model(frontend.dependencies(src, model), model))
+
+
+def test_structure_is_found_only_in_a_second_order_model():
+    so = second_order.detect(_ode(CHAIN))
+    assert so is not None and len(so.v_idx) == 3 and sorted(so.q_idx + so.v_idx) == list(range(6))
+    assert second_order.detect(_ode("BuildTests.Pendulum")) is None  # a scalar der(w): nothing to reduce
+    assert second_order.detect(_ode("BuildTests.Gain")) is None  # no states
+
+
+def test_mass_matrix_jacobian_is_the_solved_odes_jacobian():
+    """At random states and inputs: M \\ b = f, -M \\ Rq and -M \\ Rv are the blocks of df/dx, -M \\ rt the
+    velocity rows of df/dt + df/du du."""
+    ode = _ode(CHAIN)
+    so = second_order.detect(ode)
+    mb, jacs = second_order.functions(ode, so, "Chain")
+    f, *_, jac = ode.functions("Chain")
+    rng = np.random.default_rng(0)
+    p = np.array([v.start for v in ode.parameters])
+    for _ in range(10):
+        x = rng.normal(size=6)
+        u, du = rng.normal(size=3), rng.normal(size=3)
+        xd = np.array(f(0.1, x, u, p)).ravel()
+        J, ft = (np.array(v) for v in jac(0.1, x, u, p, du))
+        M, b = (np.array(v) for v in mb(0.1, x, u, p))
+        a = np.linalg.solve(M, b.ravel())
+        rq, rv, rt = (np.array(v) for v in jacs(0.1, x, u, p, du, a))
+        np.testing.assert_allclose(a, xd[so.v_idx], rtol=1e-10, atol=1e-10)
+        scale = 1.0 + np.abs(J).max()
+        np.testing.assert_allclose(-np.linalg.solve(M, rq), J[np.ix_(so.v_idx, so.q_idx)], atol=1e-10 * scale)
+        np.testing.assert_allclose(-np.linalg.solve(M, rv), J[np.ix_(so.v_idx, so.v_idx)], atol=1e-10 * scale)
+        np.testing.assert_allclose(-np.linalg.solve(M, rt.ravel()), ft.ravel()[so.v_idx], atol=1e-10 * scale)
+
+
+@pytest.fixture(scope="module")
+def chain_fmus(tmp_path_factory):
+    """The chain built twice: the mass-matrix path (default) and the dense Jacobian."""
+    out = tmp_path_factory.mktemp("second_order")
+    deps = frontend.dependencies(frontend.find_sources(TEST_MODELS), CHAIN)
+    paths = {}
+    for label, dense in (("mass matrix", False), ("dense", True)):
+        paths[label] = out / f"Chain_{int(dense)}.fmu"
+        build_fmu(deps, CHAIN, paths[label], ident="Chain", step=1e-3, dense_jacobian=dense)
+    return paths
+
+
+@pytest.mark.parametrize("integ", [1, 2, 3])
+def test_rosenbrock_steps_agree_with_the_dense_jacobian(chain_fmus, integ):
+    """2 s of the chain falling onto the ground under joint torques (contact, friction, damping): each
+    Rosenbrock method gives the same motion and contact force on both paths, to rounding."""
+    runs = {}
+    for label, path in chain_fmus.items():
+        fmu = CSRun(path, label)
+        fmu.start({"integrator": float(integ), "internalStepSize": 5e-4, "h0": 0.9})
+        torques = lambda t: {f"tau[{i}]": 2.0 * math.sin(3.0 * t + i) for i in (1, 2, 3)}  # noqa: E731
+        _, runs[label] = fmu.simulate(2.0, 1e-3, OUTS, inputs=torques)
+        fmu.close()
+    a, b = runs["mass matrix"], runs["dense"]
+    assert np.abs(b[:, 8:]).max() > 1.0  # the tip did touch the ground
+    err = np.abs(a - b) / (1.0 + np.abs(b).max(axis=0))
+    assert err.max() < 1e-9, (
+        f"largest scaled difference {err.max():.3g} in {OUTS[int(err.max(axis=0).argmax())]}"
+    )
