@@ -14,7 +14,26 @@ from pyorchestrate.build import causalize, frontend, second_order
 from pyorchestrate.build.fmu import build_fmu
 
 CHAIN = "BuildTests.Chain"  # 3 links, 3 x 3 mass matrix, joint damping, tip-ground contact with friction
-OUTS = ["phi[1]", "phi[2]", "phi[3]", "w[1]", "w[2]", "w[3]", "tip[1]", "tip[2]", "Fc[1]", "Fc[2]"]
+DRIVEN = "BuildTests.ChainDriven"  # the chain and an actuator state fed back from a joint velocity
+OUTS = {
+    CHAIN: ["phi[1]", "phi[2]", "phi[3]", "w[1]", "w[2]", "w[3]", "tip[1]", "tip[2]", "Fc[1]", "Fc[2]"],
+    DRIVEN: [
+        "chain.phi[1]",
+        "chain.phi[2]",
+        "chain.phi[3]",
+        "chain.w[1]",
+        "act",
+        "tip[1]",
+        "tip[2]",
+        "Fc[1]",
+        "Fc[2]",
+    ],
+}
+INPUTS = {
+    CHAIN: lambda t: {f"tau[{i}]": 2.0 * math.sin(3.0 * t + i) for i in (1, 2, 3)},
+    DRIVEN: lambda t: {"cmd": 3.0 * math.sin(4.0 * t)},
+}
+H0 = {CHAIN: "h0", DRIVEN: "chain.h0"}
 
 
 def _ode(model: str) -> causalize.Ode:
@@ -25,6 +44,8 @@ def _ode(model: str) -> causalize.Ode:
 def test_structure_is_found_only_in_a_second_order_model():
     so = second_order.detect(_ode(CHAIN))
     assert so is not None and len(so.v_idx) == 3 and sorted(so.q_idx + so.v_idx) == list(range(6))
+    driven = second_order.detect(_ode(DRIVEN))
+    assert driven is not None and len(driven.v_idx) == 3 and len(driven.r_idx) == 1  # the actuator state
     assert second_order.detect(_ode("BuildTests.Pendulum")) is None  # a scalar der(w): nothing to reduce
     assert second_order.detect(_ode("BuildTests.Gain")) is None  # no states
 
@@ -43,9 +64,9 @@ def test_mass_matrix_jacobian_is_the_solved_odes_jacobian():
         u, du = rng.normal(size=3), rng.normal(size=3)
         xd = np.array(f(0.1, x, u, p)).ravel()
         J, ft = (np.array(v) for v in jac(0.1, x, u, p, du))
-        M, b = (np.array(v) for v in mb(0.1, x, u, p))
+        M, b, _ = (np.array(v) for v in mb(0.1, x, u, p))
         a = np.linalg.solve(M, b.ravel())
-        rq, rv, rt = (np.array(v) for v in jacs(0.1, x, u, p, du, a))
+        rq, rv, _, rt, _, _ = (np.array(v) for v in jacs(0.1, x, u, p, du, a))
         np.testing.assert_allclose(a, xd[so.v_idx], rtol=1e-10, atol=1e-10)
         scale = 1.0 + np.abs(J).max()
         np.testing.assert_allclose(-np.linalg.solve(M, rq), J[np.ix_(so.v_idx, so.q_idx)], atol=1e-10 * scale)
@@ -53,28 +74,31 @@ def test_mass_matrix_jacobian_is_the_solved_odes_jacobian():
         np.testing.assert_allclose(-np.linalg.solve(M, rt.ravel()), ft.ravel()[so.v_idx], atol=1e-10 * scale)
 
 
-@pytest.fixture(scope="module")
-def chain_fmus(tmp_path_factory):
-    """The chain built twice: the mass-matrix path (default) and the dense Jacobian."""
+@pytest.fixture(scope="module", params=[CHAIN, DRIVEN])
+def chain_fmus(request, tmp_path_factory):
+    """The model built twice: the mass-matrix path (default) and the dense Jacobian."""
     out = tmp_path_factory.mktemp("second_order")
-    deps = frontend.dependencies(frontend.find_sources(TEST_MODELS), CHAIN)
+    deps = frontend.dependencies(frontend.find_sources(TEST_MODELS), request.param)
+    ident = request.param.split(".")[-1]
     paths = {}
     for label, dense in (("mass matrix", False), ("dense", True)):
-        paths[label] = out / f"Chain_{int(dense)}.fmu"
-        build_fmu(deps, CHAIN, paths[label], ident="Chain", step=1e-3, dense_jacobian=dense)
-    return paths
+        paths[label] = out / f"{ident}_{int(dense)}.fmu"
+        build_fmu(deps, request.param, paths[label], ident=ident, step=1e-3, dense_jacobian=dense)
+    return request.param, paths
 
 
 @pytest.mark.parametrize("integ", [1, 2, 3])
 def test_rosenbrock_steps_agree_with_the_dense_jacobian(chain_fmus, integ):
-    """2 s of the chain falling onto the ground under joint torques (contact, friction, damping): each
-    Rosenbrock method gives the same motion and contact force on both paths, to rounding."""
+    """2 s of the chain falling onto the ground under joint torques (contact, friction, damping), alone and
+    driven by an actuator state: each Rosenbrock method gives the same motion and contact force on both
+    paths, to rounding."""
+    model, paths = chain_fmus
+    outs = OUTS[model]
     runs = {}
-    for label, path in chain_fmus.items():
+    for label, path in paths.items():
         fmu = CSRun(path, label)
-        fmu.start({"integrator": float(integ), "internalStepSize": 5e-4, "h0": 0.9})
-        torques = lambda t: {f"tau[{i}]": 2.0 * math.sin(3.0 * t + i) for i in (1, 2, 3)}  # noqa: E731
-        _, runs[label] = fmu.simulate(2.0, 1e-3, OUTS, inputs=torques)
+        fmu.start({"integrator": float(integ), "internalStepSize": 5e-4, H0[model]: 0.9})
+        _, runs[label] = fmu.simulate(2.0, 1e-3, outs, inputs=INPUTS[model])
         fmu.close()
     a, b = runs["mass matrix"], runs["dense"]
     assert np.abs(b[:, 8:]).max() > 1.0  # the tip did touch the ground

@@ -101,11 +101,14 @@ def _second_order_config(so: second_order.SecondOrder | None, ident: str) -> str
     ints = lambda v: "{" + ", ".join(str(int(i)) for i in v) + "}"  # noqa: E731
     return f"""#define SECOND_ORDER 1
 #define NV {len(so.v_idx)}
+#define NR {len(so.r_idx)}
+#define SN (NV + NR)
 #define F_MB {ident}_mb
 #define F_JACS {ident}_jacs
 static const int Q_IDX[NV] = {ints(so.q_idx)};
 static const int V_IDX[NV] = {ints(so.v_idx)};
 static const int SIGMA[NV] = {ints(so.sigma)};
+static const int R_IDX[NR > 0 ? NR : 1] = {ints(so.r_idx or [0])};
 """
 
 

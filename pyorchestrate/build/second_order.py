@@ -9,12 +9,14 @@ it: mass matrix and forces) is integrated by the wrapper without the 18x18 Jacob
   which is far cheaper than differentiating M \\ b symbolically;
 - the iteration matrix g I - J (g = 1 / (gamma h)) reduced to the velocities,
   S = g M + Rv + Rq P / g, an LU of n/2 x n/2 instead of n x n.
-Models without this structure (a state outside q and v, several linear blocks) keep the dense Jacobian.
+States outside q and v (a controller's, in a monolithic model) keep their rows of the solved ODE and its
+Jacobian; the reduced matrix then has their rows and columns too (n_v + n_r). Models without this structure
+(no linear block, several, a velocity without its position) keep the dense Jacobian.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -24,13 +26,30 @@ from pyorchestrate.build.causalize import Ode, _nan_safe_sqrt
 
 @dataclass
 class SecondOrder:
-    """q = x[q_idx], v = x[v_idx], der(q[i]) = v[sigma[i]]; residual r(t, x, u, p, a) = M(q) a - b."""
+    """q = x[q_idx], v = x[v_idx], der(q[i]) = v[sigma[i]]; residual r(t, x, u, p, a) = M(q) a - b; the other
+    states x[r_idx] (e.g. a controller's) with their own der(x) of the solved ODE."""
 
     q_idx: list[int]
     v_idx: list[int]
     sigma: list[int]
     residual: ca.SX
     a: ca.SX  # the block's unknowns der(v), in v order
+    r_idx: list[int] = field(default_factory=list)
+
+
+def _selection(ode: Ode, i: int, v_idx: list[int]) -> int | None:
+    """k when der(x[i]) is exactly x[v_idx[k]], else None."""
+    z = ca.vertcat(ode.t, ode.x, ode.u, ode.p)
+    fi = ode.xdot[i]
+    ji = ca.jacobian(fi, z)
+    if ca.depends_on(ji, z):
+        return None
+    row = np.array(ca.evalf(ji)).ravel()
+    hits = np.flatnonzero(row)
+    if len(hits) != 1 or row[hits[0]] != 1.0 or float(ca.evalf(fi - ca.mtimes(ji, z))) != 0.0:
+        return None
+    j = int(hits[0]) - 1  # column in z: t first, then x
+    return v_idx.index(j) if j in v_idx else None
 
 
 def detect(ode: Ode) -> SecondOrder | None:
@@ -39,50 +58,52 @@ def detect(ode: Ode) -> SecondOrder | None:
     if nx < 2 or len(ode.linear_blocks) != 1:
         return None
     rb, cols = ode.linear_blocks[0]
-    if any(c >= nx for c in cols) or 2 * len(cols) != nx:
+    if any(c >= nx for c in cols):
         return None
     v_idx = list(cols)
-    q_idx = [i for i in range(nx) if i not in set(v_idx)]
-    z = ca.vertcat(ode.t, ode.x, ode.u, ode.p)
-    fq = ode.xdot[q_idx]
-    jq = ca.jacobian(fq, z)
-    if ca.depends_on(jq, z) or ca.depends_on(fq - ca.mtimes(jq, z), z):
-        return None  # der(q) is not a constant linear map of the states
-    sel = np.array(ca.evalf(jq))
-    if np.any(np.array(ca.evalf(fq - ca.mtimes(jq, z))) != 0):
-        return None
-    sigma = []
-    for row in sel:
-        hits = np.flatnonzero(row)
-        if len(hits) != 1 or row[hits[0]] != 1.0:
-            return None
-        j = int(hits[0]) - 1  # column in z: t first, then x
-        if j not in v_idx:
-            return None
-        sigma.append(v_idx.index(j))
+    q_idx, r_idx, sigma = [], [], []
+    for i in range(nx):
+        if i in v_idx:
+            continue
+        k = _selection(ode, i, v_idx)
+        if k is None:
+            r_idx.append(i)
+        else:
+            q_idx.append(i)
+            sigma.append(k)
     if sorted(sigma) != list(range(len(v_idx))):
-        return None
+        return None  # not one position per velocity
     a = ode.wsym[cols]
     if ca.depends_on(rb, ode.wsym[[k for k in range(ode.wsym.numel()) if k not in set(cols)]]):
         return None
-    return SecondOrder(q_idx, v_idx, sigma, rb, a)
+    return SecondOrder(q_idx, v_idx, sigma, rb, a, r_idx)
 
 
 def functions(ode: Ode, so: SecondOrder, ident: str) -> tuple[ca.Function, ca.Function]:
-    """mb(t,x,u,p) -> (M, b) and jacs(t,x,u,p,du,a) -> (Rq, Rv, rt): M dense column-major, Rq with the
-    columns of q, Rv of v, rt = dr/dt + dr/du du (see the module docstring)."""
+    """mb(t,x,u,p) -> (M, b, fr) and jacs(t,x,u,p,du,a) -> (Rq, Rv, Rr, rt, Fr, ftr): M dense column-major,
+    Rq/Rv/Rr = dr/dx with the columns of q, v and the other states, rt = dr/dt + dr/du du; fr = der(x) of the
+    other states, Fr their dense df/dx (all states), ftr their df/dt + df/du du (see the module docstring)."""
     args = [ode.t, ode.x, ode.u, ode.p]
     names = ["t", "x", "u", "p"]
     r = so.residual
     m = ca.densify(ca.jacobian(r, so.a))
     b = -ca.substitute(r, so.a, ca.DM.zeros(so.a.shape))
-    f_mb = ca.Function(ident + "_mb", args, [m, b], names, ["M", "b"])
+    fr = ode.xdot[so.r_idx] if so.r_idx else ca.SX(0, 1)
+    f_mb = ca.Function(ident + "_mb", args, [m, b, fr], names, ["M", "b", "fr"])
     du = ca.SX.sym("du", ode.u.shape)
+    tu, dtu = ca.vertcat(ode.t, ode.u), ca.vertcat(1, du)
     safe = _nan_safe_sqrt(r, [ode.t, ode.x, ode.u, ode.p, so.a])
     rq = ca.densify(ca.jacobian(safe, ode.x[so.q_idx]))
     rv = ca.densify(ca.jacobian(safe, ode.x[so.v_idx]))
-    rt = ca.jtimes(safe, ca.vertcat(ode.t, ode.u), ca.vertcat(1, du))
+    rr = ca.densify(ca.jacobian(safe, ode.x[so.r_idx])) if so.r_idx else ca.SX(len(so.v_idx), 0)
+    rt = ca.jtimes(safe, tu, dtu)
+    if so.r_idx:
+        fr_safe = _nan_safe_sqrt(fr, [ode.t, ode.x, ode.u, ode.p])
+        jr, ftr = ca.densify(ca.jacobian(fr_safe, ode.x)), ca.jtimes(fr_safe, tu, dtu)
+    else:
+        jr, ftr = ca.SX(0, ode.x.numel()), ca.SX(0, 1)
     f_jacs = ca.Function(
-        ident + "_jacs", [*args, du, so.a], [rq, rv, rt], [*names, "du", "a"], ["Rq", "Rv", "rt"]
-    )
+        ident + "_jacs", [*args, du, so.a], [rq, rv, rr, rt, jr, ftr], [*names, "du", "a"],
+        ["Rq", "Rv", "Rr", "rt", "Fr", "ftr"],
+    )  # fmt: skip
     return f_mb, f_jacs
