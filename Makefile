@@ -34,7 +34,9 @@ reproduce: fmus
 
 bench: fmus
 	$(PY) bench/build_bench.py
+	$(PY) bench/body_step.py
 	$(PY) bench/run.py
+	$(PY) bench/peer.py
 	$(PY) bench/run_overhead.py
 	$(PY) bench/ga_workers.py
 	$(PY) bench/soak.py

@@ -5,6 +5,8 @@ the same Body integration (the shipped system's, systems/amputee_right_body.ssv,
 a 1 ms macro step, best of several repeats, one process on one core:
 - monolithic: MonolithicAmputee.fmu alone (same physics in one FMU), doStep only;
 - co-simulation, compiled inner loop (the default), with and without input interpolation;
+- the same with the previous Body: built with `pyorchestrate build --dense-jacobian` (the dense 18 x 18
+  Jacobian of the solved ODE and its LU, instead of the mass-matrix path), into build-cache/dense-jacobian/;
 - co-simulation, the master's Python loop (PYORCHESTRATE_NATIVE=0);
 - a naive FMPy loop as a first-time user writes it: FMU2Slave per unit, per-variable getReal/setReal by
   name for every connection, in dependency order, then doStep for each unit.
@@ -23,6 +25,8 @@ sys.path.insert(0, str(ROOT))
 from fmpy import extract, read_model_description  # noqa: E402
 from fmpy.fmi2 import FMU2Slave  # noqa: E402
 
+from pyorchestrate import resources  # noqa: E402
+from pyorchestrate.build.manifest import build_all  # noqa: E402
 from pyorchestrate.cosim.algorithms import GaussSeidel  # noqa: E402
 from pyorchestrate.cosim.execution import make_plan  # noqa: E402
 from pyorchestrate.cosim.system import System  # noqa: E402
@@ -61,6 +65,10 @@ def body_integration() -> tuple[int, float]:
 
 
 def monolithic(integ: int, h_body: float) -> float:
+    return best(monolithic_run(integ, h_body))
+
+
+def monolithic_run(integ: int, h_body: float):  # noqa: ANN201 - a callable that runs it once
     s, vr = slave(ROOT / "fmus" / "MonolithicAmputee.fmu", "mono")
 
     def run():
@@ -73,13 +81,28 @@ def monolithic(integ: int, h_body: float) -> float:
         for k in range(n):
             s.doStep(k * H, H)
 
-    return best(run)
+    return run
 
 
-def cosim(native: bool, interpolate: bool, record: bool, integ: int, h_body: float) -> tuple[float, dict]:
+DENSE_DIR = ROOT / "build-cache" / "dense-jacobian"
+
+
+def previous_body() -> Path:
+    """The Body FMU as it was before its mass-matrix path (built once, incrementally, into DENSE_DIR)."""
+    build_all(resources.manifest(), resources.shipped("modelica"), DENSE_DIR, ["Body"], verbose=False,
+              dense_jacobian=True)  # fmt: skip
+    return DENSE_DIR / "Body.fmu"
+
+
+def cosim(
+    native: bool, interpolate: bool, record: bool, integ: int, h_body: float, body_fmu: Path | None = None
+) -> tuple[float, dict]:
     os.environ["PYORCHESTRATE_NATIVE"] = "1" if native else "0"
     body = {"body.internalStepSize": h_body, "body.integrator": float(integ)}
-    sim = Simulation(SYSTEM, body, record=None if record else [], input_derivatives=interpolate)
+    replace = {"body": body_fmu} if body_fmu else None
+    sim = Simulation(
+        SYSTEM, body, replace=replace, record=None if record else [], input_derivatives=interpolate
+    )
     sim.run(0.1, H)  # instantiate once, as a GA worker does
     out = {}
 
@@ -90,6 +113,38 @@ def cosim(native: bool, interpolate: bool, record: bool, integ: int, h_body: flo
     sim.close()
     os.environ.pop("PYORCHESTRATE_NATIVE", None)
     return t, out["r"].summary
+
+
+def headline(integ: int, h_body: float, old_body: Path, repeats: int = 2 * REPEATS) -> None:
+    """The shipped amputee's real-time factor with the Body, the previous Body and the monolithic FMU, the
+    three alternating (so the machine's load hits them alike); best of `repeats` each."""
+    body = {"body.internalStepSize": h_body, "body.integrator": float(integ)}
+    sims = {
+        "Body": Simulation(SYSTEM, body, record=[]),
+        "previous Body": Simulation(SYSTEM, body, replace={"body": old_body}, record=[]),
+    }
+    for sim in sims.values():
+        sim.run(0.1, H)  # instantiate once, as a GA worker does
+    runs = {name: (lambda sim=sim: sim.run(STOP, H)) for name, sim in sims.items()}
+    runs["monolithic FMU"] = monolithic_run(integ, h_body)
+    times: dict[str, list[float]] = {name: [] for name in runs}
+    for _ in range(repeats):
+        for name, fn in runs.items():
+            t0 = time.perf_counter()
+            fn()
+            times[name].append(time.perf_counter() - t0)
+    for sim in sims.values():
+        sim.close()
+    best_t = {name: min(t) for name, t in times.items()}
+    how = f"Body {INTEGRATORS[integ]} at {h_body * 1e6:g} µs"
+    print(
+        f"\nShipped amputee, {STOP} s, 1 ms macro step, interpolated inputs, {how}, alternating, best of {repeats}:"
+    )
+    for name, t in best_t.items():
+        label = "monolithic FMU alone" if name == "monolithic FMU" else f"co-simulation with the {name}"
+        print(
+            f"  {label:40s} {t:7.3f} s  {STOP / t:6.1f}x real time  ({t / best_t['Body']:.2f}x the Body's time)"
+        )
 
 
 def naive(integ: int, h_body: float) -> float:
@@ -129,16 +184,17 @@ def naive(integ: int, h_body: float) -> float:
     return best(run, repeats=2)
 
 
-def table(integ: int, h_body: float) -> None:
+def table(integ: int, h_body: float, old_body: Path) -> None:
     t_mono = monolithic(integ, h_body)
     rows = [("monolithic FMU (MonolithicAmputee.fmu), doStep only", t_mono, None)]
-    for label, native, interp, record in (
-        ("co-sim, compiled loop, held inputs, metrics only", True, False, False),
-        ("co-sim, compiled loop, interpolated inputs, metrics only", True, True, False),
-        ("co-sim, compiled loop, interpolated inputs, recording all outputs", True, True, True),
-        ("co-sim, Python loop, interpolated inputs, metrics only", False, True, False),
+    for label, native, interp, record, fmu in (
+        ("co-sim, compiled loop, held inputs, metrics only", True, False, False, None),
+        ("co-sim, compiled loop, interpolated inputs, metrics only", True, True, False, None),
+        ("co-sim, compiled loop, interpolated inputs, recording all outputs", True, True, True, None),
+        ("co-sim, Python loop, interpolated inputs, metrics only", False, True, False, None),
+        ("co-sim, compiled, interpolated, metrics only, PREVIOUS Body", True, True, False, old_body),
     ):
-        t, summary = cosim(native, interp, record, integ, h_body)
+        t, summary = cosim(native, interp, record, integ, h_body, fmu)
         rows.append((label, t, summary))
     t_naive = naive(integ, h_body)
     rows.append(("naive FMPy loop (per-variable get/set by name)", t_naive, None))
@@ -151,6 +207,11 @@ def table(integ: int, h_body: float) -> None:
     print(f"co-sim (compiled, interpolated) / monolithic: {t_default / t_mono:.2f}x  (target <= 1.5x)")
     print(f"naive FMPy loop / co-sim (compiled, interpolated): {t_naive / t_default:.1f}x  (target >= 5x)")
     print(f"real-time factor, co-sim (compiled, interpolated): {STOP / t_default:.0f}x  (target >= 30x)")
+    t_old = rows[5][1]
+    print(
+        f"real-time factor of the shipped amputee: {STOP / t_default:.0f}x with the Body, {STOP / t_old:.0f}x with "
+        f"the previous Body ({t_old / t_default:.2f}x slower), monolithic FMU {STOP / t_mono:.0f}x"
+    )
     s = rows[2][2]
     print(f"the timed run: status {s['status']}, {s.get('strides')} strides")
 
@@ -164,8 +225,10 @@ def main() -> None:
     print(
         "default, where the amputee's contact forces are NOT converged: there only for the overhead ratios)."
     )
+    old_body = previous_body()
+    headline(integ, h, old_body)
     for cfg in dict.fromkeys([(integ, h), (0, 2.5e-5), (0, 1e-4)]):
-        table(*cfg)
+        table(*cfg, old_body)
 
 
 if __name__ == "__main__":
