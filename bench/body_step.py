@@ -1,7 +1,8 @@
 """`make bench`: the cost of one Body step, the Body FMU against the previous Body. Prints a table (not a test).
 
 Both FMUs alone (no master), from the Body's default start (standing just above the ground: it drops and
-lands), ROS3 at the shipped 0.5 ms inside 1 ms doSteps for 0.3 s; the previous Body is built with
+lands), ROS3 at the shipped 0.5 ms inside 10 ms doSteps (20 steps a call, so that the call itself does not count)
+for 0.3 s; the previous Body is built with
 `pyorchestrate build --dense-jacobian` (the dense 18 x 18 Jacobian of the solved ODE) into
 build-cache/dense-jacobian/. The two alternate, REPEATS times; the ratio of each pair is printed with their
 median, and the states of the two at the end.
@@ -23,7 +24,7 @@ from fmpy import extract, read_model_description  # noqa: E402
 from fmpy.fmi2 import FMU2Slave  # noqa: E402
 from run import previous_body  # noqa: E402
 
-STEPS, H, H_BODY, REPEATS = 300, 1e-3, 5e-4, 9
+STEPS, H, H_BODY, REPEATS = 30, 1e-2, 5e-4, 15
 
 
 class Body:
