@@ -15,6 +15,7 @@ from pyorchestrate.build.fmu import build_fmu
 
 CHAIN = "BuildTests.Chain"  # 3 links, 3 x 3 mass matrix, joint damping, tip-ground contact with friction
 DRIVEN = "BuildTests.ChainDriven"  # the chain and an actuator state fed back from a joint velocity
+SKEW = "BuildTests.SkewMass"  # a regular, non-symmetric linear block in der(v): LU instead of Cholesky
 OUTS = {
     CHAIN: ["phi[1]", "phi[2]", "phi[3]", "w[1]", "w[2]", "w[3]", "tip[1]", "tip[2]", "Fc[1]", "Fc[2]"],
     DRIVEN: [
@@ -28,12 +29,14 @@ OUTS = {
         "Fc[1]",
         "Fc[2]",
     ],
+    SKEW: ["q[1]", "q[2]", "v[1]", "v[2]", "y"],
 }
 INPUTS = {
     CHAIN: lambda t: {f"tau[{i}]": 2.0 * math.sin(3.0 * t + i) for i in (1, 2, 3)},
     DRIVEN: lambda t: {"cmd": 3.0 * math.sin(4.0 * t)},
+    SKEW: lambda t: {"f": math.sin(3.0 * t)},
 }
-H0 = {CHAIN: "h0", DRIVEN: "chain.h0"}
+START = {CHAIN: {"h0": 0.9}, DRIVEN: {"chain.h0": 0.9}, SKEW: {}}  # the chains fall onto the ground
 
 
 def _ode(model: str) -> causalize.Ode:
@@ -46,6 +49,9 @@ def test_structure_is_found_only_in_a_second_order_model():
     assert so is not None and len(so.v_idx) == 3 and sorted(so.q_idx + so.v_idx) == list(range(6))
     driven = second_order.detect(_ode(DRIVEN))
     assert driven is not None and len(driven.v_idx) == 3 and len(driven.r_idx) == 1  # the actuator state
+    assert so.symmetric and driven.symmetric
+    skew = second_order.detect(_ode(SKEW))
+    assert skew is not None and not skew.symmetric
     assert second_order.detect(_ode("BuildTests.Pendulum")) is None  # a scalar der(w): nothing to reduce
     assert second_order.detect(_ode("BuildTests.Gain")) is None  # no states
 
@@ -74,7 +80,7 @@ def test_mass_matrix_jacobian_is_the_solved_odes_jacobian():
         np.testing.assert_allclose(-np.linalg.solve(M, rt.ravel()), ft.ravel()[so.v_idx], atol=1e-10 * scale)
 
 
-@pytest.fixture(scope="module", params=[CHAIN, DRIVEN])
+@pytest.fixture(scope="module", params=[CHAIN, DRIVEN, SKEW])
 def chain_fmus(request, tmp_path_factory):
     """The model built twice: the mass-matrix path (default) and the dense Jacobian."""
     out = tmp_path_factory.mktemp("second_order")
@@ -97,12 +103,13 @@ def test_rosenbrock_steps_agree_with_the_dense_jacobian(chain_fmus, integ):
     runs = {}
     for label, path in paths.items():
         fmu = CSRun(path, label)
-        fmu.start({"integrator": float(integ), "internalStepSize": 5e-4, H0[model]: 0.9})
+        fmu.start({"integrator": float(integ), "internalStepSize": 5e-4, **START[model]})
         _, runs[label] = fmu.simulate(2.0, 1e-3, outs, inputs=INPUTS[model])
         fmu.close()
     a, b = runs["mass matrix"], runs["dense"]
-    assert np.abs(b[:, 8:]).max() > 1.0  # the tip did touch the ground
+    if model != SKEW:
+        assert np.abs(b[:, -2:]).max() > 1.0  # the tip did touch the ground
     err = np.abs(a - b) / (1.0 + np.abs(b).max(axis=0))
     assert err.max() < 1e-9, (
-        f"largest scaled difference {err.max():.3g} in {OUTS[int(err.max(axis=0).argmax())]}"
+        f"largest scaled difference {err.max():.3g} in {outs[int(err.max(axis=0).argmax())]}"
     )

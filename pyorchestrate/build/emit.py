@@ -100,6 +100,7 @@ def _second_order_config(so: second_order.SecondOrder | None, ident: str) -> str
         return ""
     ints = lambda v: "{" + ", ".join(str(int(i)) for i in v) + "}"  # noqa: E731
     return f"""#define SECOND_ORDER 1
+#define MASS_CHOLESKY {int(so.symmetric)}
 #define NV {len(so.v_idx)}
 #define NR {len(so.r_idx)}
 #define SN (NV + NR)

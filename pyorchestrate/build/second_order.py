@@ -3,8 +3,8 @@
 A model whose states split into positions q and velocities v with der(q) = P v (P a permutation) and one
 linear block M(q) der(v) = b(t, q, v, u) for every der(v) (a multibody model as the optimal control writes
 it: mass matrix and forces) is integrated by the wrapper without the 18x18 Jacobian of the solved ODE:
-- f: M and b from one generated function, der(v) = M \\ b by a Cholesky factorisation (M is symmetric
-  positive definite);
+- f: M and b from one generated function, der(v) = M \\ b by a Cholesky factorisation (a mass matrix is
+  symmetric positive definite; an LU where the build finds M not symmetric or the factorisation fails);
 - J: the residual r = M a - b differentiated at a = der(v) (Rq = dr/dq, Rv = dr/dv, rt = dr/dt + dr/du du),
   which is far cheaper than differentiating M \\ b symbolically;
 - the iteration matrix g I - J (g = 1 / (gamma h)) reduced to the velocities,
@@ -35,6 +35,7 @@ class SecondOrder:
     residual: ca.SX
     a: ca.SX  # the block's unknowns der(v), in v order
     r_idx: list[int] = field(default_factory=list)
+    symmetric: bool = True  # M symmetric at random points: a Cholesky solve (else, or where it fails, an LU)
 
 
 def _selection(ode: Ode, i: int, v_idx: list[int]) -> int | None:
@@ -76,7 +77,20 @@ def detect(ode: Ode) -> SecondOrder | None:
     a = ode.wsym[cols]
     if ca.depends_on(rb, ode.wsym[[k for k in range(ode.wsym.numel()) if k not in set(cols)]]):
         return None
-    return SecondOrder(q_idx, v_idx, sigma, rb, a, r_idx)
+    return SecondOrder(q_idx, v_idx, sigma, rb, a, r_idx, _symmetric(ode, rb, a))
+
+
+def _symmetric(ode: Ode, rb: ca.SX, a: ca.SX, n: int = 5, seed: int = 0) -> bool:
+    """M = dr/da symmetric (to rounding) at n random states near the start, inputs and default parameters."""
+    m = ca.Function("m", [ode.t, ode.x, ode.u, ode.p], [ca.densify(ca.jacobian(rb, a))])
+    rng = np.random.default_rng(seed)
+    x0 = np.array([v.start for v in ode.states])
+    p0 = np.array([v.start for v in ode.parameters])
+    for _ in range(n):
+        mm = np.array(m(0.0, x0 + 0.3 * rng.normal(size=x0.size), rng.normal(size=ode.u.numel()), p0))
+        if not np.all(np.isfinite(mm)) or np.abs(mm - mm.T).max() > 1e-12 * (1.0 + np.abs(mm).max()):
+            return False
+    return True
 
 
 def functions(ode: Ode, so: SecondOrder, ident: str) -> tuple[ca.Function, ca.Function]:
