@@ -57,7 +57,8 @@ def write_c(
     Jacobians instead of the solved ODE and its dense Jacobian."""
     funcs = ode.functions(ident, jacobian=so is None)
     if so is not None:  # the solved ODE and its dense Jacobian are not used
-        funcs = (*funcs[1:4], *second_order.functions(ode, so, ident))
+        outd = second_order.output_derivative_function(ode, ident)
+        funcs = (*funcs[1:3], outd, *second_order.functions(ode, so, ident))
     cg = ca.CodeGenerator(ident + "_model.c", {"with_header": True, "with_mem": False})
     for f in funcs:
         cg.add(f)

@@ -121,3 +121,17 @@ def functions(ode: Ode, so: SecondOrder, ident: str) -> tuple[ca.Function, ca.Fu
         ["Rq", "Rv", "Rr", "rt", "Fr", "ftr"],
     )  # fmt: skip
     return f_mb, f_jacs
+
+
+def output_derivative_function(ode: Ode, ident: str) -> ca.Function:
+    """outd(t,x,u,p,du,xdot) -> dy = dg/dt + dg/dx xdot + dg/du du: the outputs' time derivative with der(x)
+    given (the wrapper has it from the mass matrix) instead of the solved ODE inside (1,318 operations for
+    the Body instead of 3,676). Differentiated from the nan-safe rebuild, as the dense path's."""
+    args = [ode.t, ode.x, ode.u, ode.p]
+    du, xdot = ca.SX.sym("du", ode.u.shape), ca.SX.sym("xdot", ode.x.shape)
+    if ode.y.numel():
+        y_safe = _nan_safe_sqrt(ode.y, args)
+        dy = ca.jtimes(y_safe, ca.vertcat(ode.t, ode.x, ode.u), ca.vertcat(1, xdot, du))
+    else:
+        dy = ca.SX(0, 1)
+    return ca.Function(ident + "_outd", [*args, du, xdot], [dy], ["t", "x", "u", "p", "du", "xdot"], ["dy"])
