@@ -113,3 +113,44 @@ def test_rosenbrock_steps_agree_with_the_dense_jacobian(chain_fmus, integ):
     assert err.max() < 1e-9, (
         f"largest scaled difference {err.max():.3g} in {outs[int(err.max(axis=0).argmax())]}"
     )
+
+
+def _run_reading(path, model: str, read: bool, stale: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """States after each of 800 steps, and the output derivatives read before each step (when read; with
+    stale, read at inputs that are then replaced by the step's)."""
+    fmu = CSRun(path, "reads")
+    outs = [fmu.vr[v.name] for v in fmu.md.modelVariables if v.causality == "output"]
+    ins = INPUTS[model]
+    in_vr = [fmu.vr[k] for k in ins(0.0)]
+    states = [fmu.vr[n] for n in OUTS[model][:4]]
+    fmu.start({"integrator": 2.0, "internalStepSize": 5e-4, **START[model]})
+    rows, derivs = [], []
+    for k in range(800):
+        t = k * 1e-3
+        if stale:
+            fmu.set({name: 0.0 for name in ins(t)})
+            fmu.slave.getRealOutputDerivatives(outs, [1] * len(outs))
+        fmu.set(ins(t))  # then the input derivatives, as an interpolating master does
+        rate = [(a - b) / 1e-6 for a, b in zip(ins(t + 1e-6).values(), ins(t).values(), strict=True)]
+        fmu.slave.setRealInputDerivatives(in_vr, [1] * len(in_vr), rate)
+        if read:
+            derivs.append(fmu.slave.getRealOutputDerivatives(outs, [1] * len(outs)))
+        fmu.slave.doStep(t, 1e-3)
+        rows.append(fmu.slave.getReal(states))
+    fmu.close()
+    return np.array(rows), np.array(derivs)
+
+
+def test_reading_output_derivatives_leaves_the_motion_bit_identical(chain_fmus):
+    """The step's first f reuses what an output-derivative read evaluated: a master that reads them before
+        every step gets the same states, bit for bit, as one that never reads them (also when it sets other inputs
+    after a read); the derivatives (from der(x)
+        of the mass matrix) are the dense build's."""
+    model, paths = chain_fmus
+    plain, _ = _run_reading(paths["mass matrix"], model, read=False)
+    states, derivs = _run_reading(paths["mass matrix"], model, read=True)
+    assert np.array_equal(plain, states)
+    assert np.array_equal(plain, _run_reading(paths["mass matrix"], model, read=False, stale=True)[0])
+    _, dense = _run_reading(paths["dense"], model, read=True)
+    err = np.abs(derivs - dense) / (1.0 + np.abs(dense).max(axis=0))
+    assert err.max() < 1e-8
