@@ -89,10 +89,13 @@ class Ode:
     parameters: list[Variable]
     state_outputs: list[int] = field(default_factory=list)  # indices of states declared `output`
     blocks: list[int] = field(default_factory=list)
+    #: every block of more than one unknown: its residual (earlier blocks substituted, affine in its
+    #: unknowns) and the indices of its unknowns in w = [der(x); z] (build.second_order reads them)
+    linear_blocks: list[tuple[ca.SX, list[int]]] = field(default_factory=list)
 
-    def functions(self, ident: str) -> tuple[ca.Function, ...]:
+    def functions(self, ident: str, jacobian: bool = True) -> tuple[ca.Function, ...]:
         """ode(t,x,u,p), out(t,x,u,p), x0(p), outd(t,x,u,p,du): the outputs' first time derivative, and
-        jac(t,x,u,p,du): the ODE's Jacobian and time derivative (jacobian_function)."""
+        (unless jacobian=False) jac(t,x,u,p,du): the ODE's Jacobian and time derivative (jacobian_function)."""
         args = [self.t, self.x, self.u, self.p]
         names = ["t", "x", "u", "p"]
         f_ode = ca.Function(ident + "_ode", args, [self.xdot], names, ["xdot"])
@@ -105,6 +108,8 @@ class Ode:
         y_safe = _nan_safe_sqrt(self.y, [self.t, self.x, self.u, self.p]) if self.y.numel() else self.y
         dy = ca.jtimes(y_safe, z, ca.vertcat(1, self.xdot, du)) if self.y.numel() else ca.SX(0, 1)
         f_outd = ca.Function(ident + "_outd", [*args, du], [dy], [*names, "du"], ["dy"])
+        if not jacobian:
+            return f_ode, f_out, f_x0, f_outd
         return f_ode, f_out, f_x0, f_outd, self.jacobian_function(ident, du)
 
     def jacobian_function(self, ident: str, du: ca.SX) -> ca.Function:
@@ -159,24 +164,11 @@ def _vars(syms, attrs, comments, value_attr) -> list[Variable]:
     return out
 
 
-def to_ode(flat: FlatModel) -> Ode:
+def _parameter_values(flat: FlatModel, p: list) -> tuple[list, list[int]]:
+    """Each parameter as an expression of the independent ones (a parameter bound to others is substituted,
+    chains of bindings resolved), and the indices of the independent (numeric, exposed, tunable) ones."""
     model = flat.model
-    mx_t = model.time
-    mx_x = [v.symbol for v in model.states]
-    mx_xd = [v.symbol for v in model.der_states]
-    mx_z = [v.symbol for v in model.alg_states]
-    mx_u = [v.symbol for v in model.inputs]
-    mx_c = [v.symbol for v in model.constants]
     mx_p = [v.symbol for v in model.parameters]
-    res_mx = ca.veccat(*model.equations)
-    F = ca.Function("res", [mx_t, *mx_x, *mx_xd, *mx_z, *mx_u, *mx_c, *mx_p], [res_mx], {"allow_free": False})
-    F = F.expand()
-
-    t = ca.SX.sym("time")
-    x, xd, z, u, p = (_sx_like(v) for v in (mx_x, mx_xd, mx_z, mx_u, mx_p))
-    c_val = [ca.DM(numeric_vec(v.value, v.symbol.shape)).reshape(v.symbol.shape) for v in model.constants]
-
-    # parameters: numeric value -> exposed, tunable; symbolic value (binding to others) -> substituted
     p_expr = list(p)
     dependent = []
     for i, v in enumerate(model.parameters):
@@ -192,21 +184,18 @@ def to_ode(flat: FlatModel) -> Ode:
         val = numeric_vec(v.value, v.symbol.shape)
         if val is None or np.isnan(val).any():
             raise BuildError(f"model {flat.name}: parameter {v.symbol.name()} has no numeric value")
+    return p_expr, p_indep
 
-    r = F(t, *x, *xd, *z, *u, *c_val, *p_expr)
-    xv, xdv, zv = ca.veccat(*x), ca.veccat(*xd), ca.veccat(*z)
-    wv = ca.vertcat(xdv, zv)
-    nw, nr = wv.numel(), r.numel()
-    if nw != nr:
-        raise BuildError(
-            f"model {flat.name}: unbalanced: {nr} equations for {nw} unknowns (der(x) + algebraic)"
-        )
 
+def _btf_blocks(name: str, r: ca.SX, wv: ca.SX) -> tuple[list[tuple[list[int], list[int]]], list[set[int]]]:
+    """The residual's blocks (rows, columns) in block-triangular order of d r / d w, and for every row the
+    unknowns it depends on."""
+    nw = wv.numel()
     J = ca.jacobian(r, wv)
     nb, rowperm, colperm, rowblock, colblock, _crb, ccb = J.sparsity().btf()
     if ccb[3] != nw:
         raise BuildError(
-            f"model {flat.name}: structurally singular DAE (structural rank {ccb[3]} < {nw}); "
+            f"model {name}: structurally singular DAE (structural rank {ccb[3]} < {nw}); "
             "index reduction is not supported"
         )
     sp = J.sparsity()
@@ -220,8 +209,17 @@ def to_ode(flat: FlatModel) -> Ode:
         rows = [rowperm[k] for k in range(rowblock[b], rowblock[b + 1])]
         cols = [colperm[k] for k in range(colblock[b], colblock[b + 1])]
         todo.append((rows, cols))
+    return todo, deps
+
+
+def _solve_blocks(name: str, r: ca.SX, wv: ca.SX) -> tuple[ca.SX, list[int], list[tuple[ca.SX, list[int]]]]:
+    """w = [der(x); z] solved block by block (each block affine in its own unknowns), the block sizes, and
+    the residual and unknowns of every block of more than one unknown."""
+    nw = wv.numel()
+    todo, deps = _btf_blocks(name, r, wv)
     wsol: list = [None] * nw
     blocks = []
+    linear: list[tuple[ca.SX, list[int]]] = []
     wnames = [str(wv[k]) for k in range(nw)]
     while todo:
         for bi, (rows, cols) in enumerate(todo):  # noqa: B007 (bi is used after the loop)
@@ -229,7 +227,7 @@ def to_ode(flat: FlatModel) -> Ode:
             if all(wsol[k] is not None for k in need):
                 break
         else:
-            raise BuildError(f"model {flat.name}: no solvable block found (internal error)")
+            raise BuildError(f"model {name}: no solvable block found (internal error)")
         rows, cols = todo.pop(bi)
         rb = r[rows]
         known = sorted(need)
@@ -239,7 +237,7 @@ def to_ode(flat: FlatModel) -> Ode:
         A = ca.jacobian(rb, wb)
         if ca.depends_on(A, wb):
             raise BuildError(
-                f"model {flat.name}: algebraic loop nonlinear in {[wnames[k] for k in cols]}; "
+                f"model {name}: algebraic loop nonlinear in {[wnames[k] for k in cols]}; "
                 "only blocks affine in their unknowns are supported"
             )
         b0 = ca.substitute(rb, wb, ca.DM.zeros(wb.shape))
@@ -247,13 +245,17 @@ def to_ode(flat: FlatModel) -> Ode:
         for k, col in enumerate(cols):
             wsol[col] = sol[k]
         blocks.append(len(cols))
-    wexpr = ca.vertcat(*wsol) if wsol else ca.SX(0, 1)
-    nx = xv.numel()
-    xdot = wexpr[:nx] if nx else ca.SX(0, 1)
+        if len(cols) > 1:
+            linear.append((rb, list(cols)))
+    return (ca.vertcat(*wsol) if wsol else ca.SX(0, 1)), blocks, linear
 
-    comments = flat.comments
-    states = _vars(mx_x, model.states, comments, None)
-    # outputs: algebraic outputs are computed; states declared `output` stay one variable (the state)
+
+def _outputs(flat: FlatModel, wexpr: ca.SX, nx: int) -> tuple[ca.SX, list[Variable], list[int]]:
+    """The algebraic outputs' expressions and variables, and the indices of the states declared `output`
+    (they stay one variable, the state)."""
+    model = flat.model
+    mx_x = [v.symbol for v in model.states]
+    mx_z = [v.symbol for v in model.alg_states]
     state_names = [s.name() for s in mx_x]
     alg_names = [s.name() for s in mx_z]
     y_parts: list = []
@@ -269,13 +271,17 @@ def to_ode(flat: FlatModel) -> Ode:
             off = sum(s.numel() for s in mx_z[:j])
             n = mx_z[j].numel()
             y_parts.append(wexpr[nx + off : nx + off + n])
-            outputs += _vars([mx_z[j]], [model.alg_states[j]], comments, None)
+            outputs += _vars([mx_z[j]], [model.alg_states[j]], flat.comments, None)
         else:
             raise BuildError(f"model {flat.name}: output {name} is neither a state nor an algebraic variable")
     yv = ca.vertcat(*y_parts) if y_parts else ca.SX(0, 1)
-    uv = ca.veccat(*u) if u else ca.SX(0, 1)
-    pv = ca.veccat(*[p[i] for i in p_indep]) if p_indep else ca.SX(0, 1)
+    return yv, outputs, state_outputs
 
+
+def _start_states(flat: FlatModel, p_expr: list) -> ca.SX:
+    """The states' start values as expressions of the parameters."""
+    model = flat.model
+    mx_p = [v.symbol for v in model.parameters]
     x0_parts = []
     for v in model.states:
         s = v.start
@@ -289,14 +295,53 @@ def to_ode(flat: FlatModel) -> Ode:
             )
         else:
             x0_parts.append(ca.DM(numeric_vec(s, v.symbol.shape)))
-    x0v = ca.vertcat(*x0_parts) if x0_parts else ca.SX(0, 1)
+    return ca.vertcat(*x0_parts) if x0_parts else ca.SX(0, 1)
+
+
+def to_ode(flat: FlatModel) -> Ode:
+    """The flat model's DAE solved for der(x) and the algebraic variables: the explicit ODE with its
+    variables (start values of the states evaluated at the default parameters)."""
+    model = flat.model
+    mx_t = model.time
+    mx_x = [v.symbol for v in model.states]
+    mx_xd = [v.symbol for v in model.der_states]
+    mx_z = [v.symbol for v in model.alg_states]
+    mx_u = [v.symbol for v in model.inputs]
+    mx_c = [v.symbol for v in model.constants]
+    mx_p = [v.symbol for v in model.parameters]
+    res_mx = ca.veccat(*model.equations)
+    F = ca.Function("res", [mx_t, *mx_x, *mx_xd, *mx_z, *mx_u, *mx_c, *mx_p], [res_mx], {"allow_free": False})
+    F = F.expand()
+
+    t = ca.SX.sym("time")
+    x, xd, z, u, p = (_sx_like(v) for v in (mx_x, mx_xd, mx_z, mx_u, mx_p))
+    c_val = [ca.DM(numeric_vec(v.value, v.symbol.shape)).reshape(v.symbol.shape) for v in model.constants]
+    p_expr, p_indep = _parameter_values(flat, p)
+
+    r = F(t, *x, *xd, *z, *u, *c_val, *p_expr)
+    xv, xdv, zv = ca.veccat(*x), ca.veccat(*xd), ca.veccat(*z)
+    wv = ca.vertcat(xdv, zv)
+    nw, nr = wv.numel(), r.numel()
+    if nw != nr:
+        raise BuildError(
+            f"model {flat.name}: unbalanced: {nr} equations for {nw} unknowns (der(x) + algebraic)"
+        )
+    wexpr, blocks, linear = _solve_blocks(flat.name, r, wv)
+    nx = xv.numel()
+    xdot = wexpr[:nx] if nx else ca.SX(0, 1)
+
+    states = _vars(mx_x, model.states, flat.comments, None)
+    yv, outputs, state_outputs = _outputs(flat, wexpr, nx)
+    uv = ca.veccat(*u) if u else ca.SX(0, 1)
+    pv = ca.veccat(*[p[i] for i in p_indep]) if p_indep else ca.SX(0, 1)
+    x0v = _start_states(flat, p_expr)
     x0_fun = ca.Function("x0", [pv], [x0v])
 
-    inputs = _vars(mx_u, model.inputs, comments, "start")
+    inputs = _vars(mx_u, model.inputs, flat.comments, "start")
     for var in inputs:
         if var.start is None:
             var.start = 0.0
-    params = _vars([mx_p[i] for i in p_indep], [model.parameters[i] for i in p_indep], comments, "value")
+    params = _vars([mx_p[i] for i in p_indep], [model.parameters[i] for i in p_indep], flat.comments, "value")
     ode = Ode(
         name=flat.name,
         description=flat.description,
@@ -316,6 +361,7 @@ def to_ode(flat: FlatModel) -> Ode:
         parameters=params,
         state_outputs=state_outputs,
         blocks=blocks,
+        linear_blocks=linear,
     )
     p_default = np.array([v.start for v in params])
     x0 = np.array(x0_fun(p_default)).ravel() if nx else np.zeros(0)

@@ -17,6 +17,7 @@ import numpy as np
 import pymoca
 
 from pyorchestrate import __version__
+from pyorchestrate.build import second_order
 from pyorchestrate.build.causalize import Ode
 
 
@@ -48,9 +49,16 @@ def var_names(ode: Ode) -> list[str]:
     )
 
 
-def write_c(ode: Ode, ident: str, srcdir: Path, guid: str, step: float) -> list[str]:
-    """Generate `<ident>_model.c/.h` and `model_config.h` in srcdir; return the C file names."""
-    funcs = ode.functions(ident)
+def write_c(
+    ode: Ode, ident: str, srcdir: Path, guid: str, step: float, so: second_order.SecondOrder | None = None
+) -> list[str]:
+    """Generate `<ident>_model.c/.h` and `model_config.h` in srcdir; return the C file names. With `so` (a
+    second-order model) the wrapper's f and Rosenbrock matrix come from its mass matrix and residual
+    Jacobians instead of the solved ODE and its dense Jacobian."""
+    funcs = ode.functions(ident, jacobian=so is None)
+    if so is not None:  # the solved ODE and its dense Jacobian are not used
+        outd = second_order.output_derivative_function(ode, ident)
+        funcs = (*funcs[1:3], outd, *second_order.functions(ode, so, ident))
     cg = ca.CodeGenerator(ident + "_model.c", {"with_header": True, "with_mem": False})
     for f in funcs:
         cg.add(f)
@@ -76,7 +84,7 @@ def write_c(ode: Ode, ident: str, srcdir: Path, guid: str, step: float) -> list[
 #define F_X0 {ident}_x0
 #define F_OUTD {ident}_outd
 #define F_JAC {ident}_jac
-static const double P_DEFAULT[NP > 0 ? NP : 1] = {_carr([v.start for v in ode.parameters])};
+{_second_order_config(so, ident)}static const double P_DEFAULT[NP > 0 ? NP : 1] = {_carr([v.start for v in ode.parameters])};
 static const double U_DEFAULT[NU > 0 ? NU : 1] = {_carr([v.start for v in ode.inputs])};
 static const char *const STATE_NAMES[NX > 0 ? NX : 1] = {_cstr([v.name for v in ode.states])};
 static const char *const OUTPUT_NAMES[NY > 0 ? NY : 1] = {_cstr([v.name for v in ode.outputs])};
@@ -87,16 +95,47 @@ static const char *const VAR_NAMES[] = {_cstr(var_names(ode))};
     return ["fmi2cs.c", "solvers.c", ident + "_model.c"]
 
 
-def model_description(
-    ode: Ode, ident: str, guid: str, step: float, sources: list[str], stop_time: float
-) -> str:
-    rows: list[str] = []
-    units: set[str] = set()
+def _second_order_config(so: second_order.SecondOrder | None, ident: str) -> str:
+    """model_config.h lines of a second-order model (none for the others)."""
+    if so is None:
+        return ""
+    ints = lambda v: "{" + ", ".join(str(int(i)) for i in v) + "}"  # noqa: E731
+    return f"""#define SECOND_ORDER 1
+#define MASS_CHOLESKY {int(so.symmetric)}
+#define NV {len(so.v_idx)}
+#define NR {len(so.r_idx)}
+#define SN (NV + NR)
+#define F_MB {ident}_mb
+#define F_JACS {ident}_jacs
+static const int Q_IDX[NV] = {ints(so.q_idx)};
+static const int V_IDX[NV] = {ints(so.v_idx)};
+static const int SIGMA[NV] = {ints(so.sigma)};
+static const int R_IDX[NR > 0 ? NR : 1] = {ints(so.r_idx or [0])};
+"""
 
-    def sv(
-        name, causality, variability, initial, start, desc="", unit="", derivative=None, lo=None, hi=None
+
+class _Variables:
+    """The ScalarVariable rows of a modelDescription in value-reference order, and the units they use."""
+
+    def __init__(self) -> None:
+        self.rows: list[str] = []
+        self.units: set[str] = set()
+
+    def add(
+        self,
+        name,
+        causality,
+        variability,
+        initial,
+        start,
+        desc="",
+        unit="",
+        derivative=None,
+        lo=None,
+        hi=None,
     ) -> int:
-        vr = len(rows)
+        """Append one variable; returns its 1-based index (what ModelStructure refers to)."""
+        vr = len(self.rows)
         attrs = f'name={quoteattr(name)} valueReference="{vr}"'
         if desc:
             attrs += f" description={quoteattr(desc)}"
@@ -106,7 +145,7 @@ def model_description(
         real = []
         if unit:
             real.append(f"unit={quoteattr(unit)}")
-            units.add(unit)
+            self.units.add(unit)
         if derivative is not None:
             real.append(f'derivative="{derivative}"')
         if lo is not None:
@@ -115,21 +154,30 @@ def model_description(
             real.append(f'max="{float(hi)!r}"')
         if start is not None:
             real.append(f'start="{float(start)!r}"')
-        rows.append(f"    <ScalarVariable {attrs}>\n      <Real {' '.join(real)}/>\n    </ScalarVariable>")
-        return vr + 1  # 1-based index
+        self.rows.append(
+            f"    <ScalarVariable {attrs}>\n      <Real {' '.join(real)}/>\n    </ScalarVariable>"
+        )
+        return vr + 1
 
+
+def _variables(ode: Ode, step: float) -> tuple[_Variables, list[int], list[int], list[int], list[int]]:
+    """Every variable in the wrapper's value-reference order; the indices of states, inputs, algebraic
+    outputs and state derivatives."""
+    sv = _Variables()
     state_out = set(ode.state_outputs)
     x_idx = []
     for k, v in enumerate(ode.states):
         causality = "output" if k in state_out else "local"
-        x_idx.append(sv(v.name, causality, "continuous", "exact", v.start, v.description or "state", v.unit))
-    u_idx = [sv(v.name, "input", "continuous", None, v.start, v.description, v.unit) for v in ode.inputs]
+        x_idx.append(
+            sv.add(v.name, causality, "continuous", "exact", v.start, v.description or "state", v.unit)
+        )
+    u_idx = [sv.add(v.name, "input", "continuous", None, v.start, v.description, v.unit) for v in ode.inputs]
     y_idx = [
-        sv(v.name, "output", "continuous", "calculated", None, v.description, v.unit) for v in ode.outputs
+        sv.add(v.name, "output", "continuous", "calculated", None, v.description, v.unit) for v in ode.outputs
     ]
     for v in ode.parameters:
-        sv(v.name, "parameter", "tunable", "exact", v.start, v.description, v.unit, lo=v.min, hi=v.max)
-    sv(
+        sv.add(v.name, "parameter", "tunable", "exact", v.start, v.description, v.unit, lo=v.min, hi=v.max)
+    sv.add(
         "internalStepSize",
         "parameter",
         "tunable",
@@ -139,7 +187,7 @@ def model_description(
         "s",
         lo=1e-12,
     )
-    sv(
+    sv.add(
         "integrator",
         "parameter",
         "tunable",
@@ -153,7 +201,7 @@ def model_description(
     for k, v in enumerate(ode.states):
         du = f"{v.unit}/s" if v.unit else ""
         der_idx.append(
-            sv(
+            sv.add(
                 f"der({v.name})",
                 "local",
                 "continuous",
@@ -164,7 +212,15 @@ def model_description(
                 k + 1,
             )
         )
+    return sv, x_idx, u_idx, y_idx, der_idx
 
+
+def model_description(
+    ode: Ode, ident: str, guid: str, step: float, sources: list[str], stop_time: float
+) -> str:
+    """The FMI 2.0 modelDescription.xml (CS and ME) of the wrapper built around `ode`."""
+    sv, x_idx, u_idx, y_idx, der_idx = _variables(ode, step)
+    rows, units = sv.rows, sv.units
     on_x, on_u = ode.output_dependencies()
     out_idx = y_idx + [x_idx[k] for k in ode.state_outputs]
     outputs = []
