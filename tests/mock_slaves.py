@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from pyorchestrate.cosim.fmi import MockSlave
+from pyorchestrate.cosim.mock import MockSlave
 
 
 def source(name: str = "src", slope: float = 1.0) -> MockSlave:

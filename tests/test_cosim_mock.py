@@ -9,8 +9,9 @@ import pytest
 from mock_slaves import delay, gain, integrator, latch_body, pd_controller, source
 
 from pyorchestrate.cosim import Algorithm, Execution, GaussSeidel, Jacobi, Observer, Recorder, step_count
-from pyorchestrate.cosim.fmi import FMIError, MockSlave
+from pyorchestrate.cosim.fmi import FMIError
 from pyorchestrate.cosim.manipulators import TimeSeriesInput
+from pyorchestrate.cosim.mock import MockSlave
 from pyorchestrate.errors import UserError
 from pyorchestrate.running import RunInfo, summarize
 from pyorchestrate.running.body import body_weight

@@ -5,7 +5,8 @@ nothing of running; `pyorchestrate.running` builds on it."""
 
 from pyorchestrate.cosim.algorithms import Algorithm, GaussSeidel, Jacobi
 from pyorchestrate.cosim.execution import Execution, ExecutionReport, step_count
-from pyorchestrate.cosim.fmi import FMIError, FmuSlave, MockSlave, Slave
+from pyorchestrate.cosim.fmi import FMIError, FmuSlave, Slave
+from pyorchestrate.cosim.mock import MockSlave
 from pyorchestrate.cosim.observer import Observer, ObserverContext, Recorder
 from pyorchestrate.cosim.simulation import RunResult, Simulation
 
