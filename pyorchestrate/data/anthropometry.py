@@ -179,6 +179,17 @@ def _check_inputs(mass: float, height: float, sex: str, amputation: str | None) 
         raise UserError(f"--amputation '{amputation}': expected right or left")
 
 
+def _leg_parameters(idx: int, thigh: Segment, shank: Segment, foot: Segment) -> dict[str, float]:
+    """The Body's parameters of leg `idx` (1 right, 2 left): thigh and shank mass, length, COM, inertia;
+    foot mass and inertia."""
+    out: dict[str, float] = {}
+    for name, seg in (("Thigh", thigh), ("Shank", shank)):
+        out.update({f"m{name}[{idx}]": seg.mass, f"l{name}[{idx}]": seg.length, f"c{name}[{idx}]": seg.com,
+                    f"I{name}[{idx}]": seg.inertia})  # fmt: skip
+    out.update({f"mFoot[{idx}]": foot.mass, f"IFoot[{idx}]": foot.inertia})
+    return out
+
+
 def subject_parameters(
     mass: float, height: float, sex: str, amputation: str | None = None
 ) -> SubjectParameters:
@@ -248,21 +259,8 @@ def subject_parameters(
             "residual limb and socket); prosthetic segment inertias use the intact rg_trans (assumption)",
             "'mass' is the intact-equivalent body mass; total_mass = mass - (intact - prosthetic shank+foot mass)",
         ]
-    for idx, (th, sh, ft) in sides.items():
-        p.update(
-            {
-                f"mThigh[{idx}]": th.mass,
-                f"lThigh[{idx}]": th.length,
-                f"cThigh[{idx}]": th.com,
-                f"IThigh[{idx}]": th.inertia,
-                f"mShank[{idx}]": sh.mass,
-                f"lShank[{idx}]": sh.length,
-                f"cShank[{idx}]": sh.com,
-                f"IShank[{idx}]": sh.inertia,
-                f"mFoot[{idx}]": ft.mass,
-                f"IFoot[{idx}]": ft.inertia,
-            }
-        )
+    for idx, segments in sides.items():
+        p.update(_leg_parameters(idx, *segments))
         p.update({f"{name}[{idx}]": v for name, v in foot_geom.items()})
     r_hat = deleva_rows(sex)
     geometry = {

@@ -376,6 +376,24 @@ def closed_loop_check(
     return res, tried, check_wall, workers
 
 
+#: what gait.json keeps of the check run's summary
+CHECK_RUN_KEYS = (
+    "status", "gait_verdict", "gait_failures", "strides", "strides_left", "double_contacts",
+    "contacts_per_stride", "fell", "fall_reason", "tracking_rms_deg", "tracking_rms_strike_deg",
+    "ankle_rms_deg", "residual", "grf_peak_bw", "stance_right", "stance_left", "impulse_error_bw",
+    "mean_speed_ms", "foot_strike_phase_pct", "foot_strike_phase_pct_left", "wall_time_s",
+)  # fmt: skip
+
+
+def check_run_record(summary: Mapping[str, Any]) -> dict[str, Any]:
+    """The check run's summary as gait.json keeps it (CHECK_RUN_KEYS, each stance without its mean curve)."""
+    out = {k: summary.get(k) for k in CHECK_RUN_KEYS}
+    for st in ("stance_right", "stance_left"):
+        if isinstance(out.get(st), dict):
+            out[st] = {k: v for k, v in out[st].items() if k != "stance_curve_bw"}
+    return out
+
+
 def synthesize(
     spec: GaitSpec,
     out: str | os.PathLike,
@@ -449,11 +467,7 @@ def synthesize(
                      "notes": list(cycle.notes) + notes},
             "optimal_control": {**val.to_dict(), "nodes": spec.nodes, "fit_rms": export.fit_rms, "attempts": attempts,
                                 "iterations_all_solves": sum(a["iterations"] for a in attempts)},
-            "check_run": {k: summary.get(k) for k in (
-                "status", "gait_verdict", "gait_failures", "strides", "strides_left", "double_contacts",
-                "contacts_per_stride", "fell", "fall_reason", "tracking_rms_deg", "tracking_rms_strike_deg",
-                "ankle_rms_deg", "residual", "grf_peak_bw", "stance_right", "stance_left", "impulse_error_bw",
-                "mean_speed_ms", "foot_strike_phase_pct", "foot_strike_phase_pct_left", "wall_time_s")},
+            "check_run": check_run_record(summary),
             "gates": [g.as_dict() for g in gates],
             "angles_within_1sd_per_curve": check.per_curve,
             "controller_search": tried,
@@ -461,11 +475,6 @@ def synthesize(
             "timing_s": {"solve": solve_s, "check_runs": check_wall, "check_workers": workers,
                          "total": time.perf_counter() - t_all},
         }  # fmt: skip
-        for st in ("stance_right", "stance_left"):
-            if isinstance(report["check_run"].get(st), dict):
-                report["check_run"][st] = {
-                    k: v for k, v in report["check_run"][st].items() if k != "stance_curve_bw"
-                }
         if figures:
             from pyorchestrate.gait.figures import gait_page
 
