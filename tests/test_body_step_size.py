@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import pytest
 
-from pyorchestrate.study import validity_gate
+from pyorchestrate.study.gates import validity_gate
 
 STOP = 8.0
 STEP = 1e-3
