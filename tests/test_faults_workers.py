@@ -135,7 +135,7 @@ def test_dask_worker_killed_mid_run_is_retried_like_the_pool(_fault_objectives: 
     """kill -9 of a dask worker process: its evaluations run again (on the worker the nanny restarts, or
     another), the results equal an unbroken run's, and nothing says the workers are daemonic."""
     pytest.importorskip("distributed")
-    from pyorchestrate.optimize.runners import DaskRunner
+    from pyorchestrate.optimize.dask_runner import DaskRunner
 
     scen = parse_scenario(
         SCEN.format(module=MODULE, name="temp_holder", options='fault = "slow", above = 0.5')

@@ -13,9 +13,10 @@ import pytest
 from pyorchestrate.errors import UserError
 from pyorchestrate.optimize import make_task, parse_scenario
 from pyorchestrate.optimize.cache import EvaluationCache
+from pyorchestrate.optimize.dask_runner import DaskRunner
 from pyorchestrate.optimize.objectives import ScenarioTask
 from pyorchestrate.optimize.problem import OptimizationProblem
-from pyorchestrate.optimize.runners import DaskRunner, EvalResult, PoolRunner, Runner, SerialRunner
+from pyorchestrate.optimize.runners import EvalResult, PoolRunner, Runner, SerialRunner
 
 FAULTY = """
 name = "faulty"

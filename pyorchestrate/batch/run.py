@@ -91,7 +91,8 @@ def _make_runner(
     allow_in_process: bool,
 ) -> tuple[Any, bool]:
     """(runner bound to the batch's task, whether run_batch owns it and closes it)."""
-    from pyorchestrate.optimize.runners import DaskRunner, PoolRunner, Runner
+    from pyorchestrate.optimize.dask_runner import DaskRunner
+    from pyorchestrate.optimize.runners import PoolRunner, Runner
 
     if isinstance(runner, Runner):
         runner.bind(task)

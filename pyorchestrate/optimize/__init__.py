@@ -25,9 +25,9 @@ _LAZY = {
     "OptimizationProblem": "pyorchestrate.optimize.problem",
     "SerialRunner": "pyorchestrate.optimize.runners",
     "PoolRunner": "pyorchestrate.optimize.runners",
-    "DaskRunner": "pyorchestrate.optimize.runners",
+    "DaskRunner": "pyorchestrate.optimize.dask_runner",
     "EvalResult": "pyorchestrate.optimize.runners",
-    "make_runner": "pyorchestrate.optimize.runners",
+    "make_runner": "pyorchestrate.optimize.runner_choice",
     "EvaluationCache": "pyorchestrate.optimize.cache",
 }
 

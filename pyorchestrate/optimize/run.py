@@ -42,7 +42,8 @@ from pyorchestrate.optimize.cache import EvaluationCache, cache_key
 from pyorchestrate.optimize.log import Echo, RunLog, log_row
 from pyorchestrate.optimize.objectives import make_task
 from pyorchestrate.optimize.problem import OptimizationProblem
-from pyorchestrate.optimize.runners import EvalResult, Runner, jsonable, make_runner
+from pyorchestrate.optimize.runner_choice import make_runner
+from pyorchestrate.optimize.runners import EvalResult, Runner, jsonable
 from pyorchestrate.optimize.scenario import Scenario, load_scenario
 from pyorchestrate.provenance import versions
 

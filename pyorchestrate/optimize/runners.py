@@ -23,7 +23,6 @@ from __future__ import annotations
 import atexit
 import contextlib
 import ctypes
-import logging
 import math
 import multiprocessing as mp
 import os
@@ -347,88 +346,15 @@ class PoolRunner(Runner):
         while len(self._slots) < self.workers:
             self._slots.append(self._spawn())
         while remaining:
-            for s in self._slots:  # hand out work to idle, ready workers
-                if s.ready and not s.broken and s.job is None and queue:
-                    i = queue.popleft()
-                    try:
-                        s.conn.send((i, X[i]))
-                    except OSError:  # the worker died while idle (killed from outside): replaced below
-                        queue.appendleft(i)
-                        s.broken = True
-                        continue
-                    s.job, s.job_t0 = i, time.monotonic()
+            self._hand_out(queue, X)
             now = time.monotonic()
             deadlines = [s.job_t0 + self.timeout for s in self._slots if s.job is not None and self.timeout]
             deadlines += [s.started + self.setup_timeout for s in self._slots if not s.ready]
             wait_s = max(0.0, min(deadlines) - now) if deadlines else None
             wait([s.conn for s in self._slots] + [s.proc.sentinel for s in self._slots], wait_s)
-
             for k, s in enumerate(list(self._slots)):
-                replace = False
-                try:
-                    while s.conn.poll():
-                        kind, payload = s.conn.recv()
-                        if kind == "ready":
-                            s.ready, s.pid, self._setup_failures = True, payload, 0
-                        elif kind == "result":
-                            i, f, info, status, secs = payload
-                            s.job = None
-                            s.n_done += 1
-                            done(i, EvalResult(f, info, status, secs))
-                        elif kind == "setup_error":
-                            typ, msg, tb = payload
-                            self.close()
-                            if typ == "UserError":
-                                raise UserError(msg)
-                            raise RuntimeError(f"task setup failed in a worker: {typ}: {msg}\n{tb}")
-                except (EOFError, OSError):
-                    pass  # the process died; its sentinel tells below
-                now = time.monotonic()
-                if s.proc.exitcode is not None or (not s.proc.is_alive()):
-                    s.proc.join(1)
-                    why = describe_exit(s.proc.exitcode)
-                    external = s.proc.exitcode in EXTERNAL_DEATHS
-                    if s.job is not None and external and attempts[s.job] < self.max_retries:
-                        attempts[s.job] += 1  # killed from outside: run x again on a fresh worker
-                        self.stats["retried"] = self.stats.get("retried", 0) + 1
-                        queue.appendleft(s.job)
-                        s.job = None
-                    elif s.job is not None:
-                        status = "lost" if external else "crash"
-                        tries = f" {attempts[s.job] + 1} times" if external else ""
-                        done(
-                            s.job,
-                            EvalResult(
-                                math.nan,
-                                {"error": f"worker process died{tries} ({why})"},
-                                status,
-                                now - s.job_t0,
-                            ),
-                        )
-                    elif not s.ready:
-                        self._setup_failed(f"worker died during setup ({why})")
-                    replace = True
-                    self._kill(s)
-                elif s.job is not None and self.timeout and now - s.job_t0 > self.timeout:
-                    self._kill(s)
-                    done(
-                        s.job,
-                        EvalResult(
-                            math.nan,
-                            {"error": f"evaluation exceeded {self.timeout:g} s; worker killed"},
-                            "timeout",
-                            now - s.job_t0,
-                        ),
-                    )
-                    replace = True
-                elif not s.ready and now - s.started > self.setup_timeout:
-                    self._kill(s)
-                    self._setup_failed(f"setup took longer than {self.setup_timeout:g} s")
-                    replace = True
-                elif s.job is None and self.recycle_after and s.n_done >= self.recycle_after:
-                    self._retire(s)
-                    replace = True
-                if replace:
+                self._receive(s, done)
+                if self._check(s, attempts, queue, done):
                     self._slots[k] = self._spawn()
             while finished:
                 i = finished.pop(0)
@@ -437,6 +363,77 @@ class PoolRunner(Runner):
         assert len(out) == n
         self._count(out)
         return out
+
+    def _hand_out(self, queue: deque, X: list[Any]) -> None:
+        """Send the next queued jobs to the idle, ready workers."""
+        for s in self._slots:
+            if s.ready and not s.broken and s.job is None and queue:
+                i = queue.popleft()
+                try:
+                    s.conn.send((i, X[i]))
+                except OSError:  # the worker died while idle (killed from outside): replaced by _check
+                    queue.appendleft(i)
+                    s.broken = True
+                    continue
+                s.job, s.job_t0 = i, time.monotonic()
+
+    def _receive(self, s: _Slot, done: Callable[[int, EvalResult], None]) -> None:
+        """Read what a worker has sent: its readiness, results, a setup error (raised here)."""
+        try:
+            while s.conn.poll():
+                kind, payload = s.conn.recv()
+                if kind == "ready":
+                    s.ready, s.pid, self._setup_failures = True, payload, 0
+                elif kind == "result":
+                    i, f, info, status, secs = payload
+                    s.job = None
+                    s.n_done += 1
+                    done(i, EvalResult(f, info, status, secs))
+                elif kind == "setup_error":
+                    typ, msg, tb = payload
+                    self.close()
+                    if typ == "UserError":
+                        raise UserError(msg)
+                    raise RuntimeError(f"task setup failed in a worker: {typ}: {msg}\n{tb}")
+        except (EOFError, OSError):
+            pass  # the process died; its sentinel tells in _check
+
+    def _check(
+        self, s: _Slot, attempts: list[int], queue: deque, done: Callable[[int, EvalResult], None]
+    ) -> bool:
+        """Deal with a dead, timed-out, stuck-in-setup or worn-out worker; True when it must be replaced."""
+        now = time.monotonic()
+        if s.proc.exitcode is not None or (not s.proc.is_alive()):
+            s.proc.join(1)
+            why = describe_exit(s.proc.exitcode)
+            external = s.proc.exitcode in EXTERNAL_DEATHS
+            if s.job is not None and external and attempts[s.job] < self.max_retries:
+                attempts[s.job] += 1  # killed from outside: run x again on a fresh worker
+                self.stats["retried"] = self.stats.get("retried", 0) + 1
+                queue.appendleft(s.job)
+                s.job = None
+            elif s.job is not None:
+                status = "lost" if external else "crash"
+                tries = f" {attempts[s.job] + 1} times" if external else ""
+                error = {"error": f"worker process died{tries} ({why})"}
+                done(s.job, EvalResult(math.nan, error, status, now - s.job_t0))
+            elif not s.ready:
+                self._setup_failed(f"worker died during setup ({why})")
+            self._kill(s)
+            return True
+        if s.job is not None and self.timeout and now - s.job_t0 > self.timeout:
+            self._kill(s)
+            error = {"error": f"evaluation exceeded {self.timeout:g} s; worker killed"}
+            done(s.job, EvalResult(math.nan, error, "timeout", now - s.job_t0))
+            return True
+        if not s.ready and now - s.started > self.setup_timeout:
+            self._kill(s)
+            self._setup_failed(f"setup took longer than {self.setup_timeout:g} s")
+            return True
+        if s.job is None and self.recycle_after and s.n_done >= self.recycle_after:
+            self._retire(s)
+            return True
+        return False
 
     def close(self) -> None:
         slots, self._slots = self._slots, []
@@ -456,226 +453,3 @@ class PoolRunner(Runner):
                 sweep_pid(s.proc.pid)
             with contextlib.suppress(Exception):
                 s.conn.close()
-
-
-# ==================================================================================================
-# dask
-# ==================================================================================================
-
-_DASK_RUNNERS: dict[tuple[str, int], Runner] = {}  # in each dask worker: (token, thread) -> its runner
-
-DAEMONIC_WORKERS = (
-    "the dask workers{where} are daemonic processes, which cannot start the process that gives each "
-    "evaluation its timeout and crash protection: start the cluster inside "
-    "`with dask.config.set({{'distributed.worker.daemon': False}}):` (LocalCluster(..., processes=True); "
-    "for `dask worker` set DASK_DISTRIBUTED__WORKER__DAEMON=False), or pass allow_in_process=True to "
-    "evaluate inside the dask workers without that protection"
-)
-
-
-def _worker_is_daemonic() -> bool:
-    """Runs on a dask worker: True when it may not start child processes (distributed.worker.daemon)."""
-    return bool(mp.current_process().daemon)
-
-
-def _dask_evaluate(
-    task_bytes: bytes,
-    token: str,
-    x: Any,
-    timeout: float | None,
-    recycle_after: int,
-    allow_in_process: bool = False,
-) -> tuple:
-    """Runs on a dask worker: each worker thread keeps a one-process PoolRunner (so a segfault or a hang
-    kills only that child, never the dask worker) and reuses it for every evaluation of this task. A
-    daemonic worker cannot start that process: refused, or in-process if the caller allowed it."""
-    import threading
-
-    key = (token, threading.get_ident())
-    runner = _DASK_RUNNERS.get(key)
-    if runner is None:
-        task = pickle.loads(task_bytes)
-        if _worker_is_daemonic():
-            if not allow_in_process:
-                where = (
-                    f" ({threading.current_thread().name}, started after the run began: a restarted worker?)"
-                )
-                return ("setup_error", DAEMONIC_WORKERS.format(where=where), "UserError", "")
-            runner = SerialRunner(task, recycle_after)
-        else:
-            runner = PoolRunner(task, 1, timeout, recycle_after)
-        _DASK_RUNNERS[key] = runner
-    try:
-        r = runner.map([x])[0]
-    except Exception as exc:  # setup failed (missing FMU ...): the parent raises it for the user
-        _DASK_RUNNERS.pop(key, None)
-        return ("setup_error", str(exc), type(exc).__name__, traceback.format_exc())
-    return ("result", r.f, r.info, r.status, r.seconds)
-
-
-def _dask_cleanup(token: str) -> int:
-    """Runs on every dask worker at close(): stop this task's evaluation processes (frees their FMUs)."""
-    keys = [k for k in _DASK_RUNNERS if k[0] == token]
-    for k in keys:
-        with contextlib.suppress(Exception):
-            _DASK_RUNNERS.pop(k).close()
-    return len(keys)
-
-
-class DaskRunner(Runner):
-    """Evaluations on a dask.distributed cluster: `address` of a scheduler, or a LocalCluster of `workers`.
-
-    Each dask worker thread keeps one persistent evaluation process (a one-worker PoolRunner), so the task
-    is set up once per thread, a crash or hang is contained and timed out per evaluation as in
-    PoolRunner, and recycling works the same. Workers must allow child processes
-    (`distributed.worker.daemon: false`): daemonic ones are refused with a UserError that says how to
-    start the cluster, unless `allow_in_process=True` (evaluated in the dask worker, no timeout and no
-    crash protection). A dask worker lost while evaluating (e.g. out of memory) gives status "lost" (penalised, never cached;
-    dask itself retries a task on another worker as configured by `distributed.scheduler.allowed-failures`).
-    """
-
-    def __init__(
-        self,
-        task: Any,
-        address: str | None = None,
-        workers: int = 2,
-        timeout: float | None = None,
-        recycle_after: int = 0,
-        allow_in_process: bool = False,
-    ) -> None:
-        super().__init__(task)
-        self.address = address
-        self.workers = workers
-        self.timeout = timeout
-        self.recycle_after = recycle_after
-        self.allow_in_process = allow_in_process
-        self._task_bytes = pickle.dumps(task)
-        self._token = os.urandom(8).hex()
-        self._client: Any = None
-        self._cluster: Any = None
-        self._config: Any = None
-        self.max_retries = 2
-
-    def bind(self, task: Any) -> None:
-        """A new task gets a new token: the workers' evaluation processes of the old one are not reused."""
-        if self._client is not None:
-            with contextlib.suppress(Exception):
-                self._client.run(_dask_cleanup, self._token)
-        self.task = task
-        self._task_bytes = pickle.dumps(task)
-        self._token = os.urandom(8).hex()
-
-    def _start(self) -> None:
-        import dask
-        from distributed import Client, LocalCluster
-
-        if self.address:
-            try:
-                self._client = Client(self.address, timeout=30)
-            except OSError as exc:
-                raise UserError(f"--dask {self.address}: cannot connect to the scheduler ({exc})") from None
-        else:
-            # kept set while the cluster lives: a nanny reads it again when it restarts a worker that died
-            # (kill -9, out of memory), and a restarted daemonic worker could not run its evaluations
-            self._config = dask.config.set({"distributed.worker.daemon": False})
-            self._cluster = LocalCluster(
-                n_workers=self.workers,
-                threads_per_worker=1,
-                processes=True,
-                dashboard_address=None,
-                silence_logs=logging.CRITICAL,  # failures are reported per evaluation, not as log noise
-            )
-            self._client = Client(self._cluster)
-        if not self.allow_in_process:
-            daemonic = sorted(a for a, d in self._client.run(_worker_is_daemonic).items() if d)
-            if daemonic:
-                self.close()
-                where = f" at {', '.join(daemonic)}" if len(daemonic) <= 3 else f" ({len(daemonic)} of them)"
-                raise UserError(DAEMONIC_WORKERS.format(where=where))
-
-    @property
-    def n_workers(self) -> int:
-        if self._client is None:
-            return self.workers
-        return max(1, sum(w["nthreads"] for w in self._client.scheduler_info()["workers"].values()))
-
-    def map(self, X: Sequence[Any], on_result: OnResult | None = None) -> list[EvalResult]:
-        if self._client is None:
-            self._start()
-        X = [as_job(self.task, x) for x in X]
-
-        def submit(x: Any) -> Any:
-            return self._client.submit(
-                _dask_evaluate, self._task_bytes, self._token, x, self.timeout, self.recycle_after,
-                self.allow_in_process, pure=False,
-            )  # fmt: skip
-
-        futures = [submit(x) for x in X]
-        out: list[EvalResult] = []
-        for i in range(len(X)):  # gathered in input order
-            lost = 0
-            while True:
-                try:
-                    kind, *rest = futures[i].result()
-                    break
-                except (
-                    Exception
-                ) as exc:  # KilledWorker: the dask worker itself died (kill -9, OOM, lost node)
-                    if lost < self.max_retries:  # as PoolRunner: x again, on a worker that is alive
-                        lost += 1
-                        self.stats["retried"] = self.stats.get("retried", 0) + 1
-                        futures[i] = submit(X[i])
-                        continue
-                    why = f"{type(exc).__name__}: {exc}".splitlines()[0]
-                    kind, rest = (
-                        "lost",
-                        [f"the dask worker died {lost + 1} times while evaluating it ({why})"],
-                    )
-                    break
-            if kind == "lost":
-                out.append(EvalResult(math.nan, {"error": rest[0]}, "lost"))
-                if on_result is not None:
-                    on_result(i, out[-1])
-                continue
-            if kind == "setup_error":
-                msg, typ, tb = rest
-                for f in futures:
-                    f.cancel()
-                if typ == "UserError":
-                    raise UserError(msg)
-                raise RuntimeError(f"task setup failed on a dask worker: {typ}: {msg}\n{tb}")
-            f, info, status, secs = rest
-            out.append(EvalResult(f, info, status, secs))
-            if on_result is not None:
-                on_result(i, out[-1])
-        self._count(out)
-        return out
-
-    def close(self) -> None:
-        if self._client is not None:
-            with contextlib.suppress(Exception):
-                self._client.run(_dask_cleanup, self._token)
-            with contextlib.suppress(Exception):
-                self._client.close()
-        if self._cluster is not None:
-            with contextlib.suppress(Exception):
-                self._cluster.close()
-        if self._config is not None:
-            self._config.__exit__(None, None, None)
-        self._client = self._cluster = self._config = None
-
-
-def make_runner(
-    task: Any,
-    workers: int,
-    timeout: float | None = None,
-    recycle_after: int = 0,
-    dask_address: str | None = None,
-) -> Runner:
-    """workers = 0: in-process SerialRunner; >= 1: PoolRunner; dask_address ("local" = LocalCluster)."""
-    if dask_address:
-        address = None if dask_address == "local" else dask_address
-        return DaskRunner(task, address, max(1, workers), timeout, recycle_after)
-    if workers == 0:
-        return SerialRunner(task, recycle_after)
-    return PoolRunner(task, workers, timeout, recycle_after)

@@ -20,7 +20,8 @@ from pyorchestrate.optimize.cache import EvaluationCache
 from pyorchestrate.optimize.log import Echo
 from pyorchestrate.optimize.objectives import make_task
 from pyorchestrate.optimize.problem import OptimizationProblem
-from pyorchestrate.optimize.runners import EvalResult, Runner, jsonable, make_runner
+from pyorchestrate.optimize.runner_choice import make_runner
+from pyorchestrate.optimize.runners import EvalResult, Runner, jsonable
 from pyorchestrate.optimize.scenario import Scenario, SweepSettings, Variable, load_scenario
 from pyorchestrate.optimize.simulation import SimulationTask
 from pyorchestrate.running.gates import run_verdict
