@@ -1,5 +1,5 @@
 /* Compiled execution loop for co-simulation: repeats a small "program" of FMI 2.0 calls for n macro steps
- * without returning to Python. The program is built by the Python master (pyorchestrate/native/__init__.py)
+ * without returning to Python. The program is built by the Python master (pyorchestrate/cosim/native/__init__.py)
  * from its algorithm (Gauss-Seidel order or Jacobi), so the algorithm stays in Python and only the hot loop
  * is here. Works with any FMI 2.0 CS FMU: it calls the FMU's own exported functions through pointers.
  *
