@@ -170,3 +170,15 @@ def test_cli_batch_writes_the_sets_and_a_bad_csv_exits_2(
     err = capsys.readouterr().err
     assert err == f"error: {sets}: row 2, column 1 'sach.stiffness': expected a finite number, got 'abc'\n"
     assert not (tmp_path / "c").exists()
+
+
+def test_batch_result_repr_is_one_short_line() -> None:
+    from pyorchestrate.batch.run import BatchResult
+
+    summary = {f"metric_{i}": float(i) for i in range(150)} | {"gait_verdict": "running"}
+    r = BatchResult(
+        index=3, parameters={"sach.a": 1.0}, status="failed", reason="fell at 2.1 s", summary=summary
+    )
+    text = repr(r)
+    assert "\n" not in text and len(text) < 200 and "metric_" not in text
+    assert "status='failed'" in text and "fell at 2.1 s" in text and "sach.a" in text

@@ -43,6 +43,17 @@ class BatchResult:
     def ok(self) -> bool:
         return self.status == "ok"
 
+    def __repr__(self) -> str:
+        """One line: the set, its status (and why when not ok), the verdict and the folder; the summary's
+        hundred-odd keys are in `.summary`, not in the repr."""
+        verdict = self.summary.get("gait_verdict")
+        parts = [f"index={self.index}", f"status={self.status!r}"]
+        parts += [f"reason={self.reason!r}"] if self.reason else []
+        parts += [f"gait_verdict={verdict!r}"] if verdict else []
+        parts += [f"seconds={self.seconds:.1f}"]
+        parts += [f"run_dir={str(self.run_dir)!r}"] if self.run_dir else []
+        return f"BatchResult({', '.join(parts)}, parameters={self.parameters!r})"
+
 
 Progress = Callable[[int, int, BatchResult], None]
 

@@ -5,14 +5,11 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from pyorchestrate.data.gaitdata import CURVES  # noqa: E402
-from pyorchestrate.data.reference import Reference  # noqa: E402
+from pyorchestrate.data.gaitdata import CURVES
+from pyorchestrate.data.reference import Reference
+from pyorchestrate.report import canvas
 
 _LABELS = {
     "trunk_lean": "trunk lean (+ forward)",
@@ -28,15 +25,15 @@ _LABELS = {
 }
 
 
-def _save(fig: plt.Figure, path: Path) -> None:
+def _save(fig: canvas.Figure, path: Path) -> None:
     """Write via a temporary file and rename, so an existing plot is never left half-written."""
     tmp = path.with_name(f".{path.stem}.tmp.png")
     fig.savefig(tmp, dpi=110, format="png")
-    plt.close(fig)
+    canvas.close(fig)
     os.replace(tmp, path)
 
 
-def _draw(ax: plt.Axes, ref: Reference, name: str) -> None:
+def _draw(ax: canvas.Axes, ref: Reference, name: str) -> None:
     cyc = ref.cycle
     fit = ref.fits[name]
     unit = CURVES[name].unit
@@ -66,7 +63,7 @@ def plot_fits(ref: Reference, out_dir: str | Path) -> list[Path]:
     written: list[Path] = []
     names = list(ref.fits)
     for name in names:
-        fig, ax = plt.subplots(figsize=(5.0, 3.4), layout="constrained")
+        fig, ax = canvas.subplots(figsize=(5.0, 3.4), layout="constrained")
         _draw(ax, ref, name)
         ax.legend(fontsize=7)
         path = out_dir / f"fit_{name}.png"
@@ -74,7 +71,7 @@ def plot_fits(ref: Reference, out_dir: str | Path) -> list[Path]:
         written.append(path)
     cols = 3
     rows = -(-len(names) // cols)
-    fig, axes = plt.subplots(
+    fig, axes = canvas.subplots(
         rows, cols, figsize=(4.0 * cols, 2.8 * rows), layout="constrained", squeeze=False
     )
     for ax, name in zip(axes.flat, names, strict=False):
@@ -91,7 +88,7 @@ def plot_fits(ref: Reference, out_dir: str | Path) -> list[Path]:
     written.append(path)
     if ref.hip is not None:
         t = np.linspace(0.0, ref.stride_time, 401)
-        fig, ax = plt.subplots(figsize=(5.0, 3.4), layout="constrained")
+        fig, ax = canvas.subplots(figsize=(5.0, 3.4), layout="constrained")
         ax.plot(100 * t / ref.stride_time, ref.hip.height.value(t), "C0-")
         ax.set_title(
             f"hip height reference (from vGRF), peak-to-peak {1000 * ref.hip.peak_to_peak_m:.0f} mm",

@@ -15,15 +15,11 @@ from pyorchestrate.report.html import Section, Table, write_report
 def stride_figure(path: Path, sol, cycle, data: Mapping[str, Any]) -> Path:
     """Segment angles (right leg and trunk), vertical GRF of both feet and joint torques of the stride,
     against the data's mean ± 1 SD."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     from pyorchestrate.data import conventions as cv
+    from pyorchestrate.report import canvas
 
     pct = 100 * sol.t / sol.stride_time
-    fig, axes = plt.subplots(2, 3, figsize=(13, 7), constrained_layout=True)
+    fig, axes = canvas.subplots(2, 3, figsize=(13, 7), constrained_layout=True)
     seg = cycle.model_segments_deg()
     panels = [
         ("trunk lean [deg]", -np.degrees(sol.q[:, 2]), -seg["phi_HAT"], "trunk_lean", -1),
@@ -59,7 +55,7 @@ def stride_figure(path: Path, sol, cycle, data: Mapping[str, Any]) -> Path:
     ax.set_xlabel("% of stride")
     ax.legend(fontsize=8)
     fig.savefig(path, dpi=100)
-    plt.close(fig)
+    canvas.close(fig)
     return path
 
 

@@ -9,11 +9,11 @@ from pathlib import Path
 import numpy as np
 
 from pyorchestrate.errors import UserError
+from pyorchestrate.report import canvas
 from pyorchestrate.report.plotting import (
     Folder,
     draw_reference_band,
     joint_angles,
-    plt,
     reference_joint,
     rms_difference,
     save_figure,
@@ -33,8 +33,8 @@ def feet_figure(runs: Mapping[str, str | Path], rows: Sequence[Mapping], out_png
     loaded = {label: load_run(d) for label, d in runs.items()}
     ref = reference_curves(next(iter(loaded.values())).speed)
     pct = stride_pct()
-    cmap = plt.get_cmap("tab10")
-    fig, axes = plt.subplots(2, 2, figsize=(12, 8.5), layout="constrained")
+    cmap = canvas.get_cmap("tab10")
+    fig, axes = canvas.subplots(2, 2, figsize=(12, 8.5), layout="constrained")
     a_ank, a_grf, a_work, a_tq = axes.ravel()
     mean, sd, _ = reference_joint(ref, "ankle")
     draw_reference_band(a_ank, ref.pct, mean, sd, "normal reference")

@@ -9,23 +9,19 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-
-from pyorchestrate import outdir  # noqa: E402
-from pyorchestrate.report.elements import Figure  # noqa: E402
-from pyorchestrate.report.plotting import (  # noqa: E402
+from pyorchestrate import outdir
+from pyorchestrate.report.elements import Figure
+from pyorchestrate.report.plotting import (
     INDEX_NAME,
     Skip,
 )
-from pyorchestrate.report.results import (  # noqa: E402
+from pyorchestrate.report.results import (
     ReferenceCurves,
     RunData,
     load_run,
     reference_curves,
 )
-from pyorchestrate.report.run_plots import (  # noqa: E402
+from pyorchestrate.report.run_plots import (
     fig_animation,
     fig_grf,
     fig_joints,

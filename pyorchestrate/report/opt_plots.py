@@ -8,15 +8,12 @@ import math
 from collections.abc import Mapping
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from pyorchestrate.errors import UserError  # noqa: E402
-from pyorchestrate.report.elements import Figure  # noqa: E402
-from pyorchestrate.report.plotting import (  # noqa: E402
+from pyorchestrate.errors import UserError
+from pyorchestrate.report import canvas
+from pyorchestrate.report.elements import Figure
+from pyorchestrate.report.plotting import (
     C_LEFT,
     C_PROSTH,
     C_RIGHT,
@@ -30,7 +27,7 @@ from pyorchestrate.report.plotting import (  # noqa: E402
     stride_axes,
     stride_pct,
 )
-from pyorchestrate.report.results import (  # noqa: E402
+from pyorchestrate.report.results import (
     ReferenceCurves,
     load_run,
     reference_curves,
@@ -51,9 +48,9 @@ def sensitivity_figure(
     ref = reference if reference is not None else reference_curves(first.speed)
     mean, sd, _ = reference_joint(ref, "ankle")
     pct = stride_pct()
-    fig, ax = plt.subplots(figsize=(7.5, 4.8), layout="constrained")
+    fig, ax = canvas.subplots(figsize=(7.5, 4.8), layout="constrained")
     draw_reference_band(ax, ref.pct, mean, sd, f"normal, {reference_label(ref)}")
-    cmap = plt.get_cmap("viridis")
+    cmap = canvas.get_cmap("viridis")
     for i, (label, run) in enumerate(loaded.items()):
         side = run.prosthetic_side if run.prosthetic_side is not None else 0
         ang, _, _ = joint_angles(run)
@@ -141,7 +138,7 @@ def convergence_figure(opt_dir: str | Path, out_png: str | Path, label: str | No
     best = np.array([_float(r["best"]) for r in rows])
     ga = [i for i, r in enumerate(rows) if r["stage"] == "ga"]
     pat = [i for i, r in enumerate(rows) if r["stage"] == "pattern"]
-    fig, ax = plt.subplots(figsize=(8.0, 4.4), layout="constrained")
+    fig, ax = canvas.subplots(figsize=(8.0, 4.4), layout="constrained")
     ax.step(n, best, where="post", color=C_RIGHT, lw=2.0, label="best objective so far")
     shown = [best[np.isfinite(best)]]
     if ga:

@@ -13,14 +13,11 @@ import math
 from collections.abc import Mapping
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from pyorchestrate import outdir  # noqa: E402
-from pyorchestrate.report.results import (  # noqa: E402
+from pyorchestrate import outdir
+from pyorchestrate.report import canvas
+from pyorchestrate.report.results import (
     N_POINTS,
     ReferenceCurves,
     RunData,
@@ -49,13 +46,13 @@ class Skip(Exception):
 # ----------------------------------------------------------------------------------------------- helpers
 
 
-def save_figure(fig: plt.Figure, path: Path) -> Path:
+def save_figure(fig: canvas.Figure, path: Path) -> Path:
     """Write via a temporary file and rename, so an existing figure is never left half-written."""
     try:
         with outdir.replacing(path) as tmp:  # Ctrl-C or a full disk leaves no temporary file behind
             fig.savefig(tmp, dpi=DPI, format=path.suffix[1:])
     finally:
-        plt.close(fig)
+        canvas.close(fig)
     return path
 
 
@@ -117,7 +114,13 @@ class Folder:
 
 
 def draw_band(
-    ax: plt.Axes, pct: np.ndarray, rows: np.ndarray, colour: str, label: str, ls: str = "-", lw: float = 1.6
+    ax: canvas.Axes,
+    pct: np.ndarray,
+    rows: np.ndarray,
+    colour: str,
+    label: str,
+    ls: str = "-",
+    lw: float = 1.6,
 ) -> None:
     """Mean line ± 1 SD band of folded rows; a single stride is drawn as a line without band."""
     if rows.shape[0] == 0:
@@ -130,7 +133,7 @@ def draw_band(
 
 
 def draw_reference_band(
-    ax: plt.Axes, pct: np.ndarray, mean: np.ndarray, sd: np.ndarray | None, label: str
+    ax: canvas.Axes, pct: np.ndarray, mean: np.ndarray, sd: np.ndarray | None, label: str
 ) -> None:
     """Reference mean (dashed) with its ± 1 SD band; without SD (rates) only the line, labelled as given."""
     if sd is not None:
@@ -143,7 +146,7 @@ def rms_difference(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.sqrt(np.mean((np.asarray(a) - np.asarray(b)) ** 2)))
 
 
-def stride_axes(ax: plt.Axes, ylabel: str, title: str) -> None:
+def stride_axes(ax: canvas.Axes, ylabel: str, title: str) -> None:
     ax.set_xlim(0, 100)
     ax.set_xlabel("% of stride (0 = foot strike)", fontsize=8)
     ax.set_ylabel(ylabel, fontsize=8)
@@ -156,7 +159,7 @@ def reference_label(ref: ReferenceCurves) -> str:
     return f"Hamner & Delp {ref.speed:g} m/s"
 
 
-def figure_legend(fig: plt.Figure, axes: list[plt.Axes], ncol: int = 6) -> None:
+def figure_legend(fig: canvas.Figure, axes: list[canvas.Axes], ncol: int = 6) -> None:
     """One legend for the whole figure below the panels (union of the panels' labels, first seen wins)."""
     handles, labels = [], []
     for ax in axes:

@@ -8,16 +8,13 @@ import math
 from collections.abc import Callable, Mapping
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from pyorchestrate import outdir  # noqa: E402
-from pyorchestrate.data.reference import toe_off_pct_at  # noqa: E402
-from pyorchestrate.report.kinematics import joint_positions  # noqa: E402
-from pyorchestrate.report.plotting import (  # noqa: E402
+from pyorchestrate import outdir
+from pyorchestrate.data.reference import toe_off_pct_at
+from pyorchestrate.report import canvas
+from pyorchestrate.report.kinematics import joint_positions
+from pyorchestrate.report.plotting import (
     C_BODY,
     C_HAT,
     C_PROSTH,
@@ -47,19 +44,19 @@ from pyorchestrate.report.plotting import (  # noqa: E402
     stride_axes,
     stride_pct,
 )
-from pyorchestrate.report.results import (  # noqa: E402
+from pyorchestrate.report.results import (
     ReferenceCurves,
     RunData,
     fold_intervals,
 )
-from pyorchestrate.running.balance import ankle_work  # noqa: E402
-from pyorchestrate.running.contacts import complete_stances  # noqa: E402
+from pyorchestrate.running.balance import ankle_work
+from pyorchestrate.running.contacts import complete_stances
 
 # ----------------------------------------------------------------------------------------------- stick figure
 
 
 def _draw_stick(
-    ax: plt.Axes, pos: Mapping[str, np.ndarray], colours: tuple[str, str], lw: float, alpha: float
+    ax: canvas.Axes, pos: Mapping[str, np.ndarray], colours: tuple[str, str], lw: float, alpha: float
 ):
     """One pose: HAT (hip→head with a head dot), each leg hip→knee→ankle and the foot triangle."""
     artists = []
@@ -116,7 +113,7 @@ def fig_stick(run: RunData, ref: ReferenceCurves, out: Path) -> Path:
     width = max(4.0, max(hi - lo for lo, hi in xr))  # a short run is not blown up to the page width
     fig_w = 15.0
     row_h = max(2.2, fig_w * (top + 0.1) / width + 0.6)
-    fig, axes = plt.subplots(
+    fig, axes = canvas.subplots(
         len(strips), 1, figsize=(fig_w, row_h * len(strips) + 0.4), squeeze=False, layout="constrained"
     )
     for ax, (tt, pos, label), (lo, _) in zip(axes[:, 0], strips, xr, strict=True):
@@ -131,7 +128,7 @@ def fig_stick(run: RunData, ref: ReferenceCurves, out: Path) -> Path:
         ax.tick_params(labelsize=7)
         ax.set_title(f"t = {tt[0]:.2f}-{tt[-1]:.2f} s {('(' + label + ')') if label else ''}", fontsize=9)
     names = side_names(run)
-    handles = [plt.Line2D([], [], color=c, lw=2) for c in (C_BODY, *colours)]
+    handles = [canvas.Line2D([], [], color=c, lw=2) for c in (C_BODY, *colours)]
     fig.legend(
         handles,
         ["HAT", *(f"{n} leg" for n in names)],
@@ -144,7 +141,7 @@ def fig_stick(run: RunData, ref: ReferenceCurves, out: Path) -> Path:
     return save_figure(fig, out)
 
 
-def _animation(run: RunData) -> tuple[plt.Figure, Callable[[int], list], int]:
+def _animation(run: RunData) -> tuple[canvas.Figure, Callable[[int], list], int]:
     """The animation's figure, its per-frame draw function and the frame count (frames 40 ms apart,
     sped up ×k when the run would exceed GIF_MAX_FRAMES)."""
     require_columns(run, [f"body.q[{i}]" for i in range(1, 10)])
@@ -163,7 +160,7 @@ def _animation(run: RunData) -> tuple[plt.Figure, Callable[[int], list], int]:
     colours = side_colours(run)
     half = 1.5  # m of view either side of the hip
     top = max(1.95, float(pos["head"][:, 1].max()) + 0.1)
-    fig, ax = plt.subplots(figsize=(6.4, 6.4 * (top + 0.1) / (2 * half) * 0.93 + 0.5))
+    fig, ax = canvas.subplots(figsize=(6.4, 6.4 * (top + 0.1) / (2 * half) * 0.93 + 0.5))
     fig.subplots_adjust(left=0.09, right=0.98, bottom=0.1, top=0.93)
     x_all = pos["hip"][:, 0]
     ax.plot([x_all.min() - 2, x_all.max() + 2], [0, 0], color="0.3", lw=1.2)
@@ -226,7 +223,7 @@ def fig_animation(run: RunData, ref: ReferenceCurves, out: Path) -> Path:
         if palette is None:
             palette = img.quantize(colors=64, method=Image.Quantize.MEDIANCUT)
         frames.append(img.quantize(palette=palette, dither=Image.Dither.NONE))
-    plt.close(fig)
+    canvas.close(fig)
     with outdir.replacing(out) as tmp:
         frames[0].save(
             tmp, format="GIF", save_all=True, append_images=frames[1:], duration=int(1000 / GIF_FPS), loop=0
@@ -259,7 +256,7 @@ def fig_segments(run: RunData, ref: ReferenceCurves, out: Path) -> Path:
         ("shank_angle", "shank angle (+ ankle ahead of knee)", [(1.0, 2, 0), (1.0, 5, 1)]),
         ("foot_angle", "foot angle (+ toes up)", [(1.0, 3, 0), (1.0, 6, 1)]),
     ]
-    fig, axes = plt.subplots(2, 4, figsize=(15, 7.2), layout="constrained")
+    fig, axes = canvas.subplots(2, 4, figsize=(15, 7.2), layout="constrained")
     for c, (key, title, traces) in enumerate(panels):
         for r, (sig, ref_mean, ref_sd, unit) in enumerate(
             ((q, ref.mean[key], ref.sd.get(key), "deg"), (qd, ref.rate[key], None, "deg/s"))
@@ -306,7 +303,7 @@ def fig_joints(run: RunData, ref: ReferenceCurves, out: Path) -> Path:
     names = side_names(run)
     colours = side_colours(run)
     titles = ("hip flexion (thigh rel. to HAT)", "knee flexion", "ankle dorsiflexion")
-    fig, axes = plt.subplots(2, 3, figsize=(13, 7.2), layout="constrained")
+    fig, axes = canvas.subplots(2, 3, figsize=(13, 7.2), layout="constrained")
     for c, key in enumerate(("hip", "knee", "ankle")):
         mean, sd, rate = reference_joint(ref, key)
         rms_txt = []
@@ -366,7 +363,7 @@ def fig_prosthetic_ankle(run: RunData, ref: ReferenceCurves, out: Path) -> Path:
     colours = side_colours(run)
     mean, sd, rate = reference_joint(ref, "ankle")
     ncol = 3 if tau is not None else 2
-    fig, axes = plt.subplots(1, ncol, figsize=(5.0 * ncol, 4.6), layout="constrained")
+    fig, axes = canvas.subplots(1, ncol, figsize=(5.0 * ncol, 4.6), layout="constrained")
     rms = {}
     for c, (sig, rm, rs, unit, what) in enumerate(
         (
@@ -440,7 +437,7 @@ def fig_grf(run: RunData, ref: ReferenceCurves, out: Path) -> Path:
     colours = side_colours(run)
     bw = run.body_weight
     pct = stride_pct()
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.8), layout="constrained")
+    fig, axes = canvas.subplots(1, 2, figsize=(12, 4.8), layout="constrained")
     stance_txt = []
     for side, suf in ((0, "R"), (1, "L")):
         fy = run.col(f"body.grf{suf}[2]")
@@ -454,7 +451,7 @@ def fig_grf(run: RunData, ref: ReferenceCurves, out: Path) -> Path:
             rows = fold_intervals(run.time, run.col(f"body.grf{suf}[{comp}]") / bw, iv)
             draw_band(ax, pct, rows, colours[side], names[side], lw=SIDE_LW[side])
     if not stance_txt:
-        plt.close(fig)
+        canvas.close(fig)
         raise Skip("no complete stance (vertical GRF above 20 N) in the record")
     ref_stance = toe_off_pct_at(min(max(ref.speed, 2.0), 5.0)) / 100.0 * ref.stride_time
     for ax, key, title in zip(
@@ -490,7 +487,7 @@ def fig_residuals(run: RunData, ref: ReferenceCurves, out: Path) -> Path:
     t = run.time
     fx, fy = run.col("body.resApplied[1]") / bw * 100, run.col("body.resApplied[2]") / bw * 100
     has_m = run.has("body.resApplied[3]")
-    fig, axes = plt.subplots(
+    fig, axes = canvas.subplots(
         2 if has_m else 1,
         1,
         figsize=(12, 6.0 if has_m else 3.6),
@@ -549,7 +546,7 @@ def fig_torques(run: RunData, ref: ReferenceCurves, out: Path) -> Path:
     colours = side_colours(run)
     sign = (1.0, -1.0, 1.0)  # τ acts on the child CCW+: hip flexing, knee extending, ankle dorsiflexing
     titles = ("hip moment (+ flexing)", "knee moment (+ flexing)", "ankle moment (+ dorsiflexing)")
-    fig, axes = plt.subplots(1, 3, figsize=(14, 4.6), layout="constrained")
+    fig, axes = canvas.subplots(1, 3, figsize=(14, 4.6), layout="constrained")
     peaks = []
     for c in range(3):
         ax = axes[c]
