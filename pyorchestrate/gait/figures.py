@@ -66,7 +66,7 @@ def gait_page(out: Path, sol, cycle, data: Mapping[str, Any], report: Mapping[st
         {
             "gate": g["name"],
             "value": g["value"],
-            "limit": g["limit"],
+            "limit": g.get("limit_text", g["limit"]),
             "result": "pass" if g["pass"] else ("FAIL" if g.get("gating", True) else "off (not gated)"),
         }
         for g in report["gates"]
@@ -93,13 +93,10 @@ def gait_page(out: Path, sol, cycle, data: Mapping[str, Any], report: Mapping[st
             figures=[(fig, "segment angles, vertical GRF and joint torques of the stride against the data")],
         ),
     ]
-    figs = sorted((out / "check" / "figures").glob("*.png"))
-    if figs:
-        sections.append(
-            Section(
-                "The check run",
-                "The system co-simulated in closed loop.",
-                figures=[(p, p.stem.replace("_", " ")) for p in figs],
-            )
-        )
+    if (out / "check" / "figures").is_dir():
+        from pyorchestrate.report.figures import captioned_figures
+
+        figs = captioned_figures(out / "check", label="Check run")  # the run report's own captions
+        if figs:
+            sections.append(Section("The check run", "The system co-simulated in closed loop.", figures=figs))
     return write_report(out / "gait.html", f"Gait: {report['system']}", sections)

@@ -490,4 +490,4 @@ def print_gates(gates: list[Gate]) -> None:
     for g in gates:
         v = "n/a" if g.value is None else f"{g.value:.4g}"
         mark = "pass" if g.passed else ("FAIL" if g.gating else "off ")
-        print(f"  {mark}  {g.name}: {v} (limit {g.limit})")
+        print(f"  {mark}  {g.name}: {v} (limit {g.limit_text})")

@@ -48,6 +48,15 @@ class FigureInfo:
 
 # ----------------------------------------------------------------------------------------------- registry
 
+#: what a description's "{prosthesis}" says for a run with a prosthetic leg (a normal run's says nothing)
+PROSTHESIS_TEXT = "; the prosthetic leg is drawn in red"
+
+
+def describe(description: str, amputee: bool) -> str:
+    """A figure's description for this run: the prosthetic leg's colour only where there is one."""
+    return description.replace("{prosthesis}", PROSTHESIS_TEXT if amputee else "")
+
+
 FigureFn = Callable[[RunData, ReferenceCurves, Path], "Path | tuple[Path, list[str]]"]
 #: (file, title, description, columns it reads, function), in the order of the paper
 FIGURES: list[tuple[str, str, str, list[str], FigureFn]] = [
@@ -55,7 +64,7 @@ FIGURES: list[tuple[str, str, str, list[str], FigureFn]] = [
         "stick_figure.png",
         "Stick figures (the paper's Fig. 5)",
         "Stick figures every 40 ms at their true forward positions, one strip after the start-up and one at the "
-        "end of the run; the prosthetic leg is drawn in red.",
+        "end of the run{prosthesis}.",
         ["body.q[1..9]", "body.contactR"],
         fig_stick,
     ),
@@ -134,7 +143,7 @@ def run_figures(
     written: list[Path] = []
     index: list[FigureInfo] = []
     for file, title, desc, cols, fn in FIGURES:
-        info = FigureInfo(file, title, desc, cols)
+        info = FigureInfo(file, title, describe(desc, run.amputation is not None), cols)
         index.append(info)
         if file.endswith(".gif") and not gif:
             info.note = "skipped: animation not requested (gif=False)"
@@ -188,8 +197,9 @@ def captioned_figures(result_dir: str | Path, label: str | None = None) -> list[
         if not e or not e.get("written") or not path.is_file():
             continue
         notes = "".join(f" Note: {n}." for n in e.get("notes", []))
+        text = e.get("description") or describe(desc, False)  # this run's own description
         head = f"{label}: {title[0].lower()}{title[1:]}" if label else title
-        out.append(Figure(path, f"{head}. {desc}{notes}", Path(file).stem))
+        out.append(Figure(path, f"{head}. {text}{notes}", Path(file).stem))
     return out
 
 

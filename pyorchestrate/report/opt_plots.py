@@ -11,8 +11,10 @@ from pathlib import Path
 import numpy as np
 
 from pyorchestrate.errors import UserError
+from pyorchestrate.limits import clip
 from pyorchestrate.report import canvas
 from pyorchestrate.report.elements import Figure
+from pyorchestrate.report.labels import run_status
 from pyorchestrate.report.plotting import (
     C_LEFT,
     C_PROSTH,
@@ -40,7 +42,8 @@ def sensitivity_figure(
     runs: Mapping[str, str | Path], out_png: str | Path, *, reference: ReferenceCurves | None = None
 ) -> Path:
     """Fig. 9: prosthetic ankle angle over % of stride for several runs (e.g. SACH stiffness −20 %, 0, +20 %)
-    against the normal reference ± 1 SD; the legend gives each run's RMS vs the reference mean."""
+    against the normal reference ± 1 SD; the legend gives each run's RMS vs the reference mean, or, for a
+    run that fell or failed its gait (`labels.run_status`), FAILED and why (dashed grey, no RMS)."""
     if not runs:
         raise UserError("sensitivity_figure: no runs given (expected {label: result_dir})")
     loaded = {label: load_run(d) for label, d in runs.items()}
@@ -60,6 +63,10 @@ def sensitivity_figure(
             continue
         colour = cmap(i / max(len(loaded) - 1, 1) * 0.75)  # stop before the pale yellow end
         m = rows.mean(0)
+        status = run_status(run.summary)
+        if status is not None and status.failed:  # drawn, but never as a result: no RMS, marked FAILED
+            ax.plot(pct, m, color="0.55", lw=1.2, ls="--", label=f"{label}: {clip(status.text, 70)}")
+            continue
         rms = rms_difference(m, np.interp(pct, ref.pct, mean))
         ax.plot(
             pct,
@@ -79,7 +86,8 @@ def sensitivity_figure(
 SENSITIVITY_CAPTION = (
     "Prosthetic ankle angle over % of stride, stride means, with the SACH foot's optimised stiffness "
     "scaled by each factor, against the normal ankle of Hamner & Delp (2013) ± 1 SD (the paper's Fig. 9); "
-    "the legend gives each run's RMS difference from the reference mean."
+    "the legend gives each run's RMS difference from the reference mean; a run that fell or failed its gait "
+    "is dashed grey and marked FAILED with the reason, without an RMS."
 )
 
 

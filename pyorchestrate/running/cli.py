@@ -273,7 +273,7 @@ def print_summary(s: dict, out: Path | None = None) -> None:
         for g in checks:
             value = "n/a" if g["value"] is None else format(g["value"], ".4g")
             mark = "met" if g["pass"] else "NOT MET"
-            lines.append(f"    {g['name']}: {value} (limit {g['limit']}) {mark}")
+            lines.append(f"    {g['name']}: {value} (limit {g.get('limit_text', g['limit'])}) {mark}")
     rt = s.get("realtime_factor")
     lines.append(f"  wall {s['wall_time_s']:.2f} s, {rt:.3g}x real time" + (f" -> {out}/" if out else ""))
     progress.result("\n".join(lines))

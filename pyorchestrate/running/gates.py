@@ -57,6 +57,14 @@ class Gate:
     group: str  # "fall", "contacts", "external help", "tracking", "ground force", "timing", "pace",
     # "physics", FOOT_CHECK
     gating: bool = True  # False: compared and reported, not part of the verdict (a prosthetic side's timing)
+    relation: str = ""  # how value is held against a numeric limit: "≤" (|value|), "≥" or "="
+
+    @property
+    def limit_text(self) -> str:
+        """The limit as a reader compares it: "≤ 3.2", "≥ 20", "= 0", "1 ± 0.1" (a text limit as it is)."""
+        if isinstance(self.limit, str):
+            return self.limit
+        return f"{self.relation} {self.limit:g}".strip()
 
     @property
     def ok(self) -> bool:
@@ -68,6 +76,7 @@ class Gate:
             "name": self.name,
             "value": self.value,
             "limit": self.limit,
+            "limit_text": self.limit_text,
             "pass": self.passed,
             "group": self.group,
             "gating": self.gating,
@@ -126,7 +135,7 @@ def _tracked(s: Mapping, key: str) -> Any:
 
 def _le(name: str, value, limit: float, group: str) -> Gate:
     ok = value is not None and abs(value) <= limit
-    return Gate(name, None if value is None else float(value), limit, bool(ok), group)
+    return Gate(name, None if value is None else float(value), limit, bool(ok), group, relation="≤")
 
 
 def help_gates(s: Mapping) -> list[Gate]:
@@ -150,10 +159,10 @@ def help_gates(s: Mapping) -> list[Gate]:
 
 def basic_gates(s: Mapping) -> list[Gate]:
     """No fall, one contact per foot per stride (alternating), the legs on the gait."""
-    gates = [Gate("no fall", s.get("fall_time"), "none", not s.get("fell"), "fall")]
+    gates = [Gate("no fall", s.get("fall_time"), "no fall time", not s.get("fell"), "fall")]
     dc = s.get("double_contacts")
     if dc is not None:
-        gates.append(Gate("double contacts", float(dc), 0, dc == 0, "contacts"))
+        gates.append(Gate("double contacts", float(dc), 0, dc == 0, "contacts", relation="="))
     gates.append(
         Gate(
             f"legs on the gait (tracking <= {GAIT_LOST_DEG:g} deg)",
@@ -297,7 +306,9 @@ def run_gates(s: Mapping) -> list[Gate]:
 
 
 def _failure(g: Gate) -> str:
-    return f"{g.name}: {'n/a' if g.value is None else format(g.value, '.4g')} (limit {g.limit})"
+    if g.group == "fall":  # its value is the time of the fall, not a measure held against a limit
+        return "fell" + ("" if g.value is None else f" at {g.value:.3g} s")
+    return f"{g.name}: {'n/a' if g.value is None else format(g.value, '.4g')} (limit {g.limit_text})"
 
 
 def foot_checks(s: Mapping) -> list[Gate]:
@@ -355,7 +366,7 @@ def all_gates(
 
 def _ge(name: str, value, limit: float, group: str) -> Gate:
     ok = value is not None and value >= limit
-    return Gate(name, None if value is None else float(value), limit, bool(ok), group)
+    return Gate(name, None if value is None else float(value), limit, bool(ok), group, relation="≥")
 
 
 def _within(name: str, value, mean: float, sd: float, k: float, group: str) -> Gate:

@@ -149,7 +149,7 @@ def _sensitivity(sd: _Study, amputee: dict[str, float]) -> None:
         r = simulate("amputee_right", p, sd.settings.final_stop)
         d = sd.out / "sensitivity" / label
         s = save_run(r, d, figures=False)
-        sens_dirs[f"stiffness {label}" + ("" if s.get("gait_verdict") == "passed" else " (gait FAILED)")] = d
+        sens_dirs[f"stiffness {label}"] = d  # the figure marks a failed run itself
         sens_rows.append(
             comparison.row(f"stiffness {label}", "ocp", SACH.key, s, str(d.relative_to(sd.out)), factor=f)
         )
