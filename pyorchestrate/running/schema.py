@@ -411,19 +411,22 @@ def rows(summary: Mapping, keys: list[str] | None = None) -> list[tuple[str, str
     return out
 
 
-#: a run's headline metrics, in the order `run` prints them and batch.csv tabulates them
+#: a run's headline metrics, in the order `run` prints them and batch.csv tabulates them, under the
+#: definitions the gates and the README use: tracking over the segments the controller tracks (all but a
+#: prosthetic foot), the vGRF as each foot's stance peak (not the largest sample of the run)
 HEADLINE_KEYS = [
     "strides",
     "double_contacts",
-    "tracking_rms_deg.overall",
-    "tracking_rms_strike_deg.overall",
+    "tracking_rms_deg.tracked",
+    "tracking_rms_strike_deg.tracked",
     "ankle_rms_deg",
     "residual.fx.peak_bw",
     "residual.fx.mean_bw",
     "residual.fy.peak_bw",
     "residual.mz.peak",
     "residual.net_work_J_per_stride",
-    "grf_peak_bw",
+    "stance_right.stance_peak_bw",
+    "stance_left.stance_peak_bw",
     "stance_right.toe_off_pct",
     "stance_right.humps",
 ]

@@ -90,6 +90,8 @@ def brief(s: dict) -> dict:
 
 
 def summary_line(name: str, s: dict) -> str:
+    """The one line `demo` prints per run: its verdict and the headline metrics as the gates and the README
+    define them (running.schema.HEADLINE_KEYS: tracked segments, stance vGRF peaks)."""
     b = brief(s)
 
     def f(v, spec=".2f"):
@@ -103,11 +105,12 @@ def summary_line(name: str, s: dict) -> str:
     )
     text = (
         f"{name:8s} run {b['status']}, {verdict}: {b['strides']} strides in {f(b['end_time'], '.1f')} s, "
-        f"tracking RMS {f(lookup(b, 'tracking_rms_deg.overall'))} deg clock-aligned / "
-        f"{f(lookup(b, 'tracking_rms_strike_deg.overall'))} deg "
+        f"tracking RMS (tracked segments) {f(lookup(s, 'tracking_rms_deg.tracked'))} deg clock-aligned / "
+        f"{f(lookup(s, 'tracking_rms_strike_deg.tracked'))} deg "
         f"strike-aligned, residual x / y / HAT moment peak {f((res.get('fx') or {}).get('peak'), '.0f')} N / "
         f"{f((res.get('fy') or {}).get('peak'), '.0f')} N / {f((res.get('mz') or {}).get('peak'), '.1f')} N.m, "
-        f"vGRF peak {f(b['grf_peak_bw'])} BW"
+        f"vGRF stance peak right / left {f(lookup(s, 'stance_right.stance_peak_bw'))} / "
+        f"{f(lookup(s, 'stance_left.stance_peak_bw'))} BW"
     )
     if b["ankle_rms_deg"] is not None:
         text += f", prosthetic ankle RMS {f(b['ankle_rms_deg'])} deg"
