@@ -94,7 +94,8 @@ def _call(args: argparse.Namespace) -> int:
     try:
         if getattr(args, "out", None) is not None and getattr(args, "out_writes", None):
             outdir.check_out_folder(args.out, args.out_writes, args.command)
-        return int(args.func(args) or 0)
+        with progress.working(args.command):  # a line at least every 10 s, whatever the command does
+            return int(args.func(args) or 0)
     except UserError as exc:
         if args.debug:
             traceback.print_exc()

@@ -16,7 +16,7 @@ import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
-from pyorchestrate import outdir
+from pyorchestrate import outdir, progress
 from pyorchestrate.plain import plain
 from pyorchestrate.provenance import versions
 
@@ -52,6 +52,7 @@ def write_run_dir(result, out: Path, *, figures: FigureHook | None = None, extra
 
         write_summary()  # the figures hook sees result.csv and summary.json
         if figures is not None:
+            progress.stage(f"drawing the figures of {out.name}")  # the heartbeat says so
             try:
                 figures(tmp)
                 figs = [p for p in tmp.rglob("*") if p.suffix in (".png", ".svg", ".gif", ".html")]

@@ -97,7 +97,7 @@ def test_strides_and_contacts_per_stride_gate_every_run():
     ok = G.verdict({**base, "contacts_per_stride": {"right": 1.099, "left": 0.901}})
     assert ok["gait_verdict"] == "passed", ok["gait_failures"]
     few = G.verdict({**base, "strides_left": 20, "contacts_per_stride": {"right": 1.0, "left": 1.0}})
-    assert few["gait_failures"] == ["strides, left: 20 (limit 21)"]
+    assert few["gait_failures"] == ["strides, left: 20 (limit ≥ 21)"]
     many = G.verdict({**base, "contacts_per_stride": {"right": 1.101, "left": 1.0}})
     assert [f.split(":")[0] for f in many["gait_failures"]] == ["contacts per stride, right"]
 

@@ -79,23 +79,26 @@ def batch(args: argparse.Namespace) -> int:
     def report(done: int, total: int, r) -> None:  # noqa: ANN001
         verdict = r.summary.get("gait_verdict")
         tail = f"gait {verdict}" if r.ok else r.reason
+        beat.count(done, total)
         progress.say(f"[{done}/{total}] run {r.index + 1}: {r.status}" + (f" ({tail})" if tail else ""))
 
-    results = run_batch(
-        args.system,
-        sets,
-        stop=stop,
-        step=args.step,
-        replace=replace,
-        runner="dask" if args.dask else "pool",
-        workers=args.workers,
-        timeout=args.timeout,
-        out=args.out,
-        dask_address=args.dask,
-        figures=args.figures,
-        progress=report,
-        force=args.force,
-    )
+    with progress.working(f"batch: {len(sets)} runs of {stop:g} s") as beat:
+        beat.count(0, len(sets))
+        results = run_batch(
+            args.system,
+            sets,
+            stop=stop,
+            step=args.step,
+            replace=replace,
+            runner="dask" if args.dask else "pool",
+            workers=args.workers,
+            timeout=args.timeout,
+            out=args.out,
+            dask_address=args.dask,
+            figures=args.figures,
+            progress=report,
+            force=args.force,
+        )
     bad = [r for r in results if not r.ok]
     progress.result(f"{len(results) - len(bad)} of {len(results)} runs ran -> {args.out}/batch.csv")
     if bad:

@@ -34,6 +34,7 @@ def log(msg: str) -> None:
     from pyorchestrate import progress  # the CLI's --quiet / --verbose level
 
     progress.say(progress.stamped(msg))
+    progress.stage(msg)  # the heartbeat of a long stage names it
 
 
 def system_path(name: str | Path) -> Path:
