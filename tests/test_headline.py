@@ -36,3 +36,14 @@ def test_run_prints_what_the_gate_judges(capsys: pytest.CaptureFixture) -> None:
     assert _tracked(AMPUTEE, "tracking_rms_deg") == 0.53  # what the tracking gates hold against 3 deg
     assert "0.53" in out and "2.67" not in out
     assert "2.26" in out and "2.49" in out and "2.64" not in out
+
+
+def test_quick_study_reports_its_targets_and_exits_on_whether_it_ran(capsys: pytest.CaptureFixture) -> None:
+    from pyorchestrate.study.cli import EXIT_TARGET_NOT_MET, report_targets
+
+    targets = {"eq7": {"label": "Eq. 7 below 5 deg", "value": 7.1, "met": False},
+               "strides": {"label": "20 strides", "value": 21, "met": True}}  # fmt: skip
+    assert report_targets(targets, quick=True) == 0
+    out = capsys.readouterr().out
+    assert "Eq. 7 below 5 deg: NOT met (7.1)" in out and "1 of 2 targets met" in out and "not judged" in out
+    assert report_targets(targets) == EXIT_TARGET_NOT_MET

@@ -61,16 +61,24 @@ def _reproduce(args: argparse.Namespace) -> int:
         ensure_fmus()
         held.make_way()
         study = reproduce(args.out, quick=args.quick, seed=args.seed, workers=args.workers)
-    return report_targets(study["targets"])
+    return report_targets(study["targets"], quick=args.quick)
 
 
-def report_targets(targets: dict) -> int:
-    """Print one line per study target; 0 when every one is met, else EXIT_TARGET_NOT_MET."""
+def report_targets(targets: dict, *, quick: bool = False) -> int:
+    """Print one line per study target; 0 when every one is met, else EXIT_TARGET_NOT_MET. A --quick
+    study (tiny GAs, 2-3 s horizons) is a check that every stage runs: its targets are printed but not
+    judged, and it exits 0 when it ran to the end (a stage that fails is an error, exit != 0)."""
     for key, t in targets.items():
         v = t["value"]
         shown = f"{v:.4g}" if isinstance(v, float) else v
         progress.result(f"  {t.get('label', key)}: {'met' if t['met'] else 'NOT met'} ({shown})")
     missed = [key for key, t in targets.items() if not t["met"]]
+    if quick:
+        progress.result(
+            f"quick study ran every stage; {len(targets) - len(missed)} of {len(targets)} targets met "
+            "(a quick run's targets are not judged: only a full run's exit says whether they are met)"
+        )
+        return 0
     if missed:
         progress.result(
             f"{len(missed)} of {len(targets)} targets not met: {', '.join(missed)} (exit {EXIT_TARGET_NOT_MET})"
