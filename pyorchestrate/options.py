@@ -15,6 +15,8 @@ from pathlib import Path
 from pyorchestrate import outdir
 from pyorchestrate.errors import UserError, did_you_mean
 
+#: worker processes of a command whose own default is not otherwise given (batch, reproduce)
+DEFAULT_WORKERS = 2
 SET_EXAMPLE = "unit.variable=value, e.g. controller.K[1]=300"
 REPLACE_EXAMPLE = "UNIT=path/to/unit.fmu"
 
@@ -135,3 +137,36 @@ def set_pairs(items: Iterable[str]) -> list[tuple[str, str]]:
 def replace_pairs(items: Iterable[str]) -> list[tuple[str, str]]:
     """The --replace values as (unit, FMU path)."""
     return pairs(items, "--replace", REPLACE_EXAMPLE)
+
+
+def int_at_least(minimum: int):  # noqa: ANN201 - argparse type factory
+    """An argparse type: a whole number >= minimum (argparse's one-line error with the usage otherwise)."""
+
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+        if v < minimum:
+            raise argparse.ArgumentTypeError(f"expected a whole number >= {minimum}, got {v}")
+        return v
+
+    return parse
+
+
+def add_workers(p: argparse.ArgumentParser, default_text: str, *, minimum: int = 0, what: str = "") -> None:
+    """--workers N, spelled, typed and explained the same on every command: worker processes (0 = in this
+    process where the command allows it); the default (None) is the command's, said in `default_text`."""
+    in_process = "; 0 = in this process" if minimum == 0 else ""
+    p.add_argument(
+        "--workers", type=int_at_least(minimum), default=None, metavar="N",
+        help=f"worker processes{what}{in_process} (default: {default_text})",
+    )  # fmt: skip
+
+
+def add_dask(p: argparse.ArgumentParser) -> None:
+    """--dask local|ADDRESS, the same on every command that can use a dask.distributed scheduler."""
+    p.add_argument(
+        "--dask", metavar="local|ADDRESS", default=None,
+        help="run on the dask.distributed scheduler at ADDRESS ('local' starts a LocalCluster of --workers)",
+    )  # fmt: skip

@@ -66,3 +66,23 @@ def test_figures_leave_the_callers_backend_alone(tmp_path: Path) -> None:
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, check=True)
     assert out.stdout.split() == ["svg", "0"]
     assert (tmp_path / "x.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_workers_and_dask_are_one_option_on_every_command() -> None:
+    from pyorchestrate.cli import make_parser
+
+    parser = make_parser()
+    seen = {"--workers": [], "--dask": []}
+    for name, command in parser.commands.items():
+        for action in command._actions:
+            for opt in seen.keys() & set(action.option_strings):
+                seen[opt].append(
+                    (name, action.metavar, action.default, getattr(action.type, "__qualname__", ""))
+                )
+    assert {c for c, *_ in seen["--workers"]} >= {"batch", "optimize", "sweep", "reproduce", "gait"}
+    assert {m for _, m, _, _ in seen["--workers"]} == {"N"} and {d for *_, d, _ in seen["--workers"]} == {
+        None
+    }
+    assert {t for *_, t in seen["--workers"]} == {"int_at_least.<locals>.parse"}
+    assert {c for c, *_ in seen["--dask"]} >= {"batch", "optimize", "sweep"}
+    assert {m for _, m, _, _ in seen["--dask"]} == {"local|ADDRESS"}

@@ -17,17 +17,17 @@ from pathlib import Path
 
 from pyorchestrate import progress
 from pyorchestrate.errors import UserError
-from pyorchestrate.options import add_force, add_out, add_replace, add_step, add_stop, replace_pairs
-
-
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {v}")
-    return v
+from pyorchestrate.options import (
+    DEFAULT_WORKERS,
+    add_dask,
+    add_force,
+    add_out,
+    add_replace,
+    add_step,
+    add_stop,
+    add_workers,
+    replace_pairs,
+)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -46,13 +46,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_stop(p)
     add_step(p)
     add_replace(p)
-    p.add_argument("--workers", type=_positive_int, default=2, help="worker processes (default 2)")
-    p.add_argument(
-        "--dask",
-        metavar="local|ADDRESS",
-        default=None,
-        help="run on a dask.distributed scheduler at ADDRESS ('local' starts a LocalCluster of --workers)",
-    )
+    add_workers(p, f"{DEFAULT_WORKERS}", minimum=1)
+    add_dask(p)
     p.add_argument(
         "--timeout", type=float, default=600.0, help="seconds per run before it is killed (default 600)"
     )
@@ -91,7 +86,7 @@ def batch(args: argparse.Namespace) -> int:
             step=args.step,
             replace=replace,
             runner="dask" if args.dask else "pool",
-            workers=args.workers,
+            workers=DEFAULT_WORKERS if args.workers is None else args.workers,
             timeout=args.timeout,
             out=args.out,
             dask_address=args.dask,

@@ -7,7 +7,7 @@ import sys
 
 from pyorchestrate import progress
 from pyorchestrate.errors import UserError
-from pyorchestrate.options import add_force, add_out
+from pyorchestrate.options import add_force, add_out, add_workers
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -44,12 +44,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--name", default=None, help="system name (default: normal / amputee_right)")
     p.add_argument("--nodes", type=int, default=100, help="collocation nodes per stride (default 100)")
     p.add_argument("--check-time", type=float, default=16.0, help="closed-loop check run [s] (default 16)")
-    p.add_argument(
-        "--workers",
-        type=int,
-        default=None,
-        help="worker processes for the closed-loop check runs (default: the free cores; 1: in this process)",
-    )
+    add_workers(p, "the free cores; 1: in this process", minimum=1, what=" for the closed-loop check runs")
     add_out(p, "NAME.ssd with its .ssv files, stride.npz, check/, gait.json and gait.html")
     add_force(p)
     p.add_argument("--no-figures", action="store_true", help="skip the figures and gait.html")
@@ -63,8 +58,6 @@ def cmd_gait(args: argparse.Namespace) -> int:
 
     if args.foot != "SACHSpring" and not args.amputation:
         raise UserError(f"--foot {args.foot}: a foot needs --amputation right")
-    if args.workers is not None and args.workers < 1:
-        raise UserError(f"--workers {args.workers}: expected a whole number >= 1")
     for name in ("speed", "mass", "height", "check_time"):
         v = getattr(args, name)
         if v is not None and not (v > 0 and v < float("inf")):

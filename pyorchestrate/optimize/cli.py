@@ -7,20 +7,7 @@ from pathlib import Path
 
 from pyorchestrate import progress
 from pyorchestrate.errors import UserError
-from pyorchestrate.options import add_force, add_out
-
-
-def _int_at_least(minimum: int):  # noqa: ANN202 - argparse type factory
-    def parse(text: str) -> int:
-        try:
-            v = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-        if v < minimum:
-            raise argparse.ArgumentTypeError(f"expected an integer >= {minimum}, got {v}")
-        return v
-
-    return parse
+from pyorchestrate.options import add_dask, add_force, add_out, add_workers, int_at_least
 
 
 def _floats(text: str) -> list[float]:
@@ -50,18 +37,8 @@ def expand_params(text: str) -> list[str]:
 def _add_run_options(p: argparse.ArgumentParser, writes: str) -> None:
     p.add_argument("scenario", type=Path, help="scenario TOML file (see docs/optimize.md)")
     add_out(p, writes)
-    p.add_argument(
-        "--workers",
-        type=_int_at_least(0),
-        default=None,
-        help="worker processes (0 = evaluate in this process); default: the scenario's",
-    )
-    p.add_argument(
-        "--dask",
-        metavar="ADDRESS",
-        default=None,
-        help="evaluate on a dask.distributed scheduler at ADDRESS ('local' starts a LocalCluster)",
-    )
+    add_workers(p, "the scenario's")
+    add_dask(p)
     p.add_argument(
         "--system",
         default=None,
@@ -91,7 +68,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "run would.",
     )
     _add_run_options(p, "result.json, log.csv, evaluations.jsonl, checkpoint.pkl and cache.sqlite")
-    p.add_argument("--seed", type=_int_at_least(0), default=None, help="random seed; default: the scenario's")
+    p.add_argument("--seed", type=int_at_least(0), default=None, help="random seed; default: the scenario's")
     p.add_argument("--resume", action="store_true", help="continue the run whose checkpoint is in --out")
     p.set_defaults(func=_optimize)
 

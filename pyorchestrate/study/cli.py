@@ -7,7 +7,7 @@ from pathlib import Path
 
 from pyorchestrate import outdir, progress
 from pyorchestrate.errors import UserError
-from pyorchestrate.options import add_force, add_out, add_stop
+from pyorchestrate.options import DEFAULT_WORKERS, add_force, add_out, add_stop, add_workers
 from pyorchestrate.resources import ensure_fmus, system_fmus
 
 #: exit status of `reproduce` when the study ran but at least one of its targets was not met
@@ -34,7 +34,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_out(p, "report.html and the study's folders (runs/, sensitivity/, ...)")
     p.add_argument("--quick", action="store_true", help="small population, few generations, short runs (CI)")
     p.add_argument("--seed", type=int, default=1, help="GA seed (default 1)")
-    p.add_argument("--workers", type=int, default=None, help="worker processes (default 2)")
+    add_workers(p, f"{DEFAULT_WORKERS}")
     add_force(p)
     p.set_defaults(func=_reproduce)
 
@@ -55,8 +55,6 @@ def _demo(args: argparse.Namespace) -> int:
 def _reproduce(args: argparse.Namespace) -> int:
     from pyorchestrate.study import reproduce
 
-    if args.workers is not None and args.workers < 0:
-        raise UserError(f"--workers {args.workers}: expected 0 (in process) or more")
     with outdir.claimed(args.out, force=args.force) as held:
         ensure_fmus()
         held.make_way()
