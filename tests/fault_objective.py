@@ -5,8 +5,7 @@ through a scenario's `[objective] module = "fault_objective"`.
   OOM killer would) unless the `marker` file exists; the marker is created first, so it happens once.
 - `temp_holder`: `quadratic` whose setup() extracts ~1 MB into an owned temporary folder (like an FMU);
   with `fault = "kill"` an evaluation with x[0] > `above` SIGKILLs its worker, with `"hang"` it hangs, with
-  `"slow"` every evaluation takes 0.4 s, with `"long"` every evaluation after the first `above` seconds
-  sleeps (a long simulation an interrupt must not wait for).
+  `"slow"` every evaluation takes 0.4 s.
 """
 
 from __future__ import annotations
@@ -61,11 +60,6 @@ class TempHolderTask(QuadraticTask):
     def run(self, overrides: dict[str, float]) -> tuple[float, dict[str, Any]]:
         if self.fault == "slow":  # every evaluation takes 0.4 s (a worker can be killed while it works)
             time.sleep(0.4)
-        elif self.fault == "long":  # the first evaluations are quick, then each one takes a long time
-            first = Path(self.tmp or ".") / "evaluated"
-            if first.exists():
-                time.sleep(self.above)
-            first.touch()
         elif next(iter(overrides.values())) > self.above:
             if self.fault == "kill":
                 os.kill(os.getpid(), signal.SIGKILL)
