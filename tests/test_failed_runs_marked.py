@@ -75,3 +75,26 @@ def test_stick_caption_mentions_a_prosthetic_leg_only_when_there_is_one(tmp_path
         captions[name] = next(f.caption for f in captioned_figures(d) if f.key == "stick_figure")
     assert "prosthetic" not in captions["normal"]
     assert "prosthetic leg is drawn in red" in captions["amputee"]
+
+
+def test_study_tables_show_no_number_of_a_run_that_fell() -> None:
+    from pyorchestrate.study.comparison import markdown, row
+    from pyorchestrate.study.report import comparison_rows
+
+    blown = {"status": "fell", "fell": True, "fall_time": 2.25, "strides": 3, "gait_verdict": "failed",
+             "gait_failures": ["fell at 2.25 s"], "ankle_rms_deg": 2.0e4,
+             "tracking_rms_deg": {"tracked": 5.0e9}, "intact_grf_peak_bw": 40.0,
+             "residual": {"fx": {"peak": 1e6}}}  # fmt: skip
+    ok = {**blown, "status": "completed", "fell": False, "gait_verdict": "passed", "gait_failures": [],
+          "ankle_rms_deg": 7.08, "tracking_rms_deg": {"tracked": 0.53}, "intact_grf_peak_bw": 2.49}  # fmt: skip
+    rows = [row("stiffness x0.8", "ocp", "sach", blown), row("stiffness x1", "ocp", "sach", ok)]
+    md = markdown(rows)
+    bad_line = next(x for x in md.splitlines() if x.startswith("| stiffness x0.8"))
+    assert "FAILED: fell at 2.25 s" in bad_line and "fell at 2.25 s" in bad_line
+    assert "20000" not in md and "5000000000" not in md and "40.00" not in bad_line
+    assert "7.08" in md  # the good run keeps its numbers
+    table = comparison_rows(rows)
+    assert table[0]["gait"] == "FAILED: fell at 2.25 s"
+    assert table[0]["prosthetic ankle RMS, Eq. 7 (deg)"] in (None, "—")
+    assert "5e+09" not in str(table[0]) and "2e+04" not in str(table[0]) and "20000" not in str(table[0])
+    assert table[1]["prosthetic ankle RMS, Eq. 7 (deg)"] not in (None, "—")

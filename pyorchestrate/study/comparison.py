@@ -55,12 +55,35 @@ def row(label: str, mode: str, foot: str, summary: Mapping, run_dir: str | None 
     }
 
 
+#: the row's identity and verdict, shown for every run; the rest are measurements
+_IDENTITY = {"label", "mode", "foot", "status", "gait_verdict", "gait_failures", "failed", "strides", "fell",
+             "fall_time", "run_dir", "factor"}  # fmt: skip
+
+
+def not_a_result(r: Mapping) -> bool:
+    """A run that fell or whose simulation failed: its measurements (a blown-up body's 2e4° ankle RMS)
+    are not results and are not tabulated."""
+    return bool(r.get("fell")) or r.get("status") in ("failed", "fell")
+
+
+def _blank(v: Any) -> Any:
+    return {k: _blank(x) for k, x in v.items()} if isinstance(v, Mapping) else None
+
+
+def for_display(r: Mapping) -> Mapping:
+    """The row as a table shows it: a run that fell or failed keeps its label, strides and verdict, and
+    every measurement blank (shown as a dash), so no number of it reads as a result."""
+    if not not_a_result(r):
+        return r
+    return {k: (v if k in _IDENTITY else _blank(v)) for k, v in r.items()}
+
+
 def _f(v: Any, spec: str = ".2f") -> str:
     return "—" if v is None else format(v, spec)
 
 
 def markdown(rows: Sequence[Mapping]) -> str:
-    """The rows as one Markdown table (a failed gait says so and why)."""
+    """The rows as one Markdown table (a failed gait says so and why; a run that fell shows no measurement)."""
     head = (
         "| run | strides | gait | ankle RMS (Eq. 7) | intact vGRF peak | ankle stance range | "
         "residual fx / fy / mz peak | residual fx / fy / mz mean | residual work fx / fy / mz | "
@@ -68,7 +91,7 @@ def markdown(rows: Sequence[Mapping]) -> str:
         "|---|---|---|---|---|---|---|---|---|---|---|\n"
     )
     lines = []
-    for r in rows:
+    for r in map(for_display, rows):
         res = r["residual"]
         aw = r["ankle_work"]
         tq = r.get("joint_torque_peak_Nm_per_kg") or {}

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from pyorchestrate.running.schema import lookup
+from pyorchestrate.study.comparison import for_display
 
 QUICK_BANNER = (
     "Quick run (--quick): small populations, two generations and 2-3 s horizons. These numbers check that "
@@ -42,7 +43,7 @@ def _gait(r: Mapping) -> str:
 def comparison_rows(rows: list[Mapping]) -> list[dict[str, Any]]:
     """The comparison rows as table rows with labelled columns (units in the names)."""
     out = []
-    for r in rows:
+    for r in map(for_display, rows):  # a run that fell: its verdict, no measurement
         res, aw = r["residual"], r["ankle_work"]
         tq = r.get("joint_torque_peak_Nm_per_kg") or {}
         out.append(
