@@ -182,3 +182,19 @@ def test_batch_result_repr_is_one_short_line() -> None:
     text = repr(r)
     assert "\n" not in text and len(text) < 200 and "metric_" not in text
     assert "status='failed'" in text and "fell at 2.1 s" in text and "sach.a" in text
+
+
+def test_batch_csv_shows_a_fallen_run_as_failed_without_its_numbers(tmp_path: Path) -> None:
+    from pyorchestrate.batch.run import BatchResult, write_batch_csv
+
+    fell = {"status": "fell", "fell": True, "fall_reason": "HAT angle 5e8 deg", "gait_verdict": "failed",
+            "gait_failures": ["fell at 2.25 s"], "end_time": 2.25, "strides": 2, "ankle_rms_deg": 2.0e4}  # fmt: skip
+    ok = {"status": "completed", "gait_verdict": "passed", "strides": 21, "ankle_rms_deg": 7.08}
+    results = [BatchResult(0, {"sach.a": 0.8}, "ok", "", fell), BatchResult(1, {"sach.a": 1.0}, "ok", "", ok)]
+    write_batch_csv(tmp_path / "batch.csv", [{"sach.a": 0.8}, {"sach.a": 1.0}], results)
+    with open(tmp_path / "batch.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert rows[0]["gait_verdict"] == "failed" and rows[0]["gait_failures"] == "fell at 2.25 s"
+    assert rows[0]["fall_reason"] == "HAT angle 5e8 deg"
+    assert rows[0]["ankle_rms_deg"] == "" and rows[0]["strides"] == ""
+    assert float(rows[1]["ankle_rms_deg"]) == 7.08

@@ -73,7 +73,10 @@ def batch(args: argparse.Namespace) -> int:
 
     def report(done: int, total: int, r) -> None:  # noqa: ANN001
         verdict = r.summary.get("gait_verdict")
-        tail = f"gait {verdict}" if r.ok else r.reason
+        failures = "; ".join(r.summary.get("gait_failures") or [])
+        tail = (
+            r.reason if not r.ok else f"gait FAILED: {failures}" if verdict == "failed" else f"gait {verdict}"
+        )
         beat.count(done, total)
         progress.say(f"[{done}/{total}] run {r.index + 1}: {r.status}" + (f" ({tail})" if tail else ""))
 

@@ -229,7 +229,8 @@ def _write_run(r: BatchResult, csv_text: str, figures: bool) -> None:
 
 def write_batch_csv(path: Path, sets: list[dict[str, float]], results: list[BatchResult | None]) -> None:
     """One row per set: run, folder, its parameters, status, reason, gait verdict and the `run` command's
-    metrics (a set that never ran, the batch having been interrupted, says "not run")."""
+    metrics (a set that never ran, the batch having been interrupted, says "not run"; a run that fell shows
+    its verdict, failures and fall reason, and no metric)."""
     from pyorchestrate.running.schema import HEADLINE_KEYS, lookup
 
     names: list[str] = []
@@ -245,7 +246,9 @@ def write_batch_csv(path: Path, sets: list[dict[str, float]], results: list[Batc
             if r is None:
                 w.writerow([i + 1, "", *[s.get(n, "") for n in names], "not run", "", *[""] * len(keys)])
                 continue
-            cells = [_cell(lookup(r.summary, k)) for k in keys]
+            fell = bool(r.summary.get("fell")) or r.summary.get("status") == "fell"
+            # a run that fell: its verdict and why, no measurement of the falling body reads as a result
+            cells = [_cell(lookup(r.summary, k)) if not fell or k in _HEAD_KEYS else "" for k in keys]
             folder = r.run_dir.name if r.run_dir is not None else ""
             w.writerow([i + 1, folder, *[s.get(n, "") for n in names], r.status, r.reason, *cells])
     tmp.replace(path)
