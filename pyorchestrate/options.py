@@ -139,16 +139,17 @@ def replace_pairs(items: Iterable[str]) -> list[tuple[str, str]]:
     return pairs(items, "--replace", REPLACE_EXAMPLE)
 
 
-def int_at_least(minimum: int):  # noqa: ANN201 - argparse type factory
-    """An argparse type: a whole number >= minimum (argparse's one-line error with the usage otherwise)."""
+def int_at_least(minimum: int, option: str):  # noqa: ANN201 - argparse type factory
+    """An argparse type: a whole number >= minimum; anything else is a one-line UserError naming the option
+    and what was expected (exit 2, as every refused input)."""
 
     def parse(text: str) -> int:
         try:
             v = int(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+            raise UserError(f"{option} {text}: expected a whole number") from None
         if v < minimum:
-            raise argparse.ArgumentTypeError(f"expected a whole number >= {minimum}, got {v}")
+            raise UserError(f"{option} {v}: expected a whole number >= {minimum}")
         return v
 
     return parse
@@ -159,7 +160,7 @@ def add_workers(p: argparse.ArgumentParser, default_text: str, *, minimum: int =
     process where the command allows it); the default (None) is the command's, said in `default_text`."""
     in_process = "; 0 = in this process" if minimum == 0 else ""
     p.add_argument(
-        "--workers", type=int_at_least(minimum), default=None, metavar="N",
+        "--workers", type=int_at_least(minimum, "--workers"), default=None, metavar="N",
         help=f"worker processes{what}{in_process} (default: {default_text})",
     )  # fmt: skip
 

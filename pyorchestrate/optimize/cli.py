@@ -68,7 +68,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "run would.",
     )
     _add_run_options(p, "result.json, log.csv, evaluations.jsonl, checkpoint.pkl and cache.sqlite")
-    p.add_argument("--seed", type=int_at_least(0), default=None, help="random seed; default: the scenario's")
+    p.add_argument(
+        "--seed", type=int_at_least(0, "--seed"), default=None, help="random seed; default: the scenario's"
+    )
     p.add_argument("--resume", action="store_true", help="continue the run whose checkpoint is in --out")
     p.set_defaults(func=_optimize)
 
