@@ -15,6 +15,8 @@ from pathlib import Path
 from pyorchestrate import outdir
 from pyorchestrate.errors import UserError, did_you_mean
 
+#: worker processes of a command whose own default is not otherwise given (batch, reproduce)
+DEFAULT_WORKERS = 2
 SET_EXAMPLE = "unit.variable=value, e.g. controller.K[1]=300"
 REPLACE_EXAMPLE = "UNIT=path/to/unit.fmu"
 
@@ -135,3 +137,37 @@ def set_pairs(items: Iterable[str]) -> list[tuple[str, str]]:
 def replace_pairs(items: Iterable[str]) -> list[tuple[str, str]]:
     """The --replace values as (unit, FMU path)."""
     return pairs(items, "--replace", REPLACE_EXAMPLE)
+
+
+def int_at_least(minimum: int, option: str):  # noqa: ANN201 - argparse type factory
+    """An argparse type: a whole number >= minimum; anything else is a one-line UserError naming the option
+    and what was expected (exit 2, as every refused input)."""
+
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise UserError(f"{option} {text}: expected a whole number") from None
+        if v < minimum:
+            raise UserError(f"{option} {v}: expected a whole number >= {minimum}")
+        return v
+
+    return parse
+
+
+def add_workers(p: argparse.ArgumentParser, default_text: str, *, minimum: int = 0, what: str = "") -> None:
+    """--workers N, spelled, typed and explained the same on every command: worker processes (0 = in this
+    process where the command allows it); the default (None) is the command's, said in `default_text`."""
+    in_process = "; 0 = in this process" if minimum == 0 else ""
+    p.add_argument(
+        "--workers", type=int_at_least(minimum, "--workers"), default=None, metavar="N",
+        help=f"worker processes{what}{in_process} (default: {default_text})",
+    )  # fmt: skip
+
+
+def add_dask(p: argparse.ArgumentParser) -> None:
+    """--dask local|ADDRESS, the same on every command that can use a dask.distributed scheduler."""
+    p.add_argument(
+        "--dask", metavar="local|ADDRESS", default=None,
+        help="run on the dask.distributed scheduler at ADDRESS ('local' starts a LocalCluster of --workers)",
+    )  # fmt: skip

@@ -43,6 +43,17 @@ class BatchResult:
     def ok(self) -> bool:
         return self.status == "ok"
 
+    def __repr__(self) -> str:
+        """One line: the set, its status (and why when not ok), the verdict and the folder; the summary's
+        hundred-odd keys are in `.summary`, not in the repr."""
+        verdict = self.summary.get("gait_verdict")
+        parts = [f"index={self.index}", f"status={self.status!r}"]
+        parts += [f"reason={self.reason!r}"] if self.reason else []
+        parts += [f"gait_verdict={verdict!r}"] if verdict else []
+        parts += [f"seconds={self.seconds:.1f}"]
+        parts += [f"run_dir={str(self.run_dir)!r}"] if self.run_dir else []
+        return f"BatchResult({', '.join(parts)}, parameters={self.parameters!r})"
+
 
 Progress = Callable[[int, int, BatchResult], None]
 
@@ -219,7 +230,8 @@ def _write_run(r: BatchResult, csv_text: str, figures: bool) -> None:
 
 def write_batch_csv(path: Path, sets: list[dict[str, float]], results: list[BatchResult | None]) -> None:
     """One row per set: run, folder, its parameters, status, reason, gait verdict and the `run` command's
-    metrics (a set that never ran, the batch having been interrupted, says "not run")."""
+    metrics (a set that never ran, the batch having been interrupted, says "not run"; a run that fell shows
+    its verdict, failures and fall reason, and no metric)."""
     from pyorchestrate.running.schema import HEADLINE_KEYS, lookup
 
     names: list[str] = []
@@ -235,7 +247,9 @@ def write_batch_csv(path: Path, sets: list[dict[str, float]], results: list[Batc
             if r is None:
                 w.writerow([i + 1, "", *[s.get(n, "") for n in names], "not run", "", *[""] * len(keys)])
                 continue
-            cells = [_cell(lookup(r.summary, k)) for k in keys]
+            fell = bool(r.summary.get("fell")) or r.summary.get("status") == "fell"
+            # a run that fell: its verdict and why, no measurement of the falling body reads as a result
+            cells = [_cell(lookup(r.summary, k)) if not fell or k in _HEAD_KEYS else "" for k in keys]
             folder = r.run_dir.name if r.run_dir is not None else ""
             w.writerow([i + 1, folder, *[s.get(n, "") for n in names], r.status, r.reason, *cells])
     tmp.replace(path)

@@ -15,15 +15,11 @@ from pyorchestrate.report.html import Section, Table, write_report
 def stride_figure(path: Path, sol, cycle, data: Mapping[str, Any]) -> Path:
     """Segment angles (right leg and trunk), vertical GRF of both feet and joint torques of the stride,
     against the data's mean ± 1 SD."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     from pyorchestrate.data import conventions as cv
+    from pyorchestrate.report import canvas
 
     pct = 100 * sol.t / sol.stride_time
-    fig, axes = plt.subplots(2, 3, figsize=(13, 7), constrained_layout=True)
+    fig, axes = canvas.subplots(2, 3, figsize=(13, 7), constrained_layout=True)
     seg = cycle.model_segments_deg()
     panels = [
         ("trunk lean [deg]", -np.degrees(sol.q[:, 2]), -seg["phi_HAT"], "trunk_lean", -1),
@@ -59,7 +55,7 @@ def stride_figure(path: Path, sol, cycle, data: Mapping[str, Any]) -> Path:
     ax.set_xlabel("% of stride")
     ax.legend(fontsize=8)
     fig.savefig(path, dpi=100)
-    plt.close(fig)
+    canvas.close(fig)
     return path
 
 
@@ -70,7 +66,7 @@ def gait_page(out: Path, sol, cycle, data: Mapping[str, Any], report: Mapping[st
         {
             "gate": g["name"],
             "value": g["value"],
-            "limit": g["limit"],
+            "limit": g.get("limit_text", g["limit"]),
             "result": "pass" if g["pass"] else ("FAIL" if g.get("gating", True) else "off (not gated)"),
         }
         for g in report["gates"]
@@ -97,13 +93,10 @@ def gait_page(out: Path, sol, cycle, data: Mapping[str, Any], report: Mapping[st
             figures=[(fig, "segment angles, vertical GRF and joint torques of the stride against the data")],
         ),
     ]
-    figs = sorted((out / "check" / "figures").glob("*.png"))
-    if figs:
-        sections.append(
-            Section(
-                "The check run",
-                "The system co-simulated in closed loop.",
-                figures=[(p, p.stem.replace("_", " ")) for p in figs],
-            )
-        )
+    if (out / "check" / "figures").is_dir():
+        from pyorchestrate.report.figures import captioned_figures
+
+        figs = captioned_figures(out / "check", label="Check run")  # the run report's own captions
+        if figs:
+            sections.append(Section("The check run", "The system co-simulated in closed loop.", figures=figs))
     return write_report(out / "gait.html", f"Gait: {report['system']}", sections)

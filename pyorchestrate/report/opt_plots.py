@@ -8,15 +8,14 @@ import math
 from collections.abc import Mapping
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from pyorchestrate.errors import UserError  # noqa: E402
-from pyorchestrate.report.elements import Figure  # noqa: E402
-from pyorchestrate.report.plotting import (  # noqa: E402
+from pyorchestrate.errors import UserError
+from pyorchestrate.limits import clip
+from pyorchestrate.report import canvas
+from pyorchestrate.report.elements import Figure
+from pyorchestrate.report.labels import run_status
+from pyorchestrate.report.plotting import (
     C_LEFT,
     C_PROSTH,
     C_RIGHT,
@@ -30,7 +29,7 @@ from pyorchestrate.report.plotting import (  # noqa: E402
     stride_axes,
     stride_pct,
 )
-from pyorchestrate.report.results import (  # noqa: E402
+from pyorchestrate.report.results import (
     ReferenceCurves,
     load_run,
     reference_curves,
@@ -43,7 +42,8 @@ def sensitivity_figure(
     runs: Mapping[str, str | Path], out_png: str | Path, *, reference: ReferenceCurves | None = None
 ) -> Path:
     """Fig. 9: prosthetic ankle angle over % of stride for several runs (e.g. SACH stiffness −20 %, 0, +20 %)
-    against the normal reference ± 1 SD; the legend gives each run's RMS vs the reference mean."""
+    against the normal reference ± 1 SD; the legend gives each run's RMS vs the reference mean, or, for a
+    run that fell or failed its gait (`labels.run_status`), FAILED and why (dashed grey, no RMS)."""
     if not runs:
         raise UserError("sensitivity_figure: no runs given (expected {label: result_dir})")
     loaded = {label: load_run(d) for label, d in runs.items()}
@@ -51,9 +51,9 @@ def sensitivity_figure(
     ref = reference if reference is not None else reference_curves(first.speed)
     mean, sd, _ = reference_joint(ref, "ankle")
     pct = stride_pct()
-    fig, ax = plt.subplots(figsize=(7.5, 4.8), layout="constrained")
+    fig, ax = canvas.subplots(figsize=(7.5, 4.8), layout="constrained")
     draw_reference_band(ax, ref.pct, mean, sd, f"normal, {reference_label(ref)}")
-    cmap = plt.get_cmap("viridis")
+    cmap = canvas.get_cmap("viridis")
     for i, (label, run) in enumerate(loaded.items()):
         side = run.prosthetic_side if run.prosthetic_side is not None else 0
         ang, _, _ = joint_angles(run)
@@ -63,6 +63,10 @@ def sensitivity_figure(
             continue
         colour = cmap(i / max(len(loaded) - 1, 1) * 0.75)  # stop before the pale yellow end
         m = rows.mean(0)
+        status = run_status(run.summary)
+        if status is not None and status.failed:  # drawn, but never as a result: no RMS, marked FAILED
+            ax.plot(pct, m, color="0.55", lw=1.2, ls="--", label=f"{label}: {clip(status.text, 70)}")
+            continue
         rms = rms_difference(m, np.interp(pct, ref.pct, mean))
         ax.plot(
             pct,
@@ -82,7 +86,8 @@ def sensitivity_figure(
 SENSITIVITY_CAPTION = (
     "Prosthetic ankle angle over % of stride, stride means, with the SACH foot's optimised stiffness "
     "scaled by each factor, against the normal ankle of Hamner & Delp (2013) ± 1 SD (the paper's Fig. 9); "
-    "the legend gives each run's RMS difference from the reference mean."
+    "the legend gives each run's RMS difference from the reference mean; a run that fell or failed its gait "
+    "is dashed grey and marked FAILED with the reason, without an RMS."
 )
 
 
@@ -141,7 +146,7 @@ def convergence_figure(opt_dir: str | Path, out_png: str | Path, label: str | No
     best = np.array([_float(r["best"]) for r in rows])
     ga = [i for i, r in enumerate(rows) if r["stage"] == "ga"]
     pat = [i for i, r in enumerate(rows) if r["stage"] == "pattern"]
-    fig, ax = plt.subplots(figsize=(8.0, 4.4), layout="constrained")
+    fig, ax = canvas.subplots(figsize=(8.0, 4.4), layout="constrained")
     ax.step(n, best, where="post", color=C_RIGHT, lw=2.0, label="best objective so far")
     shown = [best[np.isfinite(best)]]
     if ga:
