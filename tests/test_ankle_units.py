@@ -129,20 +129,26 @@ def _run(tmp_path: Path, unit: str, sets: dict[str, float]) -> dict:
 
 @pytest.mark.slow
 @pytest.mark.parametrize(
-    ("unit", "sets", "returned"),
+    ("unit", "sets", "returned", "fails"),
     [
-        ("SACHSpring", {"hyst": 0.35}, (0.3, 0.6)),  # the foam SACH
-        ("ESRFoot", {}, (0.8, 0.99)),
-        ("PoweredAnkle", POWERED_RUNNING, (0.9, 1.1)),
+        # the foam SACH on the elastic SACH's gait slows (3.0 -> 2.4 m/s): the speed gate fails it
+        ("SACHSpring", {"hyst": 0.35}, (0.3, 0.6), "mean speed over whole strides"),
+        ("ESRFoot", {}, (0.8, 0.99), None),
+        ("PoweredAnkle", POWERED_RUNNING, (0.9, 1.1), None),
     ],
 )
 def test_feet_run_16_s_without_a_fall(
-    tmp_path: Path, unit: str, sets: dict[str, float], returned: tuple[float, float]
+    tmp_path: Path, unit: str, sets: dict[str, float], returned: tuple[float, float], fails: str | None
 ) -> None:
-    """Each foot in the shipped amputee system: >= 20 strides, no fall, the running layer's verdict passed; the
-    ankle returns the share of the stored work its law says (summary ankle_work)."""
+    """Each foot in the shipped amputee system: >= 20 strides, no fall, the running layer's verdict passed
+    (or failed on the named gate, never passed while slowing); the ankle returns the share of the stored
+    work its law says (summary ankle_work)."""
     s = _run(tmp_path, unit, sets)
-    assert not s["fell"] and s["strides"] >= 20 and s["gait_verdict"] == "passed", s.get("gait_failures")
+    assert not s["fell"] and s["strides"] >= 20, s.get("gait_failures")
+    if fails is None:
+        assert s["gait_verdict"] == "passed", s.get("gait_failures")
+    else:
+        assert s["gait_verdict"] == "failed" and any(f.startswith(fails) for f in s["gait_failures"])
     w = s["ankle_work"]
     assert w["stored_J_per_stride"] > 20
     assert returned[0] < w["returned_J_per_stride"] / w["stored_J_per_stride"] < returned[1]

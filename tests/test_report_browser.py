@@ -66,7 +66,8 @@ def test_report_in_a_browser_shows_no_internal_key_and_numbered_figures(kind, tm
         shown = [o for o in order if f'id="fig-{o}"' in html.read_text(encoding="utf-8")]
         assert shown == [o for o in order if (html.parent / "figures" / f"{o}.png").is_file()]
         assert len(shown) == 6  # all but the prosthetic ankle (no amputation) and the animation
-        assert "Run FAILED: net residual work [J/stride]: n/a (limit ≤ 2)" in red
+        # a 1 s run has no whole stride: the first gate it fails is named in red
+        assert "Run FAILED: contacts per stride, left: n/a (limit 1 ± 0.1)" in red
         assert "completed" not in text  # the run ended, but its gait failed
     elif kind == "study":
         assert QUICK_BANNER in text
