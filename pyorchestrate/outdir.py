@@ -154,11 +154,29 @@ atexit.register(cleanup)
 
 
 # ---------------------------------------------------------------------------------------------- signals
+_deferring = [0]  # > 0 inside signals_deferred(): a signal is recorded, not raised
+
+
 def _on_signal(signum: int, frame: object) -> None:
     _signal.append(signum)
+    if _deferring[0]:
+        return
     if signum == signal.SIGINT:
         raise KeyboardInterrupt
     raise SystemExit(128 + signum)
+
+
+@contextlib.contextmanager
+def signals_deferred() -> Iterator[None]:
+    """Within the block SIGINT/SIGTERM are only recorded (`interrupted()`): for foreign C code that calls
+    back into Python (IPOPT's iteration hook through CasADi), where an exception raised by the handler at
+    an arbitrary bytecode would be printed and exit the process from inside the library. The caller polls
+    `interrupted()` and calls `raise_if_interrupted()` after the block."""
+    _deferring[0] += 1
+    try:
+        yield
+    finally:
+        _deferring[0] -= 1
 
 
 def install_signal_handlers() -> None:

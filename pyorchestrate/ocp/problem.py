@@ -33,6 +33,7 @@ from dataclasses import asdict, dataclass
 import casadi as ca
 import numpy as np
 
+from pyorchestrate import outdir
 from pyorchestrate.data.gaitdata import GaitCycle
 from pyorchestrate.data.reference import Reference, stride_time_at
 from pyorchestrate.errors import UserError
@@ -414,10 +415,11 @@ class StrideProblem:
             lbg[self.strike_rows] = -np.inf
         self.hook.listener, self.hook.iteration, self.hook.stopped_by = listener, 0, None
         try:
-            out = self.solver(
-                x0=x0, p=[w_residual, rate_factor], lbx=self.lbx, ubx=self.ubx, lbg=lbg, ubg=self.ubg,
-                lam_g0=lam_g, lam_x0=lam_x,
-            )  # fmt: skip
+            with outdir.signals_deferred():  # the hook sees the signal and stops IPOPT; raised by the caller
+                out = self.solver(
+                    x0=x0, p=[w_residual, rate_factor], lbx=self.lbx, ubx=self.ubx, lbg=lbg, ubg=self.ubg,
+                    lam_g0=lam_g, lam_x0=lam_x,
+                )  # fmt: skip
         finally:
             self.hook.listener = None
         return {k: np.array(out[k]).ravel() for k in ("x", "f", "lam_g", "lam_x")}, self.solver.stats()
