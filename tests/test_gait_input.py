@@ -32,3 +32,39 @@ def test_gait_and_reference_share_the_speed_rule(tmp_path: Path, capsys) -> None
     ref = capsys.readouterr().err
     main(["gait", "--speed", "30", "--out", str(tmp_path / "g")])
     assert capsys.readouterr().err == ref
+
+
+EXAMPLE = Path(__file__).resolve().parents[1] / "docs" / "examples" / "lab_cycle_3p5ms.csv"
+
+
+def _without_stride_time(tmp_path: Path) -> Path:
+    """The example lab cycle with its '# stride_time_s' header line removed (as other labs' files come)."""
+    lines = EXAMPLE.read_text(encoding="utf-8").splitlines(keepends=True)
+    f = tmp_path / "lab.csv"
+    f.write_text("".join(ln for ln in lines if not ln.startswith("# stride_time_s")), encoding="utf-8")
+    return f
+
+
+def test_a_file_without_a_stride_time_gets_the_table_one_and_says_so(tmp_path: Path) -> None:
+    from pyorchestrate.data.reference import stride_time_at
+    from pyorchestrate.gait.synthesis import GaitSpec, reference_cycle
+
+    cycle = reference_cycle(GaitSpec(data=str(_without_stride_time(tmp_path))), 1.75)
+    assert cycle.stride_time == pytest.approx(stride_time_at(3.5))
+    assert any("spatiotemporal table" in n for n in cycle.notes)
+    given = reference_cycle(GaitSpec(data=str(_without_stride_time(tmp_path)), stride_time=0.7), 1.75)
+    assert given.stride_time == pytest.approx(0.7) and not any("spatiotemporal" in n for n in given.notes)
+
+
+@pytest.mark.parametrize(
+    "args, says",
+    [
+        (["--speed", "3", "--stride-time", "0.7"], "--stride-time: only with --data"),
+        (["--speed", "3", "--stride-time", "-1"], "--stride-time -1.0: expected a finite number > 0"),
+    ],
+)
+def test_stride_time_refused_where_it_means_nothing(tmp_path: Path, capsys, args, says) -> None:
+    rc = main(["gait", *args, "--out", str(tmp_path / "g")])
+    err = capsys.readouterr().err
+    assert rc == 2 and says in err and err.count("\n") == 1
+    assert list(tmp_path.iterdir()) == []

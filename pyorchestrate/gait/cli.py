@@ -32,6 +32,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--data", metavar="CYCLE.csv", help="your gait-cycle CSV (docs/data.md) instead of the shipped data"
     )
     p.add_argument(
+        "--stride-time",
+        type=float,
+        default=None,
+        metavar="S",
+        help="stride time [s] of the --data file when its header has none (default: the spatiotemporal "
+        "table at the file's speed, said in gait.json and on the terminal)",
+    )
+    p.add_argument(
         "--amputation", choices=("right",), default=None, help="right below-knee amputee (SACH + lock)"
     )
     p.add_argument(
@@ -58,13 +66,13 @@ def cmd_gait(args: argparse.Namespace) -> int:
 
     if args.foot != "SACHSpring" and not args.amputation:
         raise UserError(f"--foot {args.foot}: a foot needs --amputation right")
-    for name in ("speed", "mass", "height", "check_time"):
+    for name in ("speed", "mass", "height", "check_time", "stride_time"):
         v = getattr(args, name)
         if v is not None and not (v > 0 and v < float("inf")):
             raise UserError(f"--{name.replace('_', '-')} {v}: expected a finite number > 0")
     spec = GaitSpec(
         speed=args.speed, mass=args.mass, height=args.height, sex=args.sex, subject_file=args.subject,
-        data=args.data, amputation=args.amputation, name=args.name, nodes=args.nodes, check_time=args.check_time,
+        data=args.data, stride_time=args.stride_time, amputation=args.amputation, name=args.name, nodes=args.nodes, check_time=args.check_time,
         foot=args.foot, prosthesis=foot_prosthesis(args.foot), workers=args.workers,
     )  # fmt: skip
     res = synthesize(spec, args.out, force=args.force, figures=not args.no_figures)

@@ -65,6 +65,8 @@ class GaitSpec:
     sex: str = "male"
     subject_file: str | None = None
     data: str | None = None
+    #: the stride time [s] of `data` when its header has none (None: the spatiotemporal table at its speed)
+    stride_time: float | None = None
     amputation: str | None = None
     name: str | None = None
     nodes: int = 100
@@ -121,8 +123,16 @@ def reference_cycle(spec: GaitSpec, stature: float):
     from pyorchestrate.data.gaitdata import load_cycle
     from pyorchestrate.data.reference import DEFAULT_SUBJECT, interpolate_cycle
 
-    if spec.data:
-        return load_cycle(spec.data, speed=spec.speed)
+    if (
+        spec.data
+    ):  # a file without a stride time gets the spatiotemporal table's at its speed (a note says so)
+        from pyorchestrate.data.reference import stride_time_at
+
+        return load_cycle(
+            spec.data, speed=spec.speed, stride_time=spec.stride_time, stride_time_for_speed=stride_time_at
+        )
+    if spec.stride_time is not None:
+        raise UserError("gait: --stride-time: only with --data (the shipped data carry their stride time)")
     if spec.speed is None:
         raise UserError("gait: --speed: expected a running speed in m/s (or --data with a speed_ms header)")
     from pyorchestrate.data.reference import SPEED_RANGE
@@ -423,6 +433,8 @@ def synthesize(
     cycle = reference_cycle(spec, subj.height)
     speed = float(spec.speed if spec.speed is not None else cycle.speed)
     stride_time_at(speed)  # the running speeds the data and their table cover (the rule of `reference`)
+    for note in cycle.notes if spec.data else ():
+        log(f"data: {note}")
     name = outdir.plain_name(spec.system_name(), "gait: --name")
     held, stage = _claim(out, force)
     t_all = time.perf_counter()
