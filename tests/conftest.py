@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 from collections.abc import Callable
 from pathlib import Path
 
@@ -102,3 +103,26 @@ def project_fmu(name: str) -> Path:
     if not path.exists():
         pytest.skip(f"{path} not built (run `make fmus`)")
     return path
+
+
+def copy_system(tmp_path: Path, name: str = "normal") -> Path:
+    """systems/NAME.ssd and its .ssv files in tmp_path/systems, the FMUs reached as ../fmus."""
+    sysdir = tmp_path / "systems"
+    sysdir.mkdir()
+    for f in (ROOT / "systems").glob(f"{name}*"):
+        shutil.copy(f, sysdir / f.name)
+    (tmp_path / "fmus").symlink_to(FMU_DIR)
+    return sysdir / f"{name}.ssd"
+
+
+def one_line_error(capsys: pytest.CaptureFixture, argv: list[str], rc: int = 2) -> str:
+    """Run the CLI: it must exit `rc` with exactly one `error: ` line (notes aside) and no traceback;
+    returns that line with its newline (the stderr shown on failure clipped: errors can quote huge input)."""
+    from pyorchestrate.cli import main
+
+    got = main(argv)
+    err = capsys.readouterr().err
+    assert got == rc, err[:2000]
+    lines = [ln for ln in err.splitlines() if not ln.startswith("note: ")]
+    assert len(lines) == 1 and lines[0].startswith("error: ") and "Traceback" not in err, err[:2000]
+    return lines[0] + "\n"

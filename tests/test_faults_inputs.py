@@ -5,7 +5,6 @@ step sizes; unexpected failures are one line too unless --debug asks for the tra
 from __future__ import annotations
 
 import os
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -13,6 +12,7 @@ import zipfile
 from pathlib import Path
 
 import pytest
+from conftest import copy_system, one_line_error
 
 from pyorchestrate import outdir
 from pyorchestrate.cli import main
@@ -30,25 +30,6 @@ def _private_tmp(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     monkeypatch.setattr(tempfile, "tempdir", str(tmp))
     monkeypatch.setattr(outdir, "_signal", [])
     return tmp
-
-
-def copy_system(tmp_path: Path, name: str = "normal") -> Path:
-    """systems/NAME.ssd and its .ssv files in tmp_path/systems, the FMUs reached as ../fmus."""
-    sysdir = tmp_path / "systems"
-    sysdir.mkdir()
-    for f in SYSTEMS.glob(f"{name}*"):
-        shutil.copy(f, sysdir / f.name)
-    (tmp_path / "fmus").symlink_to(FMUS)
-    return sysdir / f"{name}.ssd"
-
-
-def one_line_error(capsys: pytest.CaptureFixture, argv: list[str], rc: int = 2) -> str:
-    got = main(argv)
-    err = capsys.readouterr().err
-    assert got == rc, err
-    lines = [ln for ln in err.splitlines() if not ln.startswith("note: ")]
-    assert len(lines) == 1 and lines[0].startswith("error: ") and "Traceback" not in err, err
-    return lines[0] + "\n"
 
 
 def run_args(ssd: Path, tmp_path: Path, *extra: str) -> list[str]:

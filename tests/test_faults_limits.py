@@ -15,9 +15,9 @@ import zipfile
 from pathlib import Path
 
 import pytest
+from conftest import copy_system, one_line_error
 
 from pyorchestrate import limits, outdir
-from pyorchestrate.cli import main
 from pyorchestrate.errors import UserError
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -34,24 +34,6 @@ def _private_tmp(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     monkeypatch.setattr(tempfile, "tempdir", str(tmp))
     monkeypatch.setattr(outdir, "_signal", [])
     return tmp
-
-
-def copy_system(tmp_path: Path, name: str = "normal") -> Path:
-    sysdir = tmp_path / "systems"
-    sysdir.mkdir()
-    for f in SYSTEMS.glob(f"{name}*"):
-        shutil.copy(f, sysdir / f.name)
-    (tmp_path / "fmus").symlink_to(FMUS)
-    return sysdir / f"{name}.ssd"
-
-
-def one_line_error(capsys: pytest.CaptureFixture, argv: list[str], rc: int = 2) -> str:
-    got = main(argv)
-    err = capsys.readouterr().err
-    assert got == rc, err[:2000]
-    lines = [ln for ln in err.splitlines() if not ln.startswith("note: ")]
-    assert len(lines) == 1 and lines[0].startswith("error: ") and "Traceback" not in err, err[:2000]
-    return lines[0]
 
 
 def run_args(ssd: Path, tmp_path: Path) -> list[str]:
