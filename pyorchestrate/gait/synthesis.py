@@ -252,10 +252,9 @@ def system_parameters(spec: GaitSpec, sol, export: Mapping[str, float], subj) ->
 
 
 def data_targets(cycle, speed: float, stature: float = 1.77) -> tuple[dict[str, Any], list[str]]:
-    """The data's vGRF band over stance, its peak, toe-off and stride time with their SDs, for the gates
+    """The data's vGRF peak, toe-off and stride time with their SDs, for the gates
     (SDs missing from the data come from the spatiotemporal table at this speed, which is said)."""
     from pyorchestrate.data.gaitdata import spatiotemporal_table
-    from pyorchestrate.running.grf import N_POINTS
 
     notes: list[str] = []
     out: dict[str, Any] = {}
@@ -288,14 +287,10 @@ def data_targets(cycle, speed: float, stature: float = 1.77) -> tuple[dict[str, 
     out["toe_off_pct_mean"] = toe
     out["toe_off_pct_sd"] = tab("toe_off_sd")
     notes.append(f"toe-off SD {out['toe_off_pct_sd']:.2f} % from the spatiotemporal table at {sp:g} m/s")
-    grid = np.linspace(0.0, toe, N_POINTS)
-    out["vgrf_stance_mean"] = np.interp(grid, pct, vg).tolist()
     sd = cycle.sd.get("vgrf")
     if sd is None:
         notes.append("the data have no vGRF SD: no band gate")
-        del out["vgrf_stance_mean"]
         return out, notes
-    out["vgrf_stance_sd"] = np.interp(grid, pct, sd).tolist()
     i = int(np.argmax(vg))
     out["vgrf_peak_mean"], out["vgrf_peak_sd"] = float(vg[i]), float(sd[i])
     return out, notes
