@@ -243,6 +243,7 @@ GAIT = [
     "0.5",
     "--allow-failed-gates",
     "--no-figures",
+    "--no-perturbed-runs",
     "-q",
 ]
 

@@ -42,6 +42,17 @@ def test_the_runner_runs_on_its_own_and_passes_every_gate(normal_gait: Path) -> 
     assert doc["optimal_control"]["max_defect_force_N"] <= 1e-6
 
 
+@pytest.mark.slow
+def test_the_written_gait_is_run_perturbed_and_each_run_judged(normal_gait: Path) -> None:
+    """The gait's one end-to-end check of its perturbed runs (the other gait tests skip them): 14 runs,
+    each with every gate's verdict, counted in gait.json."""
+    rb = json.loads((normal_gait / "gait.json").read_text())["perturbed_runs"]
+    assert rb["runs"] == len(rb["cases"]) == 14
+    assert rb["passed"] == sum(c["passed"] for c in rb["cases"])
+    assert all(c["passed"] != bool(c["failed_gates"]) for c in rb["cases"])
+    assert {c["kind"] for c in rb["cases"]} >= {"push", "start speed", "masses", "contact stiffness"}
+
+
 def test_gait_json_counts_every_ipopt_attempt(normal_gait: Path) -> None:
     """The solve time and iteration count include every attempt, failed ones too, and the first converges."""
     doc = json.loads((normal_gait / "gait.json").read_text())
@@ -115,7 +126,8 @@ def test_a_user_csv_runs_end_to_end(tmp_path: Path, capsys) -> None:
         project_fmu(name)
     csv = ROOT / "docs" / "examples" / "lab_cycle_3p5ms.csv"
     out = tmp_path / "lab"
-    rc = main(["gait", "--data", str(csv), "--out", str(out), "--no-figures", "--allow-failed-gates"])
+    rc = main(["gait", "--data", str(csv), "--out", str(out), "--no-figures", "--allow-failed-gates",
+               "--no-perturbed-runs"])  # fmt: skip
     assert rc == 0
     doc = json.loads((out / "gait.json").read_text())
     assert doc["speed_ms"] == 3.5 and doc["data"]["file"].endswith("lab_cycle_3p5ms.csv")

@@ -23,6 +23,7 @@ _LAZY = {
     "evaluate_parameter_sets": "pyorchestrate.optimize.sweep",
     "OptimizeResult": "pyorchestrate.optimize.run",
     "OptimizationProblem": "pyorchestrate.optimize.problem",
+    "scenario_problem": "pyorchestrate.optimize.problem",
     "SerialRunner": "pyorchestrate.optimize.runners",
     "PoolRunner": "pyorchestrate.optimize.runners",
     "DaskRunner": "pyorchestrate.optimize.dask_runner",

@@ -7,6 +7,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from pymoo.algorithms.moo.nsga2 import NSGA2
 from pymoo.algorithms.soo.nonconvex.ga import GA
 from pymoo.algorithms.soo.nonconvex.pattern import PatternSearch, calc_sign, exploration_move, pattern_move
 from pymoo.core.population import Population
@@ -77,6 +78,17 @@ class StepSizeTermination(Termination):
 def make_ga(settings: AlgorithmSettings, start: np.ndarray | None) -> GA:
     """pymoo GA (SBX crossover, polynomial mutation, tournament selection) seeded from the settings."""
     return GA(
+        pop_size=settings.pop_size,
+        sampling=StartSampling(start),
+        eliminate_duplicates=True,
+        seed=settings.seed,
+    )
+
+
+def make_nsga2(settings: AlgorithmSettings, start: np.ndarray | None) -> NSGA2:
+    """pymoo NSGA-II (SBX crossover, polynomial mutation, non-dominated sorting and crowding distance) for
+    a scenario with more than one objective, seeded like the GA."""
+    return NSGA2(
         pop_size=settings.pop_size,
         sampling=StartSampling(start),
         eliminate_duplicates=True,

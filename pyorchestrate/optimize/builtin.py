@@ -5,7 +5,8 @@
 - `faulty`: `quadratic`, but an evaluation whose `when` variable exceeds `above` fails the way a broken FMU
   does: `fault = "segfault" | "exit" | "hang" | "raise" | "nan"`. Used to test that a GA survives it.
 - `pendulum`: a PD-controlled pendulum tracking a sine, RK4 with the torque held over each step (a
-  one-joint analogue of Eq. 4); parameters `controller.K`, `controller.C`; costs real CPU time.
+  one-joint analogue of Eq. 4); parameters `controller.K`, `controller.C`; costs real CPU time. Its
+  tracking error against its torque effort (`effort_rms_Nm`) is a two-objective trade-off (tests of nsga2).
 """
 
 from __future__ import annotations
@@ -188,6 +189,7 @@ class PendulumTask(ScenarioTask):
         )
         info = {
             "rms_deg": math.degrees(math.sqrt(err2 / horizon)),
+            "effort_rms_Nm": math.sqrt(eff2 / horizon),
             "fell": fell_at is not None,
             "time_lost": lost,
         }

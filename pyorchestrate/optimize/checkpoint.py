@@ -170,14 +170,16 @@ _SAFE_GLOBALS = {
     *(("numpy", f) for f in ("sum", "min", "max", "mean", "median", "std", "var", "prod", "any", "all")),
     *(("numpy", f) for f in ("amin", "amax", "argmin", "argmax", "abs", "nanmin", "nanmax", "nanmean")),
 }
-#: pymoo's subpackages whose classes (and decorated functions) a GA or pattern search keeps: algorithms,
-#: their parts and operators, terminations and the progress display; no file, network or library access
+#: pymoo's subpackages whose classes (and decorated functions) a GA, NSGA-II or pattern search keeps:
+#: algorithms, their parts and operators, terminations, the progress display and NSGA-II's non-dominated
+#: sorting; no file, network or library access
 _PYMOO_PARTS = (
     "pymoo.algorithms.",
     "pymoo.core.",
     "pymoo.operators.",
     "pymoo.termination.",
     "pymoo.util.display.",
+    "pymoo.util.nds.",
 )
 
 

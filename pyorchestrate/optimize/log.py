@@ -63,6 +63,8 @@ class RunLog:
         self._evals = open(path, "a", encoding="utf-8")  # noqa: SIM115
         self.muted = False
         self.first_error: str | None = None
+        #: every objective of an evaluation (a multi-objective problem's `objective_vector`), else None
+        self.objectives: Callable[[EvalResult], list[float]] | None = None
 
     def on_evaluated(self, X: np.ndarray, results: list[EvalResult], values: list[float]) -> None:
         if self.muted:
@@ -81,6 +83,8 @@ class RunLog:
                 "seconds": round(r.seconds, 6),
                 "info": r.info,
             }
+            if self.objectives is not None:
+                rec["objectives"] = self.objectives(r)
             self._evals.write(json.dumps(rec, allow_nan=True) + "\n")
             progress.detail(
                 f"  {self.stage} {self.iteration}: x [{', '.join(f'{t:.6g}' for t in x)}]  f {v:.6g}  "
@@ -101,6 +105,7 @@ class RunLog:
                 f"{row['stage']:>7} {row['iteration']:4d}  best {row['best']:.6g}  mean {row['mean']:.6g}  "
                 f"failed {row['n_failed']}  evals {row['n_eval']} ({row['n_cached']} cached)  "
                 f"{row['evals_per_s']:.2f} evals/s"
+                + (f"  Pareto front {row['front']}" if row.get("front") is not None else "")
             )
             if self.bar is not None and not self.bar.disable:
                 self.bar.write(line, file=sys.stderr)

@@ -1,5 +1,9 @@
 """The pymoo Problem of a scenario: a batch `_evaluate` that goes through the evaluation cache and an
-injected runner, and turns every failed evaluation (error, crash, timeout, NaN) into the scenario's penalty.
+injected runner, and turns every failed evaluation (error, crash, timeout, NaN) into the scenario's penalty. With
+`[objective] also` it has more than one objective: F = (the objective's value, then each `also` summary
+value of the evaluation's info, negated for "-key"), every one the penalty when the evaluation failed.
+
+The same problem is what a pymoo user hands to their own `minimize` (`scenario_problem`).
 
 The problem is a batch (not elementwise) pymoo `Problem` so that a whole generation reaches the runner at
 once and can be spread over its workers. The runner, the cache and the logging hook are excluded from
@@ -9,21 +13,29 @@ FMU handles or open files; re-`attach()` them after loading.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
+from contextlib import contextmanager
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 from pymoo.core.problem import Problem
 
+from pyorchestrate.errors import UserError
 from pyorchestrate.optimize.cache import EvaluationCache, cache_key
 from pyorchestrate.optimize.runners import EvalResult, Runner
-from pyorchestrate.optimize.scenario import Scenario
+from pyorchestrate.optimize.scenario import Scenario, load_scenario
+from pyorchestrate.running.schema import lookup
 
 EvaluatedHook = Callable[[np.ndarray, list[EvalResult], list[float]], None]
 
 
+_ABSENT = object()
+
+
 class OptimizationProblem(Problem):
-    """Single-objective problem over the scenario's variables; F = objective, or the penalty on failure."""
+    """The problem over the scenario's variables; F = the objective (and `also`), or the penalty on failure."""
 
     def __init__(
         self,
@@ -35,7 +47,7 @@ class OptimizationProblem(Problem):
     ) -> None:
         super().__init__(
             n_var=scenario.n_var,
-            n_obj=1,
+            n_obj=scenario.n_obj,
             xl=scenario.lower,
             xu=scenario.upper,
             exclude_from_serialization=["runner", "cache", "on_evaluated"],
@@ -60,6 +72,27 @@ class OptimizationProblem(Problem):
         """The objective value the algorithm sees: f for a good evaluation, else the penalty."""
         return r.f if r.ok else self.penalty
 
+    def objective_vector(self, r: EvalResult) -> list[float]:
+        """Every objective of one evaluation, in the order of F: the value, then each `also` key's (the
+        penalty for a failed evaluation, or where the summary holds no number, e.g. a run that fell)."""
+        first = self.value(r)
+        if not self.scenario.also:
+            return [first]
+        if not r.ok:
+            return [first] + [self.penalty] * len(self.scenario.also)
+        out = [first]
+        for key in self.scenario.also:
+            name = key.removeprefix("-")
+            v = lookup(r.info, name, _ABSENT)
+            if v is _ABSENT:
+                raise UserError(
+                    f"{self.scenario.path or self.scenario.name}: objective.also: {name!r} is not in the "
+                    f"evaluation's summary (available: {', '.join(sorted(r.info)) or 'none'})"
+                )
+            ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+            out.append((-float(v) if key.startswith("-") else float(v)) if ok else self.penalty)
+        return out
+
     def infeasible(self, x: np.ndarray) -> EvalResult | None:
         """An 'infeasible' result when x violates one of the scenario's [constraints], else None."""
         if not self.scenario.constraints:
@@ -77,7 +110,7 @@ class OptimizationProblem(Problem):
 
     def _evaluate(self, X: np.ndarray, out: dict[str, Any], *args: Any, **kwargs: Any) -> None:
         results = self.evaluate_batch(X)
-        out["F"] = np.array([[self.value(r)] for r in results], dtype=np.float64)
+        out["F"] = np.array([self.objective_vector(r) for r in results], dtype=np.float64)
 
     def evaluate_batch(self, X: np.ndarray) -> list[EvalResult]:
         """Evaluate rows of X: cache hits first, the rest (deduplicated) through the runner, in order."""
@@ -118,3 +151,26 @@ class OptimizationProblem(Problem):
         if self.on_evaluated is not None:
             self.on_evaluated(X, done, values)
         return done
+
+
+@contextmanager
+def scenario_problem(scenario: Scenario | str | Path, workers: int | None = None, dask: str | None = None):
+    """The scenario as a pymoo `Problem` for a user's own `minimize` call, evaluated through the scenario's
+    runner (its workers, timeout and recycling, or a Dask scheduler); the workers stop on leaving the block.
+
+        with scenario_problem("sach_pareto.toml", workers=2) as problem:
+            res = minimize(problem, NSGA2(pop_size=8), ("n_gen", 3), seed=1)
+    """
+    from pyorchestrate.optimize.objectives import make_task
+    from pyorchestrate.optimize.runner_choice import make_runner
+
+    if not isinstance(scenario, Scenario):
+        scenario = load_scenario(scenario)
+    scenario = scenario.with_algorithm(workers=workers)
+    task = make_task(scenario)
+    a = scenario.algorithm
+    runner = make_runner(task, a.workers, a.eval_timeout, a.recycle_after, dask)
+    try:
+        yield OptimizationProblem(scenario, runner, fingerprint=task.fingerprint())
+    finally:
+        runner.close()

@@ -5,7 +5,9 @@
   cache.sqlite        evaluation cache (sha256 of x + FMU hashes + scenario)
   log.csv             one row per generation/iteration: best, mean, failures, evaluations/s
   evaluations.jsonl   every evaluation: stage, iteration, x, objective, status, cached, seconds, info
-  result.json         best parameters (optimised, tied and fixed), objective, summary, metadata
+  result.json         best parameters (optimised, tied and fixed), objective, summary, metadata; with
+                      more than one objective (method "nsga2") also the Pareto front ("pareto_front")
+  pareto.csv          the Pareto front, one row per point: every objective and every variable (nsga2)
   scenario.toml       a copy of the scenario that was run
 With `resume=True` a killed run continues from its checkpoint and ends exactly (bit for bit in X and F)
 where an unbroken run ends. The GA is pickled; pymoo's pattern search is a generator and cannot be, so a
@@ -35,6 +37,7 @@ from pyorchestrate.optimize import checkpoint
 from pyorchestrate.optimize.algorithms import (
     ga_termination,
     make_ga,
+    make_nsga2,
     make_pattern_search,
     pattern_termination,
 )
@@ -44,7 +47,7 @@ from pyorchestrate.optimize.objectives import make_task
 from pyorchestrate.optimize.problem import OptimizationProblem
 from pyorchestrate.optimize.runner_choice import make_runner
 from pyorchestrate.optimize.runners import EvalResult, Runner, jsonable
-from pyorchestrate.optimize.scenario import Scenario, load_scenario
+from pyorchestrate.optimize.scenario import MULTI_OBJECTIVE, Scenario, load_scenario
 from pyorchestrate.provenance import versions
 
 
@@ -63,10 +66,13 @@ class OptimizeResult:
     out_dir: Path | None = None
     #: variables on (within 1 % of the range of) a bound: {name, value, bound, side}
     at_bound: list[dict[str, Any]] = field(default_factory=list)
+    #: with more than one objective: the final population's non-dominated points (none failed), by the
+    #: first objective: {"variables", "objectives" {name: value}, "x", "f"}
+    pareto_front: list[dict[str, Any]] = field(default_factory=list)
 
 
 def _stages(method: str) -> list[str]:
-    return {"ga": ["ga"], "pattern": ["pattern"], "ga+pattern": ["ga", "pattern"]}[method]
+    return {"ga": ["ga"], "pattern": ["pattern"], "ga+pattern": ["ga", "pattern"], "nsga2": ["nsga2"]}[method]
 
 
 def _identity(scenario: Scenario, fingerprint: str) -> dict[str, Any]:
@@ -85,6 +91,7 @@ def _identity(scenario: Scenario, fingerprint: str) -> dict[str, Any]:
         "lower": scenario.lower.tolist(),
         "upper": scenario.upper.tolist(),
         "start": None if start is None else start.tolist(),
+        **({"also": list(scenario.also)} if scenario.also else {}),
     }
 
 
@@ -220,6 +227,10 @@ def _optimize(
         echo(f"resuming {out} after {last['stage']} iteration {last['iteration']}")
     run = _Run(scenario, state, runner, cache, fingerprint, log, ckpt_path, progress, on_generation, t_start)
     try:
+        if state["stage"] == MULTI_OBJECTIVE:
+            _run_ga(run, MULTI_OBJECTIVE)
+            state["stage"] = "done"
+            checkpoint.save(ckpt_path, state)
         if state["stage"] == "ga":
             _run_ga(run)
             state["stage"] = "pattern" if "pattern" in stages else "done"
@@ -247,6 +258,7 @@ def _optimize(
         history=list(state["history"]),
         out_dir=out,
         at_bound=scenario.at_bounds(best["x"]),
+        pareto_front=_front(scenario, state.get("front")),
     )
     _write_result(out, scenario, result, state, runner)
     if echo is not None:
@@ -255,8 +267,42 @@ def _optimize(
                 f"warning: the best {h['name']} = {h['value']:.6g} is on its {h['side']} bound {h['bound']:g}: "
                 "the bounds, not the objective, set it"
             )
+        if result.pareto_front:
+            echo(front_text(scenario, result.pareto_front, out))
         echo(best_line(result))
     return result
+
+
+def _front(scenario: Scenario, front: dict[str, Any] | None) -> list[dict[str, Any]]:
+    """The stored final front as points (failed evaluations, at the penalty, dropped), by objective 1;
+    a maximised objective ("-key") is reported with its own sign."""
+    if not front:
+        return []
+    names = scenario.objective_names
+    points = []
+    for x, f in zip(front["X"], front["F"], strict=True):
+        f = [float(v) for v in f]
+        if any(not math.isfinite(v) or v >= scenario.penalty for v in f):
+            continue
+        shown = {n.removeprefix("-"): (-v if n.startswith("-") else v) for n, v in zip(names, f, strict=True)}
+        points.append({"variables": scenario.variables_dict(x), "objectives": shown,
+                       "x": [float(v) for v in x], "f": f})  # fmt: skip
+    return sorted(points, key=lambda p: p["f"])
+
+
+def front_text(scenario: Scenario, points: list[dict[str, Any]], out: Path, most: int = 12) -> str:
+    """The Pareto front as a small table for the terminal (every point is in pareto.csv)."""
+    names = list(points[0]["objectives"])
+    head = f"Pareto front: {len(points)} non-dominated points -> {out / 'pareto.csv'}"
+    cols = [*names, *scenario.names]
+    w = [max(10, len(c)) for c in cols]
+    lines = [head, "  " + "  ".join(f"{c:>{n}}" for c, n in zip(cols, w, strict=True))]
+    for p in points[:most]:
+        vals = [*p["objectives"].values(), *p["variables"].values()]
+        lines.append("  " + "  ".join(f"{v:>{n}.5g}" for v, n in zip(vals, w, strict=True)))
+    if len(points) > most:
+        lines.append(f"  … {len(points) - most} more in pareto.csv")
+    return "\n".join(lines)
 
 
 def best_line(result: OptimizeResult) -> str:
@@ -337,9 +383,11 @@ def _generations(
             before,
             wall,
             algorithm.pop.get("F")[:, 0],
-            float(algorithm.opt.get("F")[0, 0]),
+            float(np.min(algorithm.opt.get("F")[:, 0])),
             run.t_start,
         )
+        if problem.n_obj > 1:
+            row["front"] = len(algorithm.opt)
         row["_evals_offset"] = log.offset()
         show = after(i)
         run.state["history"].append(row)
@@ -358,18 +406,22 @@ def _generations(
     log.bar = None
 
 
-def _run_ga(run: _Run) -> None:
-    """GA stage: resume the checkpointed algorithm or start one; checkpoint after every generation."""
+def _run_ga(run: _Run, stage: str = "ga") -> None:
+    """GA (or NSGA-II) stage: resume the checkpointed algorithm or start one; checkpoint after every
+    generation. NSGA-II keeps its final non-dominated front in the state."""
     scenario, state, log = run.scenario, run.state, run.log
     settings = scenario.algorithm
     algorithm = state["algorithm"]
     if algorithm is None:
         problem = _make_problem(scenario, state, run.runner, run.cache, run.fingerprint, log)
-        algorithm = make_ga(settings, scenario.start_vector())
+        make = make_nsga2 if stage == MULTI_OBJECTIVE else make_ga
+        algorithm = make(settings, scenario.start_vector())
         algorithm.setup(problem, termination=ga_termination(settings))
     else:
         algorithm.problem.attach(run.runner, run.cache, log.on_evaluated)
     problem: OptimizationProblem = algorithm.problem
+    if problem.n_obj > 1:
+        log.objectives = problem.objective_vector
 
     def after(gen: int) -> bool:
         if gen == 1 and problem.counts["failed"] == problem.counts["evaluations"]:
@@ -383,7 +435,7 @@ def _run_ga(run: _Run) -> None:
     done = algorithm.n_iter - 1 if algorithm.is_initialized else 0
     _generations(
         run,
-        "ga",
+        stage,
         algorithm,
         problem,
         total=settings.n_gen,
@@ -393,8 +445,11 @@ def _run_ga(run: _Run) -> None:
         initial=done,
     )
     opt = algorithm.opt
-    state["ga_best"] = {"x": np.array(opt.get("X")[0]), "f": float(opt.get("F")[0, 0])}
+    i = int(np.argmin(opt.get("F")[:, 0]))  # the GA's one best; NSGA-II's front point best in objective 1
+    state["ga_best"] = {"x": np.array(opt.get("X")[i]), "f": float(opt.get("F")[i, 0])}
     state["ga_population"] = {"X": algorithm.pop.get("X"), "F": algorithm.pop.get("F")[:, 0]}
+    if problem.n_obj > 1:
+        state["front"] = {"X": np.array(opt.get("X")), "F": np.array(opt.get("F"))}
     state["algorithm"] = None
 
 
@@ -480,6 +535,7 @@ def _write_result(out: Path, scenario: Scenario, result: OptimizeResult, state: 
             "info": result.info,
             "at_bound": result.at_bound,
         },
+        **(_front_doc(scenario, result.pareto_front) if scenario.also else {}),
         "ga_best": None
         if state.get("ga_best") is None
         else {"f": state["ga_best"]["f"], "variables": scenario.variables_dict(state["ga_best"]["x"])},
@@ -490,6 +546,33 @@ def _write_result(out: Path, scenario: Scenario, result: OptimizeResult, state: 
         "versions": versions(),
         "history": [{k: v for k, v in row.items() if not k.startswith("_")} for row in result.history],
     }
+    if scenario.also:
+        _write_front_csv(out / "pareto.csv", scenario, result.pareto_front)
     tmp = outdir.unique_tmp(out / "result.json")
     tmp.write_text(json.dumps(jsonable(doc), indent=2, allow_nan=True) + "\n", encoding="utf-8")
     tmp.replace(out / "result.json")
+
+
+def _front_doc(scenario: Scenario, points: list[dict[str, Any]]) -> dict[str, Any]:
+    """result.json's multi-objective part: the objectives in F's order and the front."""
+    return {
+        "objectives": [
+            {"name": n.removeprefix("-"), "sense": "maximise" if n.startswith("-") else "minimise"}
+            for n in scenario.objective_names
+        ],
+        "pareto_front": [{k: p[k] for k in ("objectives", "variables")} for p in points],
+    }
+
+
+def _write_front_csv(path: Path, scenario: Scenario, points: list[dict[str, Any]]) -> None:
+    """pareto.csv: one row per front point, every objective (its own sign) then every variable."""
+    import csv
+
+    names = [n.removeprefix("-") for n in scenario.objective_names]
+    tmp = outdir.unique_tmp(path)
+    with open(tmp, "w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow([*names, *scenario.names])
+        for p in points:
+            w.writerow([repr(v) for v in (*p["objectives"].values(), *p["variables"].values())])
+    tmp.replace(path)

@@ -13,6 +13,8 @@ that take the same value (symmetric left/right legs). Every mistake in a file ra
     name = "summary"                              # see pyorchestrate.optimize.objectives
     penalty = 1.0e6                               # objective value of a failed/crashed evaluation
     weights = { eq4_integral_rad2s = 1.0, residual_rms_N = 1.0e-3, time_lost_s = 100.0 }
+    also = ["intact_grf_peak_bw", "-ankle_work.net_J_per_stride"]   # more objectives (method "nsga2"):
+                                                  # summary values minimised ("-key": maximised)
 
     [parameters]                                  # fixed overrides, not optimised
     "residual.by" = 200.0
@@ -24,7 +26,7 @@ that take the same value (symmetric left/right legs). Every mistake in a file ra
     "sach.Ka" = { min = 20.0, lower = -0.48, upper = 0.49 }   # SACH secant stiffness >= min over theta
 
     [algorithm]
-    method = "ga+pattern"                         # ga | pattern | ga+pattern
+    method = "ga+pattern"                         # ga | pattern | ga+pattern | nsga2 (objective.also)
     pop_size = 40
     n_gen = 30
     seed = 1
@@ -47,7 +49,9 @@ import numpy as np
 
 from pyorchestrate.errors import UserError
 
-METHODS = ("ga", "pattern", "ga+pattern")
+METHODS = ("ga", "pattern", "ga+pattern", "nsga2")
+#: the method of a scenario with more than one objective (`[objective] also`): pymoo's NSGA-II
+MULTI_OBJECTIVE = "nsga2"
 SWEEP_MODES = ("together", "each")
 #: a best value within this fraction of its variable's range from a bound is reported as on the bound
 BOUND_TOLERANCE = 0.01
@@ -68,7 +72,9 @@ _TOP_KEYS = {
     "constraints",
 }
 _CONSTRAINT_KEYS = {"min", "lower", "upper"}
-_OBJECTIVE_KEYS = {"name", "penalty", "weights", "module", "options"}
+_OBJECTIVE_KEYS = {"name", "penalty", "weights", "module", "options", "also"}
+# a further objective: a (dotted) summary key, "-" in front to maximise it
+_ALSO_RE = re.compile(r"^-?[A-Za-z_][\w\-\[\]]*(\.[A-Za-z_][\w\-\[\]]*)*$")
 _VARIABLE_KEYS = {"lower", "upper", "start", "tie"}
 _SWEEP_KEYS = {"parameters", "factors", "mode", "base"}
 
@@ -159,8 +165,20 @@ class Scenario:
     algorithm: AlgorithmSettings = field(default_factory=AlgorithmSettings)
     sweep: SweepSettings | None = None
     constraints: tuple[KaConstraint, ...] = ()
+    #: further objectives after the objective's own value: summary keys, minimised ("-key": maximised)
+    also: tuple[str, ...] = ()
 
     # ----------------------------------------------------------------------------------------------
+    @property
+    def n_obj(self) -> int:
+        """Number of objectives: the objective's value and each of `also`."""
+        return 1 + len(self.also)
+
+    @property
+    def objective_names(self) -> list[str]:
+        """A label per objective, in the order of F: the objective's name, then `also` as written."""
+        return [self.objective, *self.also]
+
     @property
     def n_var(self) -> int:
         """Number of optimised variables (tied parameters do not count)."""
@@ -398,6 +416,7 @@ def parse_scenario(text: str, path: str | Path = "<scenario>") -> Scenario:
     weights = {k: ctx.number(weights_t, k, "objective.weights.") for k in weights_t}
     module = ctx.string(obj, "module", "objective.", default=None)
     options = dict(ctx.table(obj, "options", "objective."))  # free-form; each objective checks its own
+    also = _parse_also(ctx, obj)
 
     # [parameters]
     params_t = ctx.table(doc, "parameters")
@@ -414,6 +433,18 @@ def parse_scenario(text: str, path: str | Path = "<scenario>") -> Scenario:
 
     if not variables and sweep is None:
         raise ctx.fail("variables", "no optimised variables (expected a [variables] table or a [sweep])")
+    if also and algorithm.method != MULTI_OBJECTIVE:
+        raise ctx.fail(
+            "algorithm.method",
+            f"objective.also asks for {1 + len(also)} objectives: expected method {MULTI_OBJECTIVE!r} "
+            f"(got {algorithm.method!r})",
+        )
+    if algorithm.method == MULTI_OBJECTIVE and not also:
+        raise ctx.fail(
+            "objective.also",
+            f"method {MULTI_OBJECTIVE!r} needs two or more objectives: a list of summary keys to minimise "
+            '(e.g. also = ["intact_grf_peak_bw"]; "-key" maximises)',
+        )
     if algorithm.method in ("pattern",) and variables and any(v.start is None for v in variables):
         missing = next(v.name for v in variables if v.start is None)
         raise ctx.fail(
@@ -436,10 +467,28 @@ def parse_scenario(text: str, path: str | Path = "<scenario>") -> Scenario:
         algorithm=algorithm,
         sweep=sweep,
         constraints=constraints,
+        also=also,
     )
     if system_s is not None:
         scen = dataclasses.replace(scen, system=scen.resolve(system_s))
     return scen
+
+
+def _parse_also(ctx: _Ctx, obj: dict) -> tuple[str, ...]:
+    """`[objective] also`: a list of distinct summary keys (dotted; "-key" maximises)."""
+    also = obj.get("also", [])
+    if not isinstance(also, list):
+        raise ctx.fail("objective.also", f"expected a list of summary keys, got {also!r}")
+    for i, key in enumerate(also):
+        if not isinstance(key, str) or not _ALSO_RE.match(key):
+            raise ctx.fail(
+                f"objective.also[{i}]",
+                f'expected a summary key such as "intact_grf_peak_bw" or "-ankle_work.net_J_per_stride", '
+                f"got {key!r}",
+            )
+    if len(set(also)) != len(also):
+        raise ctx.fail("objective.also", f"lists an objective twice: {also}")
+    return tuple(also)
 
 
 def _parse_constraints(ctx: _Ctx, t: dict, known: set[str]) -> tuple[KaConstraint, ...]:

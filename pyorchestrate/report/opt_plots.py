@@ -144,7 +144,7 @@ def convergence_figure(opt_dir: str | Path, out_png: str | Path, label: str | No
     evals = _evaluations(d)
     n = np.array([_float(r["n_eval"]) for r in rows])
     best = np.array([_float(r["best"]) for r in rows])
-    ga = [i for i, r in enumerate(rows) if r["stage"] == "ga"]
+    ga = [i for i, r in enumerate(rows) if r["stage"] in ("ga", "nsga2")]
     pat = [i for i, r in enumerate(rows) if r["stage"] == "pattern"]
     fig, ax = canvas.subplots(figsize=(8.0, 4.4), layout="constrained")
     ax.step(n, best, where="post", color=C_RIGHT, lw=2.0, label="best objective so far")
@@ -152,7 +152,7 @@ def convergence_figure(opt_dir: str | Path, out_png: str | Path, label: str | No
     if ga:
         med = []
         for i in ga:
-            fs = evals.get(("ga", int(_float(rows[i]["iteration"]))))
+            fs = evals.get((rows[i]["stage"], int(_float(rows[i]["iteration"]))))
             med.append(float(np.median(fs)) if fs else _float(rows[i].get("mean")))
         what = "median" if evals else "mean"
         ax.plot(n[ga], med, "o-", color=C_LEFT, ms=4, lw=1.0, label=f"GA generation {what}")
@@ -196,3 +196,53 @@ def convergence_figure(opt_dir: str | Path, out_png: str | Path, label: str | No
         + "."
     )
     return Figure(out, caption, f"convergence-{d.name}")
+
+
+def pareto_figure(opt_dir: str | Path, out_png: str | Path) -> Figure:
+    """A multi-objective optimisation's Pareto front (result.json) over every evaluation that did not fail
+    (evaluations.jsonl, grey): objective 1 against each other objective (up to three panels), each in its
+    own sign (a maximised objective is shown as the value, larger is better)."""
+    d = Path(opt_dir)
+    doc = json.loads((d / "result.json").read_text(encoding="utf-8"))
+    objectives = doc["objectives"]
+    names = [o["name"] for o in objectives]
+    signs = [-1.0 if o["sense"] == "maximise" else 1.0 for o in objectives]
+    front = np.array([[p["objectives"][n] for n in names] for p in doc["pareto_front"]], dtype=float)
+    seen = []
+    path = d / "evaluations.jsonl"
+    if path.is_file():
+        for line in path.read_text(encoding="utf-8").splitlines():
+            try:
+                rec = json.loads(line)
+            except ValueError:
+                continue
+            f = rec.get("objectives")
+            if rec.get("status") == "ok" and isinstance(f, list) and len(f) == len(names):
+                seen.append([s * float(v) for s, v in zip(signs, f, strict=True)])
+    seen_a = np.array(seen, dtype=float).reshape(-1, len(names))
+    pairs = [(0, j) for j in range(1, min(len(names), 4))]
+    fig, axes = canvas.subplots(1, len(pairs), figsize=(4.2 * len(pairs) + 0.6, 4.0), layout="constrained")
+    axes = np.atleast_1d(axes)
+    for ax, (i, j) in zip(axes, pairs, strict=True):
+        if seen_a.size:
+            ax.plot(seen_a[:, j], seen_a[:, i], ".", color="0.7", ms=4, label="evaluations")
+        if front.size:
+            o = np.argsort(front[:, j])
+            ax.plot(front[o, j], front[o, i], "o-", color=C_RIGHT, ms=5, lw=1.2, label="Pareto front")
+        for k, axis in ((j, ax.set_xlabel), (i, ax.set_ylabel)):
+            axis(f"{names[k]} ({'maximised' if signs[k] < 0 else 'minimised'})", fontsize=8)
+        ax.tick_params(labelsize=7)
+        ax.grid(alpha=0.25, lw=0.5)
+        ax.legend(fontsize=7)
+    axes[0].set_title(
+        f"Pareto front: {len(front)} non-dominated points of {len(seen_a)} evaluations", fontsize=9
+    )
+    out = Path(out_png)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    save_figure(fig, out)
+    caption = (
+        f"The Pareto front of {', '.join(names)} (NSGA-II, final population's non-dominated points, "
+        "failed evaluations left out) over every evaluation that did not fail (grey): no point of the front "
+        "can improve one objective without worsening another."
+    )
+    return Figure(out, caption, f"pareto-{d.name}")

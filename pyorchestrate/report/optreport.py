@@ -1,5 +1,6 @@
 """The HTML page of an optimisation folder (`pyorchestrate report OPT_DIR`): the convergence figure, the
-best values with their units and meanings from the FMUs, and the evaluation counts."""
+best values with their units and meanings from the FMUs, and the evaluation counts; for more than one
+objective the Pareto front (figure and table)."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ from pyorchestrate.errors import UserError
 from pyorchestrate.report.elements import Section, Table
 from pyorchestrate.report.html import write_report
 from pyorchestrate.report.labels import label
-from pyorchestrate.report.opt_plots import convergence_figure
+from pyorchestrate.report.opt_plots import convergence_figure, pareto_figure
 from pyorchestrate.report.parameters import parameter_rows
 
 
@@ -63,6 +64,27 @@ def optimisation_report(opt_dir: str | Path, out_html: str | Path | None = None)
             tables=[Table("", rows or [{"parameter": k, "value": v} for k, v in variables.items()])],
         ),
     ]
+    if doc.get("pareto_front") is not None:
+        sections.insert(1, _pareto_section(d, doc))
     prov = {"versions": doc["versions"]} if isinstance(doc.get("versions"), dict) else None
     out = Path(out_html) if out_html is not None else d / "report.html"
     return write_report(out, f"Optimisation: {name}", sections, prov)
+
+
+def _pareto_section(d: Path, doc: dict) -> Section:
+    """The Pareto front of a multi-objective run: its figure and one table row per point."""
+    points = doc["pareto_front"]
+    rows = [{**p["objectives"], **p["variables"]} for p in points]
+    text = (
+        f"{len(points)} non-dominated points of the final NSGA-II population (failed evaluations left out), "
+        "ordered by the first objective; every point is also in pareto.csv. The 'best values' below are the "
+        "front's point with the lowest first objective."
+    )
+    if not points:
+        return Section("Pareto front", text, alerts=["no evaluation of the final population succeeded"])
+    return Section(
+        "Pareto front",
+        text,
+        figures=[pareto_figure(d, d / "figures" / "pareto.png")],
+        tables=[Table("", rows)],
+    )

@@ -21,12 +21,22 @@ class Settings:
     final_stop: float
     workers: int
     gif: bool = True
+    #: run each gait the study synthesises perturbed too (`gait.robustness`); the quick study skips them
+    perturbed_runs: bool = True
 
 
 FULL = Settings(pop=24, gens=10, pattern_evals=60, opt_stop=16.0, gate_stop=16.0, final_stop=16.0, workers=2)
 
 QUICK = Settings(
-    pop=6, gens=2, pattern_evals=6, opt_stop=2.0, gate_stop=3.0, final_stop=3.0, workers=2, gif=False
+    pop=6,
+    gens=2,
+    pattern_evals=6,
+    opt_stop=2.0,
+    gate_stop=3.0,
+    final_stop=3.0,
+    workers=2,
+    gif=False,
+    perturbed_runs=False,
 )
 
 

@@ -70,7 +70,7 @@ def own_gait(foot, out: Path, settings: Settings) -> tuple[Path, dict]:
 
     log(f"gait synthesised with the {foot.label.split(',')[0]} in the dynamics")
     spec = GaitSpec(speed=3.0, amputation="right", foot=foot.fmu, prosthesis=foot_prosthesis(foot.fmu),
-                    check_time=settings.final_stop)  # fmt: skip
+                    check_time=settings.final_stop, robustness=settings.perturbed_runs)  # fmt: skip
     res = synthesize(spec, out, figures=False, log=lambda m: None)
     failed = [g.as_dict() for g in res.gates if not g.ok]
     return res.system, {
@@ -78,7 +78,11 @@ def own_gait(foot, out: Path, settings: Settings) -> tuple[Path, dict]:
         "gates_passed": res.passed,
         "failed_gates": failed,
         "timing_s": res.report.get("timing_s"),
-        "perturbed_runs": {k: (res.report.get("perturbed_runs") or {}).get(k) for k in ("runs", "passed")},
+        "perturbed_runs": (
+            {k: res.report["perturbed_runs"][k] for k in ("runs", "passed")}
+            if res.report.get("perturbed_runs")
+            else "not run (the quick study skips them)"
+        ),
     }
 
 
