@@ -73,7 +73,8 @@ def test_the_front_is_non_dominated_and_written_everywhere(tmp_path: Path) -> No
     assert doc["best"]["f"] == front[0, 0]  # the best values are the front's lowest first objective
     rows = list(csv.DictReader((out / "pareto.csv").open()))
     assert [float(r["effort_rms_Nm"]) for r in rows] == list(front[:, 1])
-    assert list(rows[0]) == ["pendulum", "effort_rms_Nm", "controller.K", "controller.C"]
+    assert list(rows[0]) == ["pendulum", "effort_rms_Nm", "controller.K", "controller.C", "run"]
+    assert all(r["run"] == "ok" for r in rows) and all(p["verdict"] == "ok" for p in doc["pareto_front"])
 
 
 def test_a_maximised_objective_is_reported_with_its_own_sign(tmp_path: Path) -> None:
@@ -159,3 +160,38 @@ def test_a_pymoo_users_own_minimize_runs_the_scenario(tmp_path: Path, workers: i
     assert res.F.shape[1] == 2 and len(res.F) >= 3
     assert not any(dominates(a, b) for a in res.F for b in res.F)
     assert problem.counts["evaluations"] == 48 and problem.counts["failed"] == 0
+
+
+def test_a_run_that_fell_gets_the_penalty_in_every_further_objective(tmp_path: Path) -> None:
+    """A fall's low load (or effort) is no merit: it cannot reach the front on it."""
+    from pyorchestrate.optimize.problem import OptimizationProblem
+    from pyorchestrate.optimize.runners import EvalResult
+
+    path = write(tmp_path)
+    problem = OptimizationProblem(parse_scenario(path.read_text(), path))
+    fell = EvalResult(f=0.5, info={"fell": True, "effort_rms_Nm": 0.1}, status="ok")
+    ran = EvalResult(f=0.5, info={"fell": False, "effort_rms_Nm": 0.1}, status="ok")
+    assert problem.objective_vector(fell) == [0.5, problem.penalty]
+    assert problem.objective_vector(ran) == [0.5, 0.1]
+
+
+def test_require_gait_gives_a_failed_gait_the_penalty(tmp_path: Path) -> None:
+    """`require_gait = true`: a run that slowed (or stuttered, or needed help) is no candidate, in every
+    objective; without it the gait's verdict does not enter F."""
+    from pyorchestrate.optimize.problem import OptimizationProblem
+    from pyorchestrate.optimize.runners import EvalResult
+
+    path = write(tmp_path)
+    strict = path.read_text().replace(
+        'also = ["effort_rms_Nm"]', 'also = ["effort_rms_Nm"]\nrequire_gait = true'
+    )
+    slowed = EvalResult(f=0.5, info={"gait_verdict": "failed", "gait_failures": ["mean speed"],
+                                     "effort_rms_Nm": 0.1}, status="ok")  # fmt: skip
+    passed = EvalResult(f=0.5, info={"gait_verdict": "passed", "effort_rms_Nm": 0.1}, status="ok")
+    p = OptimizationProblem(parse_scenario(strict, path))
+    assert p.objective_vector(slowed) == [p.penalty, p.penalty]
+    assert p.objective_vector(passed) == [0.5, 0.1]
+    lax = OptimizationProblem(parse_scenario(path.read_text(), path))
+    assert lax.objective_vector(slowed) == [0.5, 0.1]
+    with pytest.raises(UserError, match="objective.require_gait: expected true or false"):
+        parse_scenario(path.read_text().replace('also = ["effort_rms_Nm"]', 'require_gait = "yes"'), path)

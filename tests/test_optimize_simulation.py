@@ -52,7 +52,7 @@ def test_summary_objective_in_worker_matches_in_process_and_reset_is_clean() -> 
     assert serial[0].f != serial[1].f  # the gains reach the controller
 
 
-@pytest.mark.parametrize("name", ["normal_gains", "sach", "sensitivity"])
+@pytest.mark.parametrize("name", ["normal_gains", "sach", "sach_pareto", "sensitivity"])
 def test_shipped_scenarios_name_real_parameters_of_their_systems(name: str) -> None:
     task = make_task(load_scenario(ROOT / "scenarios" / f"{name}.toml"))  # checks every name against the .ssd
     assert len(task.fingerprint()) == 64
@@ -112,3 +112,14 @@ def test_optimize_cli_runs_a_scenario_on_an_ssp_given_with_system(tmp_path) -> N
     assert main([*args, "--out", str(out), "--quiet"]) == 0
     result = json.loads((out / "result.json").read_text())
     assert "normal.ssp" in json.dumps(result)
+
+
+def test_a_term_a_fallen_run_cannot_measure_counts_zero_and_a_misspelt_one_is_an_error() -> None:
+    """A run that fell before two whole strides has no stance range at all (not even None): the fall's
+    time_lost_s carries its penalty; the same key missing from a whole run is an evaluation error."""
+    text = SCEN.replace('"tracking_rms_deg.overall" = 0.001', '"ankle_stance_range_deg>20" = 0.05')
+    task = make_task(parse_scenario(text, ROOT / "scenarios" / "t.toml"))
+    fell = {"eq4_integral_rad2s": 0.2, "time_lost_s": 6.9, "fell": True, "strides": 1}
+    assert task.score(fell) == pytest.approx(7.1)
+    with pytest.raises(KeyError, match="ankle_stance_range_deg"):
+        task.score({**fell, "fell": False, "strides": 10})

@@ -100,9 +100,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def _optimize(args: argparse.Namespace) -> int:
     from pyorchestrate.optimize.run import best_line, optimize
+    from pyorchestrate.optimize.scenario import Scenario, load_scenario
 
+    scenario = _scenario(args)
+    if not isinstance(scenario, Scenario):
+        scenario = load_scenario(scenario)
     result = optimize(
-        _scenario(args),
+        scenario,
         args.out,
         workers=args.workers,
         seed=args.seed,
@@ -113,8 +117,8 @@ def _optimize(args: argparse.Namespace) -> int:
         echo=None if progress.quiet() else progress.result,
     )
     if progress.quiet():
-        progress.result(best_line(result))
-    return 0
+        progress.result(best_line(result, scenario.penalty))
+    return 1 if result.f >= scenario.penalty else 0  # nothing met the objective's requirements
 
 
 def _sweep(args: argparse.Namespace) -> int:

@@ -69,16 +69,24 @@ class OptimizationProblem(Problem):
         return self
 
     def value(self, r: EvalResult) -> float:
-        """The objective value the algorithm sees: f for a good evaluation, else the penalty."""
-        return r.f if r.ok else self.penalty
+        """The objective value the algorithm sees: f for a good evaluation, else the penalty (also for a
+        run whose gait failed a gate, when the scenario's `require_gait`)."""
+        return r.f if r.ok and not self.gait_failed(r) else self.penalty
+
+    def gait_failed(self, r: EvalResult) -> bool:
+        """True when the scenario requires the gait and this run fell or failed a gait gate."""
+        from pyorchestrate.running.gates import run_verdict
+
+        return self.scenario.require_gait and run_verdict(r.status, r.info)[0] != "ok"
 
     def objective_vector(self, r: EvalResult) -> list[float]:
         """Every objective of one evaluation, in the order of F: the value, then each `also` key's (the
-        penalty for a failed evaluation, or where the summary holds no number, e.g. a run that fell)."""
+        penalty for a failed evaluation, a run that fell — a fall's low load or effort is no merit — or
+        where the summary holds no number)."""
         first = self.value(r)
         if not self.scenario.also:
             return [first]
-        if not r.ok:
+        if not r.ok or r.info.get("fell") or self.gait_failed(r):
             return [first] + [self.penalty] * len(self.scenario.also)
         out = [first]
         for key in self.scenario.also:

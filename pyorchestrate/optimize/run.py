@@ -92,6 +92,7 @@ def _identity(scenario: Scenario, fingerprint: str) -> dict[str, Any]:
         "upper": scenario.upper.tolist(),
         "start": None if start is None else start.tolist(),
         **({"also": list(scenario.also)} if scenario.also else {}),
+        **({"require_gait": True} if scenario.require_gait else {}),
     }
 
 
@@ -258,7 +259,7 @@ def _optimize(
         history=list(state["history"]),
         out_dir=out,
         at_bound=scenario.at_bounds(best["x"]),
-        pareto_front=_front(scenario, state.get("front")),
+        pareto_front=_front(scenario, state.get("front"), out / "evaluations.jsonl"),
     )
     _write_result(out, scenario, result, state, runner)
     if echo is not None:
@@ -269,23 +270,39 @@ def _optimize(
             )
         if result.pareto_front:
             echo(front_text(scenario, result.pareto_front, out))
-        echo(best_line(result))
+        elif scenario.also:
+            echo("Pareto front: empty (every evaluation of the final population got the penalty: "
+                 f"failed{', fell or failed a gait gate' if scenario.require_gait else ' or fell'})")  # fmt: skip
+        echo(best_line(result, scenario.penalty))
     return result
 
 
-def _front(scenario: Scenario, front: dict[str, Any] | None) -> list[dict[str, Any]]:
+def _front(scenario: Scenario, front: dict[str, Any] | None, evaluations: Path) -> list[dict[str, Any]]:
     """The stored final front as points (failed evaluations, at the penalty, dropped), by objective 1;
-    a maximised objective ("-key") is reported with its own sign."""
+    a maximised objective ("-key") is reported with its own sign, and each point carries its run's
+    verdict from evaluations.jsonl ("ok", or "FAILED: why" for a run whose gait failed a gate)."""
+    from pyorchestrate.running.gates import run_verdict
+
     if not front:
         return []
     names = scenario.objective_names
+    runs = {}
+    if evaluations.is_file():
+        for line in evaluations.read_text(encoding="utf-8").splitlines():
+            try:
+                rec = json.loads(line)
+                runs[tuple(float(v) for v in rec["x"])] = run_verdict(rec["status"], rec.get("info") or {})
+            except (ValueError, KeyError, TypeError):
+                continue
     points = []
     for x, f in zip(front["X"], front["F"], strict=True):
         f = [float(v) for v in f]
         if any(not math.isfinite(v) or v >= scenario.penalty for v in f):
             continue
         shown = {n.removeprefix("-"): (-v if n.startswith("-") else v) for n, v in zip(names, f, strict=True)}
-        points.append({"variables": scenario.variables_dict(x), "objectives": shown,
+        status, why = runs.get(tuple(float(v) for v in x), ("ok", ""))
+        verdict = "ok" if status == "ok" else f"FAILED: {why}"
+        points.append({"variables": scenario.variables_dict(x), "objectives": shown, "verdict": verdict,
                        "x": [float(v) for v in x], "f": f})  # fmt: skip
     return sorted(points, key=lambda p: p["f"])
 
@@ -296,20 +313,27 @@ def front_text(scenario: Scenario, points: list[dict[str, Any]], out: Path, most
     head = f"Pareto front: {len(points)} non-dominated points -> {out / 'pareto.csv'}"
     cols = [*names, *scenario.names]
     w = [max(10, len(c)) for c in cols]
-    lines = [head, "  " + "  ".join(f"{c:>{n}}" for c, n in zip(cols, w, strict=True))]
+    lines = [head, "  " + "  ".join(f"{c:>{n}}" for c, n in zip(cols, w, strict=True)) + "  run"]
     for p in points[:most]:
         vals = [*p["objectives"].values(), *p["variables"].values()]
-        lines.append("  " + "  ".join(f"{v:>{n}.5g}" for v, n in zip(vals, w, strict=True)))
+        row = "  ".join(f"{v:>{n}.5g}" for v, n in zip(vals, w, strict=True))
+        lines.append(f"  {row}  {p['verdict']}")
     if len(points) > most:
         lines.append(f"  … {len(points) - most} more in pareto.csv")
     return "\n".join(lines)
 
 
-def best_line(result: OptimizeResult) -> str:
-    """The final line of an optimisation: best value, status, counts and where result.json is."""
+def best_line(result: OptimizeResult, penalty: float = math.inf) -> str:
+    """The final line of an optimisation: best value, status, counts and where result.json is (and that
+    nothing met the objective's requirements when even the best got the penalty)."""
     c = result.counts
+    what = f"{result.f:.6g} ({result.status})"
+    if result.f >= penalty:
+        what = (
+            f"{result.f:.6g}: the penalty — no evaluation met the objective's requirements ({result.status})"
+        )
     return (
-        f"best {result.f:.6g} ({result.status}) after {c['evaluations']} evaluations "
+        f"best {what} after {c['evaluations']} evaluations "
         f"({c['cached']} cached, {c['failed']} failed) -> {Path(result.out_dir or '.') / 'result.json'}"
     )
 
@@ -560,7 +584,7 @@ def _front_doc(scenario: Scenario, points: list[dict[str, Any]]) -> dict[str, An
             {"name": n.removeprefix("-"), "sense": "maximise" if n.startswith("-") else "minimise"}
             for n in scenario.objective_names
         ],
-        "pareto_front": [{k: p[k] for k in ("objectives", "variables")} for p in points],
+        "pareto_front": [{k: p[k] for k in ("objectives", "variables", "verdict")} for p in points],
     }
 
 
@@ -572,7 +596,9 @@ def _write_front_csv(path: Path, scenario: Scenario, points: list[dict[str, Any]
     tmp = outdir.unique_tmp(path)
     with open(tmp, "w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)
-        w.writerow([*names, *scenario.names])
+        w.writerow([*names, *scenario.names, "run"])
         for p in points:
-            w.writerow([repr(v) for v in (*p["objectives"].values(), *p["variables"].values())])
+            w.writerow(
+                [*(repr(v) for v in (*p["objectives"].values(), *p["variables"].values())), p["verdict"]]
+            )
     tmp.replace(path)

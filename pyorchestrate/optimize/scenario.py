@@ -13,6 +13,7 @@ that take the same value (symmetric left/right legs). Every mistake in a file ra
     name = "summary"                              # see pyorchestrate.optimize.objectives
     penalty = 1.0e6                               # objective value of a failed/crashed evaluation
     weights = { eq4_integral_rad2s = 1.0, residual_rms_N = 1.0e-3, time_lost_s = 100.0 }
+    require_gait = true                           # a run that fails a gait gate gets the penalty
     also = ["intact_grf_peak_bw", "-ankle_work.net_J_per_stride"]   # more objectives (method "nsga2"):
                                                   # summary values minimised ("-key": maximised)
 
@@ -72,7 +73,7 @@ _TOP_KEYS = {
     "constraints",
 }
 _CONSTRAINT_KEYS = {"min", "lower", "upper"}
-_OBJECTIVE_KEYS = {"name", "penalty", "weights", "module", "options", "also"}
+_OBJECTIVE_KEYS = {"name", "penalty", "weights", "module", "options", "also", "require_gait"}
 # a further objective: a (dotted) summary key, "-" in front to maximise it
 _ALSO_RE = re.compile(r"^-?[A-Za-z_][\w\-\[\]]*(\.[A-Za-z_][\w\-\[\]]*)*$")
 _VARIABLE_KEYS = {"lower", "upper", "start", "tie"}
@@ -167,6 +168,8 @@ class Scenario:
     constraints: tuple[KaConstraint, ...] = ()
     #: further objectives after the objective's own value: summary keys, minimised ("-key": maximised)
     also: tuple[str, ...] = ()
+    #: an evaluation whose run fails a gait gate (falls, slows, stutters, needs help) gets the penalty
+    require_gait: bool = False
 
     # ----------------------------------------------------------------------------------------------
     @property
@@ -417,6 +420,9 @@ def parse_scenario(text: str, path: str | Path = "<scenario>") -> Scenario:
     module = ctx.string(obj, "module", "objective.", default=None)
     options = dict(ctx.table(obj, "options", "objective."))  # free-form; each objective checks its own
     also = _parse_also(ctx, obj)
+    require_gait = obj.get("require_gait", False)
+    if not isinstance(require_gait, bool):
+        raise ctx.fail("objective.require_gait", f"expected true or false, got {require_gait!r}")
 
     # [parameters]
     params_t = ctx.table(doc, "parameters")
@@ -468,6 +474,7 @@ def parse_scenario(text: str, path: str | Path = "<scenario>") -> Scenario:
         sweep=sweep,
         constraints=constraints,
         also=also,
+        require_gait=require_gait,
     )
     if system_s is not None:
         scen = dataclasses.replace(scen, system=scen.resolve(system_s))

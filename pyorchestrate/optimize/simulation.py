@@ -28,7 +28,7 @@ from pyorchestrate.errors import UserError
 from pyorchestrate.optimize.objectives import ScenarioTask, file_sha256, register_objective
 from pyorchestrate.optimize.scenario import Scenario
 from pyorchestrate.running.gates import time_lost_s
-from pyorchestrate.running.schema import lookup
+from pyorchestrate.running.schema import key_info, lookup
 
 _DROP = ("parameters", "fmus", "fmi_warnings")  # large or redundant with x / the fingerprint
 
@@ -177,10 +177,12 @@ class SummaryObjective(SimulationTask):
         for term, weight in self.scenario.weights.items():
             key, limit = split_term(term)
             value = lookup(summary, key, _ABSENT)
+            short = summary.get("fell") or (summary.get("strides") or 0) < 2
+            known = value is not _ABSENT or key_info(key.split(".")[0]) is not None  # a summary key at all
+            if (value is None or value is _ABSENT) and known and short:
+                continue  # no whole stride to measure it on (a fall's time_lost_s carries the penalty)
             if value is _ABSENT:
                 raise KeyError(f"the run summary has no {key!r} (available: {', '.join(sorted(summary))})")
-            if value is None and (summary.get("fell") or (summary.get("strides") or 0) < 2):
-                continue  # no whole stride to measure it on (a fall's time_lost_s carries the penalty)
             if isinstance(value, bool):
                 value = float(value)
             if not isinstance(value, (int, float)) or not math.isfinite(value):

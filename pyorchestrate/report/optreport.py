@@ -74,7 +74,7 @@ def optimisation_report(opt_dir: str | Path, out_html: str | Path | None = None)
 def _pareto_section(d: Path, doc: dict) -> Section:
     """The Pareto front of a multi-objective run: its figure and one table row per point."""
     points = doc["pareto_front"]
-    rows = [{**p["objectives"], **p["variables"]} for p in points]
+    rows = [{**p["objectives"], **p["variables"], "run": p.get("verdict", "ok")} for p in points]
     text = (
         f"{len(points)} non-dominated points of the final NSGA-II population (failed evaluations left out), "
         "ordered by the first objective; every point is also in pareto.csv. The 'best values' below are the "
