@@ -580,6 +580,7 @@ def _write_result(out: Path, scenario: Scenario, result: OptimizeResult, state: 
 def _front_doc(scenario: Scenario, points: list[dict[str, Any]]) -> dict[str, Any]:
     """result.json's multi-objective part: the objectives in F's order and the front."""
     return {
+        "penalty": scenario.penalty,
         "objectives": [
             {"name": n.removeprefix("-"), "sense": "maximise" if n.startswith("-") else "minimise"}
             for n in scenario.objective_names

@@ -199,8 +199,8 @@ def convergence_figure(opt_dir: str | Path, out_png: str | Path, label: str | No
 
 
 def pareto_figure(opt_dir: str | Path, out_png: str | Path) -> Figure:
-    """A multi-objective optimisation's Pareto front (result.json) over every evaluation that did not fail
-    (evaluations.jsonl, grey): objective 1 against each other objective (up to three panels), each in its
+    """A multi-objective optimisation's Pareto front (result.json) over every evaluation that did not get the
+    penalty (evaluations.jsonl, grey: failed, fell, or failed a gait gate under `require_gait`): objective 1 against each other objective (up to three panels), each in its
     own sign (a maximised objective is shown as the value, larger is better)."""
     d = Path(opt_dir)
     doc = json.loads((d / "result.json").read_text(encoding="utf-8"))
@@ -208,6 +208,7 @@ def pareto_figure(opt_dir: str | Path, out_png: str | Path) -> Figure:
     names = [o["name"] for o in objectives]
     signs = [-1.0 if o["sense"] == "maximise" else 1.0 for o in objectives]
     front = np.array([[p["objectives"][n] for n in names] for p in doc["pareto_front"]], dtype=float)
+    penalty = float(doc.get("penalty", math.inf))
     seen = []
     path = d / "evaluations.jsonl"
     if path.is_file():
@@ -217,7 +218,8 @@ def pareto_figure(opt_dir: str | Path, out_png: str | Path) -> Figure:
             except ValueError:
                 continue
             f = rec.get("objectives")
-            if rec.get("status") == "ok" and isinstance(f, list) and len(f) == len(names):
+            good = isinstance(f, list) and len(f) == len(names) and all(float(v) < penalty for v in f)
+            if rec.get("status") == "ok" and good:
                 seen.append([s * float(v) for s, v in zip(signs, f, strict=True)])
     seen_a = np.array(seen, dtype=float).reshape(-1, len(names))
     pairs = [(0, j) for j in range(1, min(len(names), 4))]
@@ -235,14 +237,14 @@ def pareto_figure(opt_dir: str | Path, out_png: str | Path) -> Figure:
         ax.grid(alpha=0.25, lw=0.5)
         ax.legend(fontsize=7)
     axes[0].set_title(
-        f"Pareto front: {len(front)} non-dominated points of {len(seen_a)} evaluations", fontsize=9
+        f"Pareto front: {len(front)} points; {len(seen_a)} evaluations without the penalty", fontsize=9
     )
     out = Path(out_png)
     out.parent.mkdir(parents=True, exist_ok=True)
     save_figure(fig, out)
     caption = (
         f"The Pareto front of {', '.join(names)} (NSGA-II, final population's non-dominated points, "
-        "failed evaluations left out) over every evaluation that did not fail (grey): no point of the front "
+        "failed evaluations left out) over every evaluation that did not get the penalty (grey): no point of the front "
         "can improve one objective without worsening another."
     )
     return Figure(out, caption, f"pareto-{d.name}")
