@@ -1,6 +1,11 @@
 """The Dask runner: evaluations on a dask.distributed cluster (a scheduler address, or a LocalCluster),
 each inside a pool worker of its own on the dask worker (timeouts and crash protection as on one machine);
-evaluations lost with a dead worker are resubmitted as the pool runner retries them."""
+evaluations lost with a dead worker are resubmitted as the pool runner retries them.
+
+On a scheduler at an address (a real cluster: `dask scheduler`, `dask worker ADDRESS`, possibly other
+machines) a task that can be shipped (`shipped()`: a simulation task's system as one .ssp archive's bytes)
+is sent that way, once per worker (scattered), so the workers need no shared file system and no copy of
+the FMUs or the scenario's folder."""
 
 from __future__ import annotations
 
@@ -111,8 +116,9 @@ class DaskRunner(Runner):
         self.timeout = timeout
         self.recycle_after = recycle_after
         self.allow_in_process = allow_in_process
-        self._task_bytes = pickle.dumps(task)
+        self._task_bytes = self._pickled(task)
         self._token = os.urandom(8).hex()
+        self._task_data: Any = None  # the task's bytes as scattered to every worker (a Future), or None
         self._client: Any = None
         self._cluster: Any = None
         self._config: Any = None
@@ -124,8 +130,14 @@ class DaskRunner(Runner):
             with contextlib.suppress(Exception):
                 self._client.run(_dask_cleanup, self._token)
         self.task = task
-        self._task_bytes = pickle.dumps(task)
+        self._task_bytes = self._pickled(task)
         self._token = os.urandom(8).hex()
+        self._task_data = None
+
+    def _pickled(self, task: Any) -> bytes:
+        """The task as the workers get it: shipped with its files when the cluster is at an address."""
+        shipped = getattr(task, "shipped", None) if self.address else None
+        return pickle.dumps(shipped() if shipped is not None else task)
 
     def _start(self) -> None:
         import dask
@@ -166,9 +178,12 @@ class DaskRunner(Runner):
             self._start()
         X = [as_job(self.task, x) for x in X]
 
+        if self._task_data is None:  # sent once to every worker, not with every evaluation
+            self._task_data = self._client.scatter(self._task_bytes, broadcast=True, hash=False)
+
         def submit(x: Any) -> Any:
             return self._client.submit(
-                _dask_evaluate, self._task_bytes, self._token, x, self.timeout, self.recycle_after,
+                _dask_evaluate, self._task_data, self._token, x, self.timeout, self.recycle_after,
                 self.allow_in_process, pure=False,
             )  # fmt: skip
 
@@ -214,6 +229,7 @@ class DaskRunner(Runner):
         return out
 
     def close(self) -> None:
+        self._task_data = None
         if self._client is not None:
             with contextlib.suppress(Exception):
                 self._client.run(_dask_cleanup, self._token)

@@ -50,6 +50,9 @@ class SimulationTask(ScenarioTask):
 
     transient = ("sim",)
     OPTIONS = frozenset({"metrics", "replace"})
+    #: the system as an .ssp archive's bytes (`shipped()`: for workers that do not share this file system)
+    ssp_bytes: bytes | None = None
+    _shipped_fingerprint: str | None = None
     run_dir_names: tuple[str, ...] = ()
     run_dirs: dict[tuple[float, ...], list[str]] | None = None  # set by write_run_dirs (sweeps)
 
@@ -77,10 +80,34 @@ class SimulationTask(ScenarioTask):
         `names` are a key of `dirs` goes into each folder listed there (a sweep's OUT/<label>)."""
         self.run_dir_names, self.run_dirs = tuple(names), dirs
 
+    def shipped(self) -> SimulationTask:
+        """A copy of this task that carries its system (FMUs, replacements and parameter sets) as the bytes
+        of one .ssp archive instead of paths: what a Dask worker on another machine is sent. Its fingerprint
+        is this task's, computed here where the files are."""
+        import copy
+        import tempfile
+
+        if self.run_dirs is not None:
+            raise UserError(
+                f"{self.scenario.path or '<scenario>'}: a sweep writes run folders from the workers, which "
+                "needs them on this machine's file system: run it without --dask ADDRESS (or with --dask local)"
+            )
+        with tempfile.TemporaryDirectory(prefix="pyorch_ship_") as d:
+            path = Path(d) / "system.ssp"
+            self.load_system().export_ssp(path)
+            data = path.read_bytes()
+        out = copy.copy(self)
+        out._shipped_fingerprint = self.fingerprint()
+        out.ssp_bytes, out.replace, out.sim = data, {}, None
+        return out
+
     def load_system(self) -> Any:
-        """The SSP system with the `replace` swaps applied (parses files only; no FMU is instantiated)."""
+        """The SSP system with the `replace` swaps applied (parses files only; no FMU is instantiated); a
+        shipped task's from the archive it carries, unpacked once per process."""
         from pyorchestrate.cosim.system import System
 
+        if self.ssp_bytes is not None:
+            return System.load(_unpacked(self.ssp_bytes))
         system = System.load(self.scenario.system)
         for unit, path in self.replace.items():
             system.replace(unit, path)
@@ -135,6 +162,8 @@ class SimulationTask(ScenarioTask):
 
     def fingerprint(self) -> str:
         """Scenario hash + the system file + every unit's effective parameters + every FMU's sha256."""
+        if self._shipped_fingerprint is not None:
+            return self._shipped_fingerprint
         system = self.load_system()
         h = hashlib.sha256(super().fingerprint().encode())
         h.update(file_sha256(system.path).encode())
@@ -143,6 +172,22 @@ class SimulationTask(ScenarioTask):
             h.update(json.dumps(comp.parameters, sort_keys=True).encode())
             h.update(file_sha256(comp.path).encode())
         return h.hexdigest()
+
+
+_UNPACKED: dict[str, Path] = {}  # sha256 of a shipped archive -> its file in this process's private folder
+
+
+def _unpacked(data: bytes) -> Path:
+    """A shipped .ssp archive as a file of this process (written once per content, removed at exit)."""
+    from pyorchestrate import outdir
+
+    key = hashlib.sha256(data).hexdigest()
+    path = _UNPACKED.get(key)
+    if path is None or not path.is_file():
+        path = outdir.owned_tempdir("shipped") / f"{key[:16]}.ssp"
+        path.write_bytes(data)
+        _UNPACKED[key] = path
+    return path
 
 
 def split_term(term: str) -> tuple[str, float | None]:
