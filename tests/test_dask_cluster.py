@@ -125,3 +125,34 @@ def test_optimize_on_the_cluster_agrees_with_one_machine(cluster: str, tmp_path:
     a, b = (json.loads((tmp_path / d / "result.json").read_text()) for d in ("local", "remote"))
     assert b["best"]["x"] == a["best"]["x"] and b["best"]["f"] == a["best"]["f"]
     assert b["counts"]["evaluations"] == 8 and b["counts"]["failed"] == 0 and b["workers"] == 2
+
+
+def test_a_batch_on_the_cluster_ships_its_system_and_writes_every_run(cluster: str, tmp_path: Path) -> None:
+    """`run_batch(..., runner="dask", dask_address=ADDRESS)`: the workers get the system (with the swapped
+    unit) as an archive; the runs agree with a worker pool on this machine, and each run folder is written."""
+    from pyorchestrate.batch import run_batch
+
+    path = _project(tmp_path / "proj")
+    system = path.parent.parent / "systems" / "normal.ssd"
+    sets = [{"controller.K[1]": k} for k in (300.0, 600.0, 900.0)]
+    pool = run_batch(system, sets, stop=0.6, workers=2)
+    far = run_batch(system, sets, stop=0.6, runner="dask", dask_address=cluster, out=tmp_path / "out")
+    assert [r.status for r in far] == ["ok"] * 3, [r.reason for r in far]
+    for a, b in zip(pool, far, strict=True):
+        assert b.summary["eq4_integral_rad2s"] == a.summary["eq4_integral_rad2s"]
+        assert (b.run_dir / "result.csv").is_file() and (b.run_dir / "summary.json").is_file()
+    assert far[0].summary["system"] != pool[0].summary["system"]  # the shipped archive, not the .ssd
+
+
+def test_run_folders_written_by_remote_workers_are_refused_in_one_line(cluster: str, tmp_path: Path) -> None:
+    """A sweep's run folders would be written on the workers' machines: refused before anything runs."""
+    from pyorchestrate.errors import UserError
+    from pyorchestrate.optimize import load_scenario
+    from pyorchestrate.optimize.sweep import evaluate_parameter_sets
+
+    scenario = load_scenario(_project(tmp_path / "proj"))
+    with pytest.raises(UserError, match="run it without --dask ADDRESS"):
+        evaluate_parameter_sets(
+            scenario, [{"controller.K[1]": 400.0}], dask=cluster, run_dirs=[tmp_path / "r"]
+        )
+    assert not (tmp_path / "r").exists()

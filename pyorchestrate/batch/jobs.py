@@ -11,6 +11,8 @@ from pyorchestrate import outdir
 
 #: the record interval of a run folder's result.csv (as `pyorchestrate run` writes it) [s]
 RECORD_INTERVAL = 2e-3
+#: a job's `system` when the task carries the system itself (`RunTask(archive=...)`: a remote cluster)
+SHIPPED = "<shipped with the task>"
 
 
 @dataclass(frozen=True)
@@ -36,20 +38,22 @@ class RunTask:
 
     A run that ends with summary status "failed" (an FMI error, the body blew up) is returned like any
     other run; a parameter value the system refuses (NaN, beyond an FMU's min/max) raises, and the
-    runner reports that evaluation as an error. A batch has no objective: the value is always 0."""
+    runner reports that evaluation as an error. A batch has no objective: the value is always 0.
+    `archive`: the system as .ssp bytes (`cosim.shipping`), for jobs whose system is `SHIPPED`."""
 
     takes_jobs = True
 
-    def __init__(self) -> None:
+    def __init__(self, archive: bytes | None = None) -> None:
+        self.archive = archive
         self._sim: Any = None
         self._key: tuple | None = None
         self._scratch: Any = None
 
     def __getstate__(self) -> dict[str, Any]:
-        return {}
+        return {"archive": self.archive}
 
     def __setstate__(self, state: dict[str, Any]) -> None:
-        self.__init__()
+        self.__init__(state.get("archive"))
 
     def setup(self) -> None:
         """Nothing to load before the first job names its system."""
@@ -63,7 +67,14 @@ class RunTask:
             from pyorchestrate.cosim.system import System
             from pyorchestrate.running import Simulation
 
-            system = System.load(job.system)
+            if job.system == SHIPPED:
+                from pyorchestrate.cosim.shipping import archive_file
+
+                if self.archive is None:
+                    raise RuntimeError("a job of a shipped system reached a task without its archive")
+                system = System.load(archive_file(self.archive))
+            else:
+                system = System.load(job.system)
             for unit, path in job.replace:
                 system.replace(unit, path)
             record = None if job.record else []

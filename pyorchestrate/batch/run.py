@@ -158,7 +158,13 @@ def run_batch(
     check_names(sys_obj, sets)
     step_count(sys_obj.start_time, stop, step)  # a one-line UserError for a bad stop/step
     pairs = tuple((unit, str(Path(sys_obj.components[unit].path).resolve())) for unit in (replace or {}))
-    jobs = [RunJob(str(sys_obj.path), s, float(stop), float(step), pairs, out is not None, dict(metrics or {}))
+    where, task = str(sys_obj.path), RunTask()
+    if runner == "dask" and dask_address not in (None, "local"):  # a cluster's workers may be elsewhere
+        from pyorchestrate.batch.jobs import SHIPPED
+        from pyorchestrate.cosim.shipping import archive_bytes
+
+        where, pairs, task = SHIPPED, (), RunTask(archive_bytes(sys_obj))  # the FMUs travel with the task
+    jobs = [RunJob(where, s, float(stop), float(step), pairs, out is not None, dict(metrics or {}))
             for s in sets]  # fmt: skip
     if not jobs:
         return []
@@ -167,7 +173,7 @@ def run_batch(
         if claim is not None:
             claim.make_way()  # only now: out is ours and the input was accepted
             check_out(out)
-        the_runner, own = _make_runner(runner, RunTask(), workers, timeout, dask_address, allow_in_process)
+        the_runner, own = _make_runner(runner, task, workers, timeout, dask_address, allow_in_process)
     except BaseException:
         if claim is not None:
             claim.release()

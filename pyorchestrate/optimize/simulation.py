@@ -85,17 +85,15 @@ class SimulationTask(ScenarioTask):
         of one .ssp archive instead of paths: what a Dask worker on another machine is sent. Its fingerprint
         is this task's, computed here where the files are."""
         import copy
-        import tempfile
+
+        from pyorchestrate.cosim.shipping import archive_bytes
 
         if self.run_dirs is not None:
             raise UserError(
                 f"{self.scenario.path or '<scenario>'}: a sweep writes run folders from the workers, which "
                 "needs them on this machine's file system: run it without --dask ADDRESS (or with --dask local)"
             )
-        with tempfile.TemporaryDirectory(prefix="pyorch_ship_") as d:
-            path = Path(d) / "system.ssp"
-            self.load_system().export_ssp(path)
-            data = path.read_bytes()
+        data = archive_bytes(self.load_system())
         out = copy.copy(self)
         out._shipped_fingerprint = self.fingerprint()
         out.ssp_bytes, out.replace, out.sim = data, {}, None
@@ -104,10 +102,11 @@ class SimulationTask(ScenarioTask):
     def load_system(self) -> Any:
         """The SSP system with the `replace` swaps applied (parses files only; no FMU is instantiated); a
         shipped task's from the archive it carries, unpacked once per process."""
+        from pyorchestrate.cosim.shipping import archive_file
         from pyorchestrate.cosim.system import System
 
         if self.ssp_bytes is not None:
-            return System.load(_unpacked(self.ssp_bytes))
+            return System.load(archive_file(self.ssp_bytes))
         system = System.load(self.scenario.system)
         for unit, path in self.replace.items():
             system.replace(unit, path)
@@ -172,22 +171,6 @@ class SimulationTask(ScenarioTask):
             h.update(json.dumps(comp.parameters, sort_keys=True).encode())
             h.update(file_sha256(comp.path).encode())
         return h.hexdigest()
-
-
-_UNPACKED: dict[str, Path] = {}  # sha256 of a shipped archive -> its file in this process's private folder
-
-
-def _unpacked(data: bytes) -> Path:
-    """A shipped .ssp archive as a file of this process (written once per content, removed at exit)."""
-    from pyorchestrate import outdir
-
-    key = hashlib.sha256(data).hexdigest()
-    path = _UNPACKED.get(key)
-    if path is None or not path.is_file():
-        path = outdir.owned_tempdir("shipped") / f"{key[:16]}.ssp"
-        path.write_bytes(data)
-        _UNPACKED[key] = path
-    return path
 
 
 def split_term(term: str) -> tuple[str, float | None]:
