@@ -22,12 +22,12 @@ def archive_bytes(system: Any) -> bytes:
 
 def archive_file(data: bytes) -> Path:
     """Shipped .ssp bytes as a file of this process (written once per content, removed at exit)."""
-    from pyorchestrate import outdir
+    from pyorchestrate.outdir import owned_tempdir
 
     key = hashlib.sha256(data).hexdigest()
     path = _UNPACKED.get(key)
     if path is None or not path.is_file():
-        path = outdir.owned_tempdir("shipped") / f"{key[:16]}.ssp"
+        path = owned_tempdir("shipped") / f"{key[:16]}.ssp"
         path.write_bytes(data)
         _UNPACKED[key] = path
     return path

@@ -249,10 +249,13 @@ def _strikes(summary: Mapping[str, Any], side: str) -> list[float]:
 
 
 def _record(gates: list[Gate], summary: Mapping[str, Any]) -> dict[str, Any]:
-    """What the search keeps of one run: its score, failed gates, strides, fall and right strikes."""
+    """What the search (and a perturbed run) keeps of one run: its score, failed gates, strides, fall (and
+    when), mean speed, right strikes and the push applied."""
     return {"score": list(_score(gates, summary)), "failed_gates": [g.name for g in gates if not g.ok],
             "strides": summary.get("strides"), "fell": summary.get("fell"),
-            "strikes": summary.get("right_foot_strikes_s") or []}  # fmt: skip
+            "fall_time_s": summary.get("fall_time"), "mean_speed_ms": summary.get("mean_speed_ms"),
+            "strikes": summary.get("right_foot_strikes_s") or [],
+            "push": (summary.get("perturbations") or [None])[0]}  # fmt: skip
 
 
 def _one_run(sim, check: CheckGates, item) -> dict[str, Any]:

@@ -70,27 +70,14 @@ def cases(params: Mapping[str, float], strikes: Sequence[float]) -> tuple[list[C
     return out, notes
 
 
-def run_cases(
-    sim, check, todo: Sequence[Case], tick: Callable[[str], None] = lambda msg: None
-) -> list[dict[str, Any]]:
-    """One check run per case in `sim` (the written system), judged by `check`: name, kind, passed, failed
-    gates, fall, mean speed, strides."""
-    from pyorchestrate.running.perturbation import push_manipulator
-
-    out = []
-    for i, c in enumerate(todo):
-        manip = [push_manipulator(*c.push)] if c.push else []
-        res = sim.run(check.stop, check.step, overrides=c.overrides, manipulators=manip)
-        gates = check(res)
-        s = res.summary
-        out.append({
-            "case": c.name, "kind": c.kind, "passed": all(g.ok for g in gates),
-            "failed_gates": [g.name for g in gates if not g.ok],
-            "fell": s.get("fell"), "fall_time_s": s.get("fall_time"), "mean_speed_ms": s.get("mean_speed_ms"),
-            "strides": s.get("strides"), "push": (s.get("perturbations") or [None])[0],
-        })  # fmt: skip
-        tick(f"perturbed run {i + 1}/{len(todo)}")
-    return out
+def run_cases(todo: Sequence[Case], run: Callable[[list], list[dict[str, Any]]]) -> list[dict[str, Any]]:
+    """Each case's record: name, kind, passed, failed gates, fall, mean speed, strides, the push applied.
+    `run(items)` runs the written system once per item (overrides, or (overrides, push)) and returns each
+    run's record (`closedloop.run_settings`: in this process or on the check runs' workers)."""
+    recs = run([(c.overrides, c.push) if c.push else c.overrides for c in todo])
+    keep = ("failed_gates", "fell", "fall_time_s", "mean_speed_ms", "strides", "push")
+    return [{"case": c.name, "kind": c.kind, "passed": not r["failed_gates"], **{k: r[k] for k in keep}}
+            for c, r in zip(todo, recs, strict=True)]  # fmt: skip
 
 
 def describe(rec: Mapping[str, Any]) -> str:

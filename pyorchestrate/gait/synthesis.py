@@ -39,6 +39,7 @@ from pyorchestrate.gait.closedloop import (
     choose_on_pushes,
     data_spread,
     ocp_gates,
+    run_settings,
 )
 from pyorchestrate.gait.system import DEFAULT_PROSTHESIS
 from pyorchestrate.running.body import G
@@ -426,22 +427,25 @@ def closed_loop_check(
     with Simulation(ssd) as sim:
         res = sim.run(spec.check_time, spec.step)
         per_curve = check.per_curve
-        robust = perturbed_runs(sim, params, res.summary, check, log, tick) if spec.robustness else None
+        robust = (perturbed_runs(sim, params, res.summary, check, log, tick, ssd, workers)
+                  if spec.robustness else None)  # fmt: skip
         check.per_curve = per_curve
     check_wall = time.perf_counter() - t_check
     return res, tried, check_wall, workers, robust
 
 
 def perturbed_runs(
-    sim, params: Mapping[str, float], summary: Mapping[str, Any], check: CheckGates, log, tick
-):
+    sim, params: Mapping[str, float], summary: Mapping[str, Any], check: CheckGates, log, tick,
+    system: Path | None = None, workers: int = 1,
+):  # fmt: skip
     """The written system on runs it was not chosen on (`gait.robustness`), each judged by the check run's
-    gates; what gait.json keeps of them."""
+    gates (on the check runs' workers when there are several); what gait.json keeps of them."""
     from pyorchestrate.gait import robustness
 
     todo, notes = robustness.cases(params, summary.get("right_foot_strikes_s") or [])
     log(f"perturbed runs: {len(todo)} (pushes, start speed, masses, ground), none of them chosen on")
-    recs = robustness.run_cases(sim, check, todo, tick)
+    pool = workers if system is not None else 1
+    recs = robustness.run_cases(todo, lambda items: run_settings(sim, system, check, items, pool, tick))
     for r in recs:
         log(robustness.describe(r))
     n_ok = sum(r["passed"] for r in recs)
