@@ -338,7 +338,8 @@ def load_cycle(
     stride_time_for_speed: Callable[[float], float] | None = None,
     trunk_for_speed: Callable[[float], GaitCycle] | None = None,
 ) -> GaitCycle:
-    """Load and validate one gait cycle CSV (docs/data.md).
+    """Load and validate one gait cycle CSV (docs/data.md), or an OpenSim inverse-kinematics .mot with its
+    grf.mot (`data.opensim`: averaged over its strides into the same table, then validated the same way).
 
     `speed`/`stride_time` fill in or must match the header values; without a stride time in the header or
     the arguments, `stride_time_for_speed(speed)` supplies one (noted in `notes`), else it is an error.
@@ -346,7 +347,20 @@ def load_cycle(
     the trunk's mean and SD (noted), else it is an error.
     """
     path = Path(path)
-    header, rows, comments = _read_table(path)
+    notes: list[str] = []
+    if path.suffix.lower() == ".mot":  # an OpenSim inverse-kinematics file and the grf.mot beside it
+        from pyorchestrate.data.opensim import mot_table
+
+        header, cells, comments, made = mot_table(path)
+        rows = [(i + 1, r) for i, r in enumerate(cells)]
+        notes.append(
+            f"OpenSim inverse kinematics {path} and {made['grf']}: the right leg's mean over {made['strides']} "
+            f"whole strides (body weight {made['body_weight_N']:.1f} N from their mean vertical force"
+            + ("" if any(h.endswith("_sd") for h in header) else "; no SD: fewer than three strides")
+            + ")"
+        )
+    else:
+        header, rows, comments = _read_table(path)
     means_idx, sds_idx = _column_map(path, header, trunk_optional=trunk_for_speed is not None)
     data = _numbers(path, header, rows)
     lines = [ln for ln, _ in rows]
@@ -362,7 +376,6 @@ def load_cycle(
 
     hv = _header_values(path, comments)
     leg = _leg(path, comments)
-    notes: list[str] = []
     if leg == "left":  # the trunk's time base is the right strike's (the model's), the limbs' their own
         for curves in (mean, sd):
             for k in [k for k in curves if CURVES[k].kind == "trunk"]:

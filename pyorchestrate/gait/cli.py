@@ -29,7 +29,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--subject", metavar="FILE.json", help="a `pyorchestrate subject` file instead of mass/height/sex"
     )
     p.add_argument(
-        "--data", metavar="CYCLE.csv", help="your gait-cycle CSV (docs/data.md) instead of the shipped data"
+        "--data",
+        metavar="CYCLE.csv|IK.mot",
+        help="your gait-cycle CSV, or an OpenSim inverse-kinematics .mot with grf.mot beside it (docs/data.md), "
+        "instead of the shipped data",
     )
     p.add_argument(
         "--stride-time",
