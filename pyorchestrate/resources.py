@@ -5,8 +5,10 @@ manifest, the reference results and the built FMUs, in a checkout or in an insta
   checkout's own top-level folder, and FMUs are built into `<checkout>/fmus`.
 * Installed (`pip install .` or a wheel), the same folders ship as package data under
   `site-packages/pyorchestrate/{modelica,systems,scenarios,fmus}` (pyproject.toml maps the top-level
-  folders there). FMUs are built into that `fmus/` folder when it is writable, else into the user cache
-  `$XDG_CACHE_HOME/pyorchestrate/fmus` (`~/.cache/...`).
+  folders there). FMUs are built into the user cache `$XDG_CACHE_HOME/pyorchestrate/fmus` (`~/.cache/...`),
+  never into site-packages (so `pip uninstall` leaves nothing of its own behind there, and
+  `pyorchestrate build --clean` empties the cache); prebuilt FMUs shipped in the package's `fmus/` are found
+  there when the cache has none of that name.
 * `PYORCHESTRATE_FMU_DIR` (or `pyorchestrate build --out DIR`) names another folder for the FMUs.
 
 An .ssd that points at `../fmus/X.fmu` (the shipped systems do) resolves to `fmu_dir()/X.fmu`, and a
@@ -58,26 +60,25 @@ def user_cache() -> Path:
     return Path(base) / "pyorchestrate" / "fmus"
 
 
-def _writable(folder: Path) -> bool:
-    probe = folder if folder.exists() else folder.parent
-    return os.access(probe, os.W_OK | os.X_OK)
-
-
 def fmu_dir() -> Path:
-    """Where FMUs are built and looked up: $PYORCHESTRATE_FMU_DIR, else the checkout's fmus/, else the
-    installed package's fmus/ if writable, else the user cache."""
+    """Where FMUs are built and looked up: $PYORCHESTRATE_FMU_DIR, else the checkout's fmus/, else (an
+    installed package) the user cache."""
     env = os.environ.get(FMU_DIR_ENV)
     if env:
         return Path(env).expanduser().resolve()
-    pkg = shipped("fmus")
-    if checkout_root() is not None or _writable(pkg):
-        return pkg
+    if checkout_root() is not None:
+        return shipped("fmus")
     return user_cache()
 
 
 def fmu(name: str) -> Path:
-    """A project FMU by manifest name (Body, SACHSpring, ...)."""
-    return fmu_dir() / f"{name}.fmu"
+    """A project FMU by manifest name (Body, SACHSpring, ...): the one in fmu_dir(), else one shipped
+    prebuilt in the installed package's fmus/, else (not built yet) the path in fmu_dir()."""
+    built = fmu_dir() / f"{name}.fmu"
+    if checkout_root() is not None or built.is_file():
+        return built
+    prebuilt = PACKAGE / "fmus" / f"{name}.fmu"
+    return prebuilt if prebuilt.is_file() else built
 
 
 def locate_fmu(path: str | os.PathLike) -> Path:
@@ -87,7 +88,7 @@ def locate_fmu(path: str | os.PathLike) -> Path:
     if path.is_file():
         return path
     if path.parent.name == "fmus" and path.suffix == ".fmu":
-        return fmu_dir() / path.name
+        return fmu(path.stem)
     return path
 
 

@@ -67,6 +67,9 @@ def test_installed_package_runs_from_an_empty_folder(installed):
         run("python", "-c", "import pyorchestrate.resources as r; print(r.fmu_dir())").stdout.strip()
     )
     assert (fmu_dir / "Body.fmu").is_file() and not (work / "fmus").exists()
+    # into the user cache, never into site-packages (so `pip uninstall` leaves no FMU behind)
+    pkg = Path(run("python", "-c", "import pyorchestrate.resources as r; print(r.PACKAGE)").stdout.strip())
+    assert fmu_dir.is_relative_to(work.parent / "cache") and not list((pkg / "fmus").glob("*.fmu"))
     # demo builds the units it still lacks, then runs both systems
     demo = run("pyorchestrate", "demo", "--out", "d", "--stop", "0.5")
     assert (work / "d" / "normal" / "result.csv").is_file()
@@ -90,3 +93,6 @@ def test_installed_package_runs_from_an_empty_folder(installed):
     assert sc.strip() == "True"
     missing = run("pyorchestrate", "run", "systems/nope.ssd", "--out", "x", check=False)
     assert missing.returncode == 2 and "nope.ssd" in missing.stderr
+    # `build --clean` empties the cache of what the build wrote
+    assert "removed" in run("pyorchestrate", "build", "--clean").stdout
+    assert not list(fmu_dir.glob("*.fmu"))

@@ -29,13 +29,38 @@ def test_fmu_dir_env_checkout_package_and_user_cache(monkeypatch, tmp_path):
     monkeypatch.setenv(resources.FMU_DIR_ENV, str(tmp_path / "mine"))
     assert resources.fmu_dir() == tmp_path / "mine"
     monkeypatch.delenv(resources.FMU_DIR_ENV)
-    # installed: the package's fmus/ when writable, else the user cache
+    # installed: the user cache, never site-packages (even a writable one)
     monkeypatch.setattr(resources, "checkout_root", lambda: None)
-    monkeypatch.setattr(resources, "_writable", lambda folder: True)
-    assert resources.fmu_dir() == resources.PACKAGE / "fmus"
-    monkeypatch.setattr(resources, "_writable", lambda folder: False)
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
     assert resources.fmu_dir() == tmp_path / "cache" / "pyorchestrate" / "fmus"
+    # a prebuilt FMU the package ships is found when the cache has none of that name
+    monkeypatch.setattr(resources, "PACKAGE", tmp_path / "pkg")
+    (tmp_path / "pkg" / "fmus").mkdir(parents=True)
+    (tmp_path / "pkg" / "fmus" / "Body.fmu").write_bytes(b"prebuilt")
+    assert resources.fmu("Body") == tmp_path / "pkg" / "fmus" / "Body.fmu"
+    (tmp_path / "cache" / "pyorchestrate" / "fmus").mkdir(parents=True)
+    (tmp_path / "cache" / "pyorchestrate" / "fmus" / "Body.fmu").write_bytes(b"built")
+    assert resources.fmu("Body") == tmp_path / "cache" / "pyorchestrate" / "fmus" / "Body.fmu"
+    assert resources.fmu("LockUnit") == tmp_path / "cache" / "pyorchestrate" / "fmus" / "LockUnit.fmu"
+
+
+def test_build_clean_empties_the_fmu_folder_of_what_the_build_wrote_only(tmp_path, capsys):
+    from pyorchestrate.cli import main
+
+    folder = tmp_path / "fmus"
+    folder.mkdir()
+    for name in ("Body", "LockUnit"):
+        (folder / f"{name}.fmu").write_bytes(b"x")
+    (folder / ".stamps.json").write_text('{"Body": [1, 2], "LockUnit": [3, 4]}')
+    (folder / "mine.fmu").write_bytes(b"keep")  # not the manifest's: stays
+    assert main(["build", "--clean", "LockUnit", "--out", str(folder)]) == 0
+    assert not (folder / "LockUnit.fmu").exists() and (folder / "Body.fmu").is_file()
+    assert "LockUnit" not in (folder / ".stamps.json").read_text()
+    assert main(["build", "--clean", "--out", str(folder)]) == 0
+    assert sorted(p.name for p in folder.iterdir()) == ["mine.fmu"]
+    assert "1 FMU(s) removed" in capsys.readouterr().out
+    assert main(["build", "--clean", "Bdy", "--out", str(folder)]) == 2
+    assert "no FMU named 'Bdy'" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("given", ["systems/normal.ssd", "normal.ssd", "normal"])

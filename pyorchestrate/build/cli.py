@@ -26,11 +26,17 @@ def register(sub: argparse._SubParsersAction) -> None:
         p,
         "the .fmu files",
         required=False,
-        help=f"folder for the .fmu files (default: ${resources.FMU_DIR_ENV}, else the checkout's fmus/, else the "
-        "installed package's fmus/ if writable, else ~/.cache/pyorchestrate/fmus); other commands find the "
+        help=f"folder for the .fmu files (default: ${resources.FMU_DIR_ENV}, else the checkout's fmus/, else, "
+        "installed, the user cache ~/.cache/pyorchestrate/fmus); other commands find the "
         f"FMUs there when ${resources.FMU_DIR_ENV} names the same folder",
     )
     p.add_argument("--rebuild", action="store_true", help="rebuild even if up to date")
+    p.add_argument(
+        "--clean",
+        action="store_true",
+        help="remove the built FMUs (the manifest's .fmu files and the build stamps) from the FMU folder "
+        "(the user cache when installed) instead of building; nothing else there is touched",
+    )
     p.add_argument(
         "--dense-jacobian",
         action="store_true",
@@ -48,11 +54,45 @@ def run(args: argparse.Namespace) -> int:
     manifest = args.manifest or resources.manifest()
     modelica = args.modelica or resources.shipped("modelica")
     out = args.out or resources.fmu_dir()
+    if args.clean:
+        return clean(manifest, out, args.names or None)
     status = build_all(
         manifest, modelica, out, args.names or None, args.rebuild, not progress.quiet(), args.dense_jacobian
     )
     built = sum(v == "built" for v in status.values())
     progress.result(
         f"{built} built, {len(status) - built} up to date, {time.perf_counter() - t0:.1f} s -> {out}"
+    )
+    return 0
+
+
+def clean(manifest: Path, folder: Path, names: list[str] | None = None) -> int:
+    """Remove the manifest's built FMUs (or only `names`) and the build stamps from `folder`; a file there
+    that the build does not write stays. Prints what went."""
+    from pyorchestrate.build.manifest import read_manifest
+    from pyorchestrate.errors import UserError
+
+    entries = [e.name for e in read_manifest(manifest)]
+    unknown = sorted(set(names or ()) - set(entries))
+    if unknown:
+        raise UserError(
+            f"build --clean: no FMU named {unknown[0]!r} in {manifest} (known: {', '.join(entries)})"
+        )
+    gone = []
+    for name in names or entries:
+        path = folder / f"{name}.fmu"
+        if path.is_file():
+            path.unlink()
+            gone.append(path.name)
+    stamps = folder / ".stamps.json"
+    if stamps.is_file() and not names:
+        stamps.unlink()
+    elif stamps.is_file():  # only the named FMUs' stamps
+        import json
+
+        doc = {k: v for k, v in json.loads(stamps.read_text()).items() if k not in names}
+        stamps.write_text(json.dumps(doc, indent=1, sort_keys=True) + "\n")
+    progress.result(
+        f"build --clean: {len(gone)} FMU(s) removed from {folder}" + (f": {', '.join(gone)}" if gone else "")
     )
     return 0
