@@ -15,10 +15,7 @@ STEP = 1e-3
 #: metrics of the summary and how far they may move between the step and half of it
 METRICS = {
     "tracking_rms_deg": 0.01,
-    # aligned to each detected strike: a strike moved by 0.1 ms (well inside the strike-phase tolerance below,
-    # 0.05 % of a 0.72 s cycle = 0.36 ms) moves it by segment speed x shift, 300-500 deg/s x 0.1 ms = 0.03-0.05
-    # deg (measured, amputee: the prosthetic strike 0.013 % apart, strike-aligned RMS 0.027 deg; angles 0.002)
-    "tracking_rms_strike_deg": 0.05,
+    "tracking_rms_strike_deg": 0.01,
     "ankle_rms_deg": 0.01,
     "grf_peak_bw": 0.005,
     "foot_strike_phase_pct": 0.05,

@@ -31,18 +31,16 @@ HOLD = {
 
 def test_too_soft_a_foot_loses_the_gait_and_says_so():
     # the shipped amputee runs on its own; a 150 N m/rad linear foot with the residual unit holding the hip
-    # and trunk keeps the hip up while the legs leave the gait (measured 21.5 deg, double contacts);
-    # linear feet without help, measured on the shipped gait (4 s): 400 N m/rad falls at 1.29 s, 500 runs
-    # but overloads the intact side (vGRF peak and loading rate), 600 passes every gate (3.4 deg), 700 runs
-    # with one failed gate (the intact foot's loading rate), 800 falls at 1.17 s
-    soft, stiff = _run(150.0, HOLD), _run(600.0)
+    # and trunk keeps the hip up while the legs leave the gait (measured 22.6 deg, 14 double contacts);
+    # a linear foot of 800 N m/rad keeps this gait without help (measured 3.4 deg, largest intact vGRF
+    # 3.06 BW) but the intact foot lands harder than a runner's: loading rate 148 BW/s in its hardest stance
+    # (mean 79), its only failed gate
+    soft, stiff = _run(150.0, HOLD), _run(800.0)
     assert soft["status"] == "completed" and soft["gait_lost"]  # the hip stays up: no fall, but no gait
     assert soft["tracking_rms_deg"]["overall"] > 15.0 and soft["gait_verdict"] == "failed"
     assert stiff["status"] == "completed" and not stiff["gait_lost"]
-    assert stiff["tracking_rms_deg"]["overall"] < 5.0 and stiff["gait_verdict"] == "passed"
-    harder = _run(700.0)  # runs, and the one gate it fails is named
-    assert not harder["gait_lost"] and harder["gait_verdict"] == "failed"
-    assert [f.split(":")[0] for f in harder["gait_failures"]] == ["loading rate, largest, left [BW/s]"]
+    assert stiff["tracking_rms_deg"]["overall"] < 5.0 and stiff["gait_verdict"] == "failed"
+    assert [f.split(":")[0] for f in stiff["gait_failures"]] == ["loading rate, largest, left [BW/s]"]
 
 
 def test_a_degraded_gait_without_assist_is_flagged_too():
