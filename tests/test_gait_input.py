@@ -147,3 +147,44 @@ def test_a_bad_leg_header_is_one_line(tmp_path: Path, line: str, says: str) -> N
 
     with pytest.raises(UserError, match=says):
         load_cycle(_as_left_leg(tmp_path, line))
+
+
+@pytest.mark.parametrize(
+    ("args", "says"),
+    [
+        (
+            ["--set-foot", "sach.hist=0.3", "--amputation", "right"],
+            "has no parameter 'hist' (did you mean 'hyst'?)",
+        ),
+        (["--set-foot", "sach.hyst=x", "--amputation", "right"], "expected a finite number after '='"),
+        (
+            ["--set-foot", "body.m=3", "--amputation", "right"],
+            "expected sach.PARAM=VALUE or lock.PARAM=VALUE",
+        ),
+        (["--set-foot", "sach.hyst=0.3"], "a prosthesis needs --amputation right or left"),
+    ],
+)
+def test_a_bad_foot_setting_is_one_line_before_any_work(tmp_path: Path, capsys, args, says) -> None:
+    rc = main(["gait", "--speed", "3", *args, "--out", str(tmp_path / "g")])
+    err = capsys.readouterr().err
+    assert rc == 2 and says in err and err.count("\n") == 1, err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_the_foot_settings_reach_the_gaits_prosthesis(tmp_path: Path, monkeypatch) -> None:
+    """`--set-foot sach.hyst=0.35`: the gait is made with the foam-heel SACH (the optimal control and every
+    check run read GaitSpec.prosthesis), the other shipped SACH values kept."""
+    from pyorchestrate.gait import synthesis
+    from pyorchestrate.gait.system import DEFAULT_PROSTHESIS
+
+    seen = {}
+
+    def fake(spec, out, **kw):
+        seen["spec"] = spec
+        raise UserError("stopped by the test")  # before any work
+
+    monkeypatch.setattr(synthesis, "synthesize", fake)
+    rc = main(["gait", "--speed", "3", "--amputation", "right", "--set-foot", "sach.hyst=0.35",
+               "--set-foot", "lock.E=30000", "--out", str(tmp_path / "g")])  # fmt: skip
+    assert rc == 2
+    assert seen["spec"].prosthesis == {**DEFAULT_PROSTHESIS, "sach.hyst": 0.35, "lock.E": 30000.0}

@@ -68,7 +68,49 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="skip the perturbed check runs (pushes, start speed, masses, ground stiffness)",
     )
     p.add_argument("--allow-failed-gates", action="store_true", help="exit 0 even when a gate fails")
+    p.add_argument(
+        "--set-foot",
+        action="append",
+        default=[],
+        metavar="UNIT.PARAM=VALUE",
+        help="a prosthesis parameter the gait is made with (repeatable; units sach and lock), e.g. "
+        "sach.hyst=0.35 for the foam-heel SACH in the optimal control and in every check run",
+    )
     p.set_defaults(func=cmd_gait)
+
+
+def foot_settings(items: list[str], foot: str) -> dict[str, float]:
+    """`--set-foot sach.hyst=0.35 ...` as {name: value}: units sach and lock only, each a parameter of its
+    FMU (checked against the built FMU's interface), each value a finite number."""
+    import math
+
+    from pyorchestrate import resources
+    from pyorchestrate.cosim.fmi import read_interface
+    from pyorchestrate.errors import did_you_mean
+
+    out: dict[str, float] = {}
+    for item in items:
+        name, sep, text = item.partition("=")
+        unit, dot, var = name.strip().partition(".")
+        if not sep or not dot or unit not in ("sach", "lock") or not var:
+            raise UserError(f"--set-foot {item}: expected sach.PARAM=VALUE or lock.PARAM=VALUE")
+        try:
+            value = float(text)
+        except ValueError:
+            value = math.nan
+        if not math.isfinite(value):
+            raise UserError(f"--set-foot {item}: expected a finite number after '='")
+        fmu = resources.fmu(foot if unit == "sach" else "LockUnit")
+        if fmu.is_file():
+            variables = read_interface(fmu).variables
+            v = variables.get(var)
+            if v is None or v.causality != "parameter":
+                params = [n for n, x in variables.items() if x.causality == "parameter"]
+                raise UserError(
+                    f"--set-foot {item}: {fmu.name} has no parameter '{var}'{did_you_mean(var, params)}"
+                )
+        out[f"{unit}.{var}"] = value
+    return out
 
 
 def cmd_gait(args: argparse.Namespace) -> int:
@@ -77,6 +119,9 @@ def cmd_gait(args: argparse.Namespace) -> int:
 
     if args.foot != "SACHSpring" and not args.amputation:
         raise UserError(f"--foot {args.foot}: a foot needs --amputation right")
+    if args.set_foot and not args.amputation:
+        raise UserError(f"--set-foot {args.set_foot[0]}: a prosthesis needs --amputation right or left")
+    prosthesis = {**foot_prosthesis(args.foot), **foot_settings(args.set_foot, args.foot)}
     for name in ("speed", "mass", "height", "check_time", "stride_time"):
         v = getattr(args, name)
         if v is not None and not (v > 0 and v < float("inf")):
@@ -84,7 +129,7 @@ def cmd_gait(args: argparse.Namespace) -> int:
     spec = GaitSpec(
         speed=args.speed, mass=args.mass, height=args.height, sex=args.sex, subject_file=args.subject,
         data=args.data, stride_time=args.stride_time, amputation=args.amputation, name=args.name, nodes=args.nodes, check_time=args.check_time,
-        foot=args.foot, prosthesis=foot_prosthesis(args.foot), workers=args.workers,
+        foot=args.foot, prosthesis=prosthesis, workers=args.workers,
         robustness=not args.no_perturbed_runs,
     )  # fmt: skip
     res = synthesize(spec, args.out, force=args.force, figures=not args.no_figures)
