@@ -2,14 +2,13 @@
 each in <name>_gait.json): `pyorchestrate gait` for a 70 kg, 1.75 m male at 3.0 m/s, without and with a
 right below-knee prosthesis.
 
-    .venv/bin/python systems/make_systems.py              # the normal runner
-    .venv/bin/python systems/make_systems.py --amputee    # and the right amputee
+    .venv/bin/python systems/make_systems.py
 
 The same as `pyorchestrate gait --speed 3 [--amputation right] --out DIR`, written here with the FMUs
-referenced as ../fmus/. Rerun it whenever the models or the gait synthesis change. The shipped amputee was
-written by the version before (order-6 references): this version's amputee passes every gate with its
-elastic SACH but does not carry the ESR foot, the powered ankle or the foam SACH (README, "Results"), so
-`--amputee` is not the default.
+referenced as ../fmus/. Rerun it whenever the models or the gait synthesis change.
+
+The shipped systems were written by the version before the order-24 controller (README, "Results", says
+why they were not rewritten with it).
 """
 
 from __future__ import annotations
@@ -49,12 +48,8 @@ def make(amputation: str | None) -> bool:
     return res.passed
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = sys.argv[1:] if argv is None else argv
-    if set(args) - {"--amputee"}:
-        print(f"usage: make_systems.py [--amputee] (got {' '.join(args)})", file=sys.stderr)
-        return 2
-    ok = [make(a) for a in (None, *(("right",) if "--amputee" in args else ()))]
+def main() -> int:
+    ok = [make(a) for a in (None, "right")]
     return 0 if all(ok) else 1
 
 

@@ -182,7 +182,7 @@ SYSTEMS = pytest.mark.parametrize(
 @SYSTEMS
 def test_cosimulation_with_input_interpolation_matches_monolithic(system, mono):
     """The `run` default (impedance channels with input interpolation) at 1 ms: every segment angle within
-    0.05 deg RMS of the monolithic FMU over five strides (measured with the shipped systems: 0.013 / 0.013
+    0.05 deg RMS of the monolithic FMU over five strides (measured with the shipped systems: 0.002 / 0.013
     deg, normal / amputee)."""
     assert _segment_rms_against_monolithic(system, mono, 1e-3, True) < 0.05
 
@@ -193,8 +193,9 @@ def test_cosimulation_with_input_interpolation_matches_monolithic(system, mono):
     "h,derivatives,min_ratio",
     # halving the macro step must shrink the difference to the monolithic FMU: held inputs (zero-order hold)
     # at first order (ratio 2, allowed 1.5), interpolated ones faster than first order (allowed 2). Measured
-    # with the shipped systems, normal / amputee: held 0.97 -> 0.58 / 0.74 -> 0.37 deg (2 -> 1 ms, ratio
-    # 1.67 / 2.0), interpolated 0.43 -> 0.10 / 0.20 -> 0.08 deg (5 -> 2.5 ms, ratio 4.4 / 2.5)
+    # with the shipped systems, normal / amputee: held 0.36 -> 0.19 / 0.74 -> 0.37 deg (2 -> 1 ms, ratio
+    # 1.95 / 2.0), interpolated 0.081 -> 0.014 / 0.20 -> 0.08 deg (5 -> 2.5 ms, ratio 5.8 / 2.5); the normal
+    # runner `gait` writes today (order-24 feed-forward, which changes faster) 0.97 -> 0.58 and 0.43 -> 0.10
     [(2e-3, False, 1.5), (5e-3, True, 2.0)],
 )
 def test_cosimulation_converges_to_monolithic(system, mono, h, derivatives, min_ratio):

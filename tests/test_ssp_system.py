@@ -487,9 +487,7 @@ def test_the_runs_speed_is_the_gaits_own_value_not_a_model_parameter(tmp_path):
     from pyorchestrate.running.simulation import GAIT_ANNOTATION, gait_speed
 
     s = System.load(SYSTEMS / "normal.ssd")
-    assert s.annotations[GAIT_ANNOTATION]["speed"] == "3.0" and gait_speed(s) == 3.0
-    # and the stride length the pace gate reads (the data's at 3 m/s, scaled to the subject's legs)
-    assert set(s.annotations[GAIT_ANNOTATION]) == {"speed", "stride_length", "stride_length_sd"}
+    assert s.annotations[GAIT_ANNOTATION] == {"speed": "3.0"} and gait_speed(s) == 3.0
     s.annotations[GAIT_ANNOTATION] = {"speed": "3.25"}
     s.set("residual.vRef", 2.0)
     s.save(tmp_path / "faster.ssd")
