@@ -53,6 +53,22 @@ _STANCE = {
         "fraction",
         "share of the mean stance curve inside the stance-normalised data's ±2 SD (running_grf_stance.csv)",
     ),
+    "impulse_propulsive_bw_s": (
+        "propulsive impulse",
+        "BW·s",
+        "integral of the fore-aft force's forward part over a stance, mean over stances",
+    ),
+    "impulse_braking_bw_s": (
+        "braking impulse",
+        "BW·s",
+        "integral of the fore-aft force's backward part (as a positive number) over a stance, mean over stances",
+    ),
+    "landing": ("landing", "", "complete stances landing heel first, flat (both within 2 ms) or toe first"),
+    "heel_first_fraction": (
+        "heel-first landings",
+        "fraction",
+        "share of complete stances landing heel first",
+    ),
     "loading_rate_bw_s.mean": (
         "loading rate, mean",
         "BW/s",

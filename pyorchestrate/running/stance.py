@@ -14,6 +14,7 @@ import functools
 
 import numpy as np
 
+from pyorchestrate.compat import trapezoid
 from pyorchestrate.running import footpoints, grf
 
 #: a local maximum of the stance force must stand out by this much (BW) to be the loading rate's peak
@@ -84,6 +85,38 @@ def _stats(v: list[float]) -> dict[str, float] | None:
     return {"mean": float(np.mean(v)), "max": float(np.max(v))} if v else None
 
 
+#: a contact point that touches down within this of the other one lands with it: a flat landing (s)
+FLAT_LANDING_S = 2e-3
+#: how long before the stance (vGRF above the stance threshold) a touchdown is looked for (s)
+TOUCHDOWN_LEAD_S = 0.05
+
+
+def fore_aft_impulses(t: np.ndarray, fx_N: np.ndarray, a: float, b: float, bw: float) -> tuple[float, float]:
+    """(propulsive, braking) impulse of one stance [a, b] in BW·s: the integrals of the fore-aft force's
+    positive and (as a positive number) negative part."""
+    sel = (t >= a) & (t <= b)
+    ts, fx = t[sel], fx_N[sel] / bw
+    return float(trapezoid(np.maximum(fx, 0.0), ts)), float(-trapezoid(np.minimum(fx, 0.0), ts))
+
+
+def landing(t: np.ndarray, points: dict[str, np.ndarray], a: float, b: float) -> str | None:
+    """How one stance [a, b] lands: 'heel' or 'toe' when that contact point touches the ground first by
+    more than FLAT_LANDING_S, 'flat' when both touch within it; None when neither touches."""
+    sel = (t >= a - TOUCHDOWN_LEAD_S) & (t <= b)
+    first = {}
+    for name in ("heel", "toe"):
+        down = np.flatnonzero(points[name][sel, 1] < 0.0)
+        first[name] = t[sel][down[0]] if down.size else None
+    heel, toe = first["heel"], first["toe"]
+    if heel is None and toe is None:
+        return None
+    if toe is None or (heel is not None and heel < toe - FLAT_LANDING_S):
+        return "heel"
+    if heel is None or toe < heel - FLAT_LANDING_S:
+        return "toe"
+    return "flat"
+
+
 def per_stance(
     t: np.ndarray,
     vgrf_N: np.ndarray,
@@ -91,12 +124,14 @@ def per_stance(
     bw: float,
     points: dict[str, np.ndarray] | None,
     speed: float | None,
+    apgrf_N: np.ndarray | None = None,
 ) -> dict:
     """Over every complete stance `full` of one foot: active peaks (min and max per stance, and how many
     stances differ from the data's count at `speed`), the largest stance peak (BW), loading rate (BW/s;
     mean and largest), penetration and slip (mm; mean and largest per contact point, `points` from
-    `footpoints.contact_points`), and the mean stance curve's fraction inside the stance-normalised data's
-    ±2 SD band."""
+    `footpoints.contact_points`), the mean stance curve's fraction inside the stance-normalised data's
+    ±2 SD band, the propulsive and braking impulses (BW·s, mean per stance, from `apgrf_N`) and how each
+    stance lands (heel, flat or toe first, from the contact points)."""
     out: dict = {}
     if not full or not bw:
         return out
@@ -111,7 +146,15 @@ def per_stance(
         if r is not None:
             rates.append(r)
     out["loading_rate_bw_s"] = _stats(rates)
+    if apgrf_N is not None:
+        imp = [fore_aft_impulses(t, apgrf_N, a, b, bw) for a, b in full]
+        out["impulse_propulsive_bw_s"] = float(np.mean([p for p, _ in imp]))
+        out["impulse_braking_bw_s"] = float(np.mean([q for _, q in imp]))
     if points is not None:
+        lands = [landing(t, points, a, b) for a, b in full]
+        counts = {k: sum(x == k for x in lands) for k in ("heel", "flat", "toe")}
+        out["landing"] = counts
+        out["heel_first_fraction"] = counts["heel"] / len(full)
         for name in footpoints.POINTS:
             got = [footpoints.stance_contact(t, points[name], a, b) for a, b in full]
             out[f"penetration_mm_{name}"] = _stats([p for p, _ in got])

@@ -152,7 +152,7 @@ def _ground_forces(tr: Trajectory, info: RunInfo, st, t_start: float, full, out:
         for k, (side, vg, iv) in enumerate(feet):
             whole = [(a, b) for a, b in iv if a > t[0] and b < t[-1]]  # every complete stance
             pts = footpoints.contact_points(tr.q, info.foot, k) if info.foot is not None else None
-            got = stance.per_stance(t, vg[:, 1], whole, bw, pts, info.speed_ms)
+            got = stance.per_stance(t, vg[:, 1], whole, bw, pts, info.speed_ms, vg[:, 0])
             if got:
                 out.setdefault(f"stance_{side}", {}).update(got)
 

@@ -1,6 +1,7 @@
 """The feet side by side: one row per run (normal, each prosthetic foot, the paper's mode) with the numbers a
-prosthesis comparison needs — Eq. 7, strides, intact load, every residual channel, ankle work, torque peaks —
-and the same rows as a Markdown table (README, notes)."""
+prosthesis comparison needs — Eq. 7, strides, intact load, every residual channel, ankle work, torque peaks,
+the prosthetic side against the intact one (stance peak and time, propulsive and braking impulse, landing) —
+and the same rows as Markdown tables (README, notes)."""
 
 from __future__ import annotations
 
@@ -10,6 +11,20 @@ from typing import Any
 from pyorchestrate.running.schema import lookup
 
 CHANNELS = ("fx", "fy", "mz")
+#: what each side's stances are compared by (summary `stance_<side>` keys)
+SIDE_KEYS = ("stance_peak_bw", "stance_time_s", "impulse_propulsive_bw_s", "impulse_braking_bw_s",
+             "heel_first_fraction")  # fmt: skip
+
+
+def sides(summary: Mapping) -> dict[str, dict[str, Any]]:
+    """The prosthetic and the intact side's stance measures (for a runner without a prosthesis: right as
+    'prosthetic', left as 'intact', so the normal runner's symmetry reads in the same columns)."""
+    pros = "left" if summary.get("prosthetic_joint") == "ankleL" else "right"
+    other = "right" if pros == "left" else "left"
+    return {
+        role: {k: lookup(summary, f"stance_{side}.{k}") for k in SIDE_KEYS}
+        for role, side in (("prosthetic", pros), ("intact", other))
+    }
 
 
 def row(label: str, mode: str, foot: str, summary: Mapping, run_dir: str | None = None, **extra: Any) -> dict:
@@ -35,6 +50,7 @@ def row(label: str, mode: str, foot: str, summary: Mapping, run_dir: str | None 
         if summary.get("prosthetic_joint")
         else None,
         "ankle_stance_range_deg": summary.get("ankle_stance_range_deg"),
+        "sides": sides(summary),
         "residual": {
             c: {
                 "peak": lookup(res, f"{c}.peak"),
@@ -107,5 +123,30 @@ def markdown(rows: Sequence[Mapping]) -> str:
             f"{_f(aw['stored_J_per_stride'], '.1f')} / {_f(aw['returned_J_per_stride'], '.1f')} / "
             f"{_f(aw['net_J_per_stride'], '+.1f')} J | "
             f"{_f(tq.get('hipL'))} / {_f(tq.get('kneeL'))} / {_f(tq.get('ankleL'))} N·m/kg |"
+        )
+    return head + "\n".join(lines) + "\n\n" + sides_markdown(rows)
+
+
+def sides_markdown(rows: Sequence[Mapping]) -> str:
+    """The prosthetic side against the intact one, per run (the normal runner: right against left):
+    stance vGRF peak, stance time, propulsive and braking impulse, heel-first landings."""
+    head = (
+        "| run | stance vGRF peak, prosthetic / intact | stance time | propulsive impulse | braking impulse | "
+        "heel-first landings |\n|---|---|---|---|---|---|\n"
+    )
+    lines = []
+    for r in map(for_display, rows):
+        p, i = (r.get("sides") or {}).get("prosthetic") or {}, (r.get("sides") or {}).get("intact") or {}
+
+        def pair(k: str, spec: str, unit: str, p=p, i=i) -> str:
+            return f"{_f(p.get(k), spec)} / {_f(i.get(k), spec)}{unit}"
+
+        heel = [
+            None if d.get("heel_first_fraction") is None else 100 * d["heel_first_fraction"] for d in (p, i)
+        ]
+        lines.append(
+            f"| {r['label']} | {pair('stance_peak_bw', '.2f', ' BW')} | {pair('stance_time_s', '.3f', ' s')} | "
+            f"{pair('impulse_propulsive_bw_s', '.4f', ' BW·s')} | {pair('impulse_braking_bw_s', '.4f', ' BW·s')} | "
+            f"{_f(heel[0], '.0f')} / {_f(heel[1], '.0f')} % |"
         )
     return head + "\n".join(lines) + "\n"
