@@ -15,8 +15,8 @@ from conftest import ROOT, project_fmu
 
 from pyorchestrate.cli import main
 from pyorchestrate.data.gaitdata import load_cycle
-from pyorchestrate.data.opensim import strikes
 from pyorchestrate.errors import UserError
+from pyorchestrate.running.contacts import foot_strikes
 
 
 @pytest.fixture(scope="module")
@@ -42,7 +42,7 @@ def test_the_export_reads_back_as_the_runs_own_cycle(exported) -> None:
     c = load_cycle(os_dir / "kinematics.mot")
     col = _run_columns(run)
     t = col["time"]
-    hits = strikes(t, col["body.grfR[2]"])
+    hits = foot_strikes(t, col["body.grfR[2]"])
     pct = np.linspace(0.0, 1.0, 101)
 
     def fold(y: np.ndarray) -> np.ndarray:

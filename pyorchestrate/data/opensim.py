@@ -5,7 +5,8 @@ format of docs/data.md — the mapping `pyorchestrate opensim` writes (`report.o
 - trunk (world) = pelvis_tilt + lumbar_extension, trunk_lean = −trunk (forward lean +), pelvis_lean = −pelvis_tilt;
 - thigh = hip_flexion + pelvis_tilt, shank = thigh + knee_angle, foot = shank + ankle_angle (the segments'
   world angles, the file format's segment columns);
-- strides from the leg's vertical force rising through 20 N (as the shipped data were processed); the body
+- strides from the leg's strikes by the one stance rule every run uses (`running.contacts.foot_strikes`: the
+  vertical force above 20 N, as the shipped data were processed); the body
   weight is the mean vertical force of both feet over the whole strides (steady running: their impulse
   is the body weight's), the speed the pelvis' forward travel over them, the stride time their mean.
 """
@@ -18,9 +19,8 @@ import numpy as np
 
 from pyorchestrate import limits
 from pyorchestrate.errors import UserError
+from pyorchestrate.running.contacts import STANCE_THRESHOLD_N, foot_strikes
 
-#: a foot is in stance while its vertical force exceeds this (N)
-STANCE_N = 20.0
 #: the cycle's percents
 PCT = np.linspace(0.0, 100.0, 101)
 #: standard deviations come with the mean from this many whole strides on
@@ -84,12 +84,6 @@ def _need(path: Path, cols: dict[str, np.ndarray], names: list[str]) -> None:
                         f"{', '.join(names)})")  # fmt: skip
 
 
-def strikes(t: np.ndarray, fy: np.ndarray) -> np.ndarray:
-    """Times where the vertical force rises through STANCE_N (linear between samples)."""
-    up = np.flatnonzero((fy[:-1] <= STANCE_N) & (fy[1:] > STANCE_N))
-    return t[up] + (STANCE_N - fy[up]) / (fy[up + 1] - fy[up]) * (t[up + 1] - t[up])
-
-
 def mot_table(kin_path: str | Path, leg: str = "right") -> tuple[list[str], list[list[str]], list[str], dict]:
     """(header, rows, comment lines) of the cycle CSV that `kin_path` and the grf.mot beside it give: the
     mean over their whole strides of `leg` (and each curve's SD from MIN_STRIDES_FOR_SD strides on), and
@@ -109,9 +103,9 @@ def mot_table(kin_path: str | Path, leg: str = "right") -> tuple[list[str], list
     tg = grf["time"]
     fy = {p: np.interp(t, tg, grf[f"{p}_ground_force_vy"]) for p in "rl"}
     fx = np.interp(t, tg, grf[f"{s}_ground_force_vx"])
-    hits = strikes(t, fy[s])
+    hits = foot_strikes(t, fy[s])
     if len(hits) < 2:
-        raise UserError(f"{grf_path}: {s}_ground_force_vy rises through {STANCE_N:g} N {len(hits)} time(s): "
+        raise UserError(f"{grf_path}: {s}_ground_force_vy rises through {STANCE_THRESHOLD_N:g} N {len(hits)} time(s): "
                         "expected at least one whole stride of that foot (two strikes)")  # fmt: skip
     t0, t1 = hits[0], hits[-1]
     span = (t >= t0) & (t <= t1)
