@@ -89,8 +89,7 @@ class OptimizationProblem(Problem):
         if not r.ok or r.info.get("fell") or self.gait_failed(r):
             return [first] + [self.penalty] * len(self.scenario.also)
         out = [first]
-        for key in self.scenario.also:
-            name = key.removeprefix("-")
+        for name, sign in self.scenario.objective_signs[1:]:
             v = lookup(r.info, name, _ABSENT)
             if v is _ABSENT:
                 raise UserError(
@@ -98,7 +97,7 @@ class OptimizationProblem(Problem):
                     f"evaluation's summary (available: {', '.join(sorted(r.info)) or 'none'})"
                 )
             ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-            out.append((-float(v) if key.startswith("-") else float(v)) if ok else self.penalty)
+            out.append(sign * float(v) if ok else self.penalty)
         return out
 
     def infeasible(self, x: np.ndarray) -> EvalResult | None:

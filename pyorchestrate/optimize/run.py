@@ -228,12 +228,8 @@ def _optimize(
         echo(f"resuming {out} after {last['stage']} iteration {last['iteration']}")
     run = _Run(scenario, state, runner, cache, fingerprint, log, ckpt_path, progress, on_generation, t_start)
     try:
-        if state["stage"] == MULTI_OBJECTIVE:
-            _run_ga(run, MULTI_OBJECTIVE)
-            state["stage"] = "done"
-            checkpoint.save(ckpt_path, state)
-        if state["stage"] == "ga":
-            _run_ga(run)
+        if state["stage"] in ("ga", MULTI_OBJECTIVE):
+            _run_ga(run, state["stage"])
             state["stage"] = "pattern" if "pattern" in stages else "done"
             checkpoint.save(ckpt_path, state)
         if state["stage"] == "pattern":
@@ -285,7 +281,7 @@ def _front(scenario: Scenario, front: dict[str, Any] | None, evaluations: Path) 
 
     if not front:
         return []
-    names = scenario.objective_names
+    signs = scenario.objective_signs
     runs = {}
     if evaluations.is_file():
         for line in evaluations.read_text(encoding="utf-8").splitlines():
@@ -299,7 +295,7 @@ def _front(scenario: Scenario, front: dict[str, Any] | None, evaluations: Path) 
         f = [float(v) for v in f]
         if any(not math.isfinite(v) or v >= scenario.penalty for v in f):
             continue
-        shown = {n.removeprefix("-"): (-v if n.startswith("-") else v) for n, v in zip(names, f, strict=True)}
+        shown = {n: sign * v for (n, sign), v in zip(signs, f, strict=True)}
         status, why = runs.get(tuple(float(v) for v in x), ("ok", ""))
         verdict = "ok" if status == "ok" else f"FAILED: {why}"
         points.append({"variables": scenario.variables_dict(x), "objectives": shown, "verdict": verdict,
@@ -582,8 +578,8 @@ def _front_doc(scenario: Scenario, points: list[dict[str, Any]]) -> dict[str, An
     return {
         "penalty": scenario.penalty,
         "objectives": [
-            {"name": n.removeprefix("-"), "sense": "maximise" if n.startswith("-") else "minimise"}
-            for n in scenario.objective_names
+            {"name": n, "sense": "maximise" if sign < 0 else "minimise"}
+            for n, sign in scenario.objective_signs
         ],
         "pareto_front": [{k: p[k] for k in ("objectives", "variables", "verdict")} for p in points],
     }
@@ -593,7 +589,7 @@ def _write_front_csv(path: Path, scenario: Scenario, points: list[dict[str, Any]
     """pareto.csv: one row per front point, every objective (its own sign) then every variable."""
     import csv
 
-    names = [n.removeprefix("-") for n in scenario.objective_names]
+    names = [n for n, _ in scenario.objective_signs]
     tmp = outdir.unique_tmp(path)
     with open(tmp, "w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)

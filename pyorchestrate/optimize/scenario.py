@@ -183,6 +183,12 @@ class Scenario:
         return [self.objective, *self.also]
 
     @property
+    def objective_signs(self) -> list[tuple[str, float]]:
+        """(name, sign) per objective, in the order of F: F = sign × the value, sign −1 for a maximised
+        `also` key ("-key"), +1 otherwise; the one place that reads the "-" rule."""
+        return [(n.removeprefix("-"), -1.0 if n.startswith("-") else 1.0) for n in self.objective_names]
+
+    @property
     def n_var(self) -> int:
         """Number of optimised variables (tied parameters do not count)."""
         return len(self.variables)
