@@ -158,26 +158,30 @@ def run_batch(
     check_names(sys_obj, sets)
     step_count(sys_obj.start_time, stop, step)  # a one-line UserError for a bad stop/step
     pairs = tuple((unit, str(Path(sys_obj.components[unit].path).resolve())) for unit in (replace or {}))
-    where, task = str(sys_obj.path), RunTask()
-    if runner == "dask" and dask_address not in (None, "local"):  # a cluster's workers may be elsewhere
-        from pyorchestrate.batch.jobs import SHIPPED
-        from pyorchestrate.cosim.shipping import archive_bytes
-
-        where, pairs, task = SHIPPED, (), RunTask(archive_bytes(sys_obj))  # the FMUs travel with the task
-    jobs = [RunJob(where, s, float(stop), float(step), pairs, out is not None, dict(metrics or {}))
-            for s in sets]  # fmt: skip
-    if not jobs:
+    if not sets:
         return []
     claim = outdir.claim(out, force=force, what="out") if out is not None else None
+    the_runner, own = None, False
     try:
         if claim is not None:
             claim.make_way()  # only now: out is ours and the input was accepted
             check_out(out)
-        the_runner, own = _make_runner(runner, task, workers, timeout, dask_address, allow_in_process)
+        the_runner, own = _make_runner(runner, RunTask(), workers, timeout, dask_address, allow_in_process)
+        where = str(sys_obj.path)
+        if the_runner.remote:  # its workers may be on other machines: the system travels with the task
+            from pyorchestrate.batch.jobs import SHIPPED
+            from pyorchestrate.cosim.shipping import archive_bytes
+
+            where, pairs = SHIPPED, ()  # the archive holds the swapped units too
+            the_runner.bind(RunTask(archive_bytes(sys_obj)))
     except BaseException:
+        if own and the_runner is not None:
+            the_runner.close()
         if claim is not None:
             claim.release()
         raise
+    jobs = [RunJob(where, s, float(stop), float(step), pairs, out is not None, dict(metrics or {}))
+            for s in sets]  # fmt: skip
     created = out is not None and not Path(out).exists()
     results: list[BatchResult | None] = [None] * len(sets)
     width = max(3, len(str(len(sets))))

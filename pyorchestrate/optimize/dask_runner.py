@@ -134,9 +134,14 @@ class DaskRunner(Runner):
         self._token = os.urandom(8).hex()
         self._task_data = None
 
+    @property
+    def remote(self) -> bool:
+        """A scheduler at an address: its workers may be on other machines."""
+        return bool(self.address)
+
     def _pickled(self, task: Any) -> bytes:
         """The task as the workers get it: shipped with its files when the cluster is at an address."""
-        shipped = getattr(task, "shipped", None) if self.address else None
+        shipped = getattr(task, "shipped", None) if self.remote else None
         return pickle.dumps(shipped() if shipped is not None else task)
 
     def _start(self) -> None:

@@ -115,6 +115,12 @@ class Runner:
     def n_workers(self) -> int:
         return 1
 
+    @property
+    def remote(self) -> bool:
+        """True when the workers may be on other machines, without this one's files (a task is then sent
+        with them: `shipped()`, a batch's archive)."""
+        return False
+
     def bind(self, task: Any) -> None:
         """Evaluate `task` from now on, with this runner's settings (running workers are stopped first)."""
         self.close()
