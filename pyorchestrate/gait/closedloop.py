@@ -254,7 +254,7 @@ def _record(gates: list[Gate], summary: Mapping[str, Any]) -> dict[str, Any]:
     return {"score": list(_score(gates, summary)), "failed_gates": [g.name for g in gates if not g.ok],
             "strides": summary.get("strides"), "fell": summary.get("fell"),
             "fall_time_s": summary.get("fall_time"), "mean_speed_ms": summary.get("mean_speed_ms"),
-            "strikes": summary.get("right_foot_strikes_s") or [],
+            "strikes": _strikes(summary, "right"),
             "push": (summary.get("perturbations") or [None])[0]}  # fmt: skip
 
 
